@@ -1,0 +1,49 @@
+#pragma once
+// A finished sensitivity matrix with everything needed to use it safely:
+// the sensor it was made for, the standing capacitances, and the solver
+// resolution. Built by ect::sensitivity::build_sensitivity (sensitivity.hpp),
+// stored by ect::io (data-schema/sensitivity.md).
+//
+// Field-product sensitivity of pair m = (a, b) to pixel p on the empty sensor:
+//   s_m(p) = -eps0 * L * integral_{pixel p ∩ pipe interior} grad(phi_a) . grad(phi_b) dA
+// [F per unit relative permittivity], phi_a the potential with electrode a at 1 V
+// and every other conductor at 0, L the electrode length. It is the exact
+// derivative dC_m/d eps_p of the discrete capacitance (see docs/forward-solver.md).
+// Normalised sensitivity (the matrix reconstructions use):
+//   S_m(p) = s_m(p) * (eps_full - eps_empty) / (C_m,full - C_m,empty),
+// zero outside the mask. Rows = pairs in sensor pair order, columns = all n*n
+// pixels in flat order p = row*n + col.
+#include <Eigen/Core>
+#include <string>
+
+#include "ect/geometry/sensor.hpp"
+
+namespace ect::sensitivity {
+
+// Finite-difference resolution that produced a result (stored as provenance).
+struct SolverResolution {
+  double spacing_m = 0.0;  // nominal grid spacing at the electrode radius [m]
+  int refinement = 1;      // integer refinement factor applied to every segment count
+  long nodes = 0;          // total grid nodes
+  long radial_nodes = 0;
+  long angular_nodes = 0;
+};
+
+struct SensitivityMatrix {
+  geometry::Sensor sensor;   // including source file name and SHA-256
+  SolverResolution resolution;
+  std::string toolkit_version;
+
+  Eigen::MatrixXd c_empty;   // E x E Maxwell capacitance matrix, empty sensor [F]
+  Eigen::MatrixXd c_full;    // E x E, sensor filled with eps_full [F]
+  Eigen::VectorXd pair_empty;  // M inter-electrode capacitances C_ab = -c(a,b), empty [F]
+  Eigen::VectorXd pair_full;   // idem, full [F]
+  Eigen::VectorXd gas_derivative;  // dC_m/d eps_gas for gas in interior and gap [F]
+  Eigen::MatrixXd raw;         // M x n*n, s_m(p) [F], including rim pixels outside the mask
+  Eigen::MatrixXd normalised;  // M x n*n, S_m(p), zero outside the mask
+
+  int pair_count() const { return static_cast<int>(pair_empty.size()); }
+  int pixel_count() const { return static_cast<int>(raw.cols()); }
+};
+
+}  // namespace ect::sensitivity
