@@ -1,3 +1,7 @@
-add_executable(ect main.cpp)
+file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(ect ${cli_srcs})
 target_link_libraries(ect PRIVATE ect::ect CLI11::CLI11)
+if(TARGET ect_sim)
+  target_link_libraries(ect PRIVATE ect_sim)
+endif()
 target_compile_options(ect PRIVATE ${ECT_WARNINGS})

@@ -1,1 +1,65 @@
-int main() { return 0; }
+// ect: command-line front end of libect. Thin by design: see cli/command.hpp.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "command.hpp"
+#include "ect/core/error.hpp"
+#include "ect/version.hpp"
+
+namespace ect::cli {
+
+std::vector<CommandEntry>& command_registry() {
+  static std::vector<CommandEntry> registry;
+  return registry;
+}
+
+bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
+
+void write_text_file_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw Error(path + ": cannot open for writing");
+    out << text;
+    if (!out) throw Error(path + ": write failed");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace ect::cli
+
+int main(int argc, char** argv) {
+  using namespace ect::cli;
+  CLI::App app{"ect: electrical capacitance tomography toolkit (libect " + std::string(ect::kVersion) + ")"};
+  app.set_version_flag("--version", std::string(ect::kVersion));
+  app.require_subcommand(1);
+  auto& registry = command_registry();
+  std::sort(registry.begin(), registry.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
+  std::vector<std::pair<CLI::App*, std::function<int()>>> runners;
+  for (auto& entry : registry) {
+    const std::size_t before = app.get_subcommands({}).size();
+    auto run = entry.setup(app);
+    auto subs = app.get_subcommands({});
+    if (subs.size() > before) runners.emplace_back(subs.back(), std::move(run));
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+  }
+  try {
+    for (auto& [sub, run] : runners)
+      if (sub->parsed()) return run();
+  } catch (const std::exception& e) {
+    std::string msg = e.what();
+    std::replace(msg.begin(), msg.end(), '\n', ' ');
+    std::cerr << "ect " << (argc > 1 ? argv[1] : "") << ": error: " << msg << "\n";
+    return kExitError;
+  }
+  return kExitOk;
+}

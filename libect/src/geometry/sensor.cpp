@@ -142,9 +142,9 @@ void Sensor::validate() const {
   require(pipe_inner_radius_m > 0.0, w, "pipe.inner_radius_m", pipe_inner_radius_m, "> 0");
   require(pipe_outer_radius_m > pipe_inner_radius_m, w, "pipe.outer_radius_m", pipe_outer_radius_m,
           "> pipe.inner_radius_m = " + detail::to_text(pipe_inner_radius_m) + " (radii must increase)");
-  require(electrode_radius_m >= pipe_outer_radius_m, w, "electrodes.radius_m", electrode_radius_m,
-          ">= pipe.outer_radius_m = " + detail::to_text(pipe_outer_radius_m) +
-              " (electrodes sit on or outside the wall)");
+  require(electrode_radius_m >= pipe_inner_radius_m, w, "electrodes.radius_m", electrode_radius_m,
+          ">= pipe.inner_radius_m = " + detail::to_text(pipe_inner_radius_m) +
+              " (electrodes sit on the inner surface, in or outside the wall, never in the imaging region)");
   require(screen_radius_m > electrode_radius_m, w, "screen.radius_m", screen_radius_m,
           "> electrodes.radius_m = " + detail::to_text(electrode_radius_m) + " (radii must increase)");
   require(electrode_length_m > 0.0, w, "electrodes.length_m", electrode_length_m, "> 0");

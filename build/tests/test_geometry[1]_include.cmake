@@ -1,5 +1,0 @@
-if(EXISTS "/work/main/build/tests/test_geometry[1]_tests.cmake")
-  include("/work/main/build/tests/test_geometry[1]_tests.cmake")
-else()
-  add_test(test_geometry_NOT_BUILT test_geometry_NOT_BUILT)
-endif()

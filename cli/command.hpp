@@ -1,0 +1,43 @@
+#pragma once
+// Subcommand registry. Each cli/cmd_<name>.cpp defines one subcommand and
+// registers it with a static CommandRegistrar, so adding a command touches one
+// file. All logic lives in the library; a command parses options, calls the
+// library and prints. Errors propagate as exceptions; main() prints one line on
+// stderr and returns a non-zero exit code (see cli/main.cpp).
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace ect::cli {
+
+// Exit codes shared by all subcommands (documented in README and docs/cli.md).
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitError = 1;            // bad input, I/O error, invalid option
+inline constexpr int kExitUsage = 2;            // command-line parse error
+inline constexpr int kExitValidationFailed = 3; // calibration drift above threshold / check failed
+
+// `setup` adds the subcommand to the app and returns the function that runs it
+// (called only if that subcommand was chosen); the function returns the exit code.
+using CommandSetup = std::function<std::function<int()>(CLI::App& app)>;
+
+struct CommandEntry {
+  std::string name;
+  CommandSetup setup;
+};
+
+std::vector<CommandEntry>& command_registry();
+
+struct CommandRegistrar {
+  CommandRegistrar(std::string name, CommandSetup setup) {
+    command_registry().push_back({std::move(name), std::move(setup)});
+  }
+};
+
+// True if stderr is a terminal (progress bars are drawn only then).
+bool stderr_is_terminal();
+
+// Writes `text` to `path` atomically (temporary name + rename); never partial.
+void write_text_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace ect::cli

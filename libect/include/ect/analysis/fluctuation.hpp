@@ -1,0 +1,36 @@
+#pragma once
+// Plane fluctuation (thesis section 6.3.2, Fig. 6.13) and average gas fraction
+// (Fig. 6.16). For each frame t of the window the plane average over the masked
+// pixels is formed,
+//     eps_bar(t) = (1/N_mask) sum_p eps_p(t),   x_bar(t) = (1/N_mask) sum_p K_EN,p(t),
+// and the fluctuation is the population standard deviation over time
+//     sigma_eps = sqrt( (1/T) sum_t (eps_bar(t) - <eps_bar>)^2 ),  idem for x_bar.
+// <eps_bar> is the average gas fraction of the plane. Frames with a non-finite
+// masked pixel (in either quantity) are left out under NonFinitePolicy::kSkip.
+#include <string>
+
+#include "ect/analysis/window.hpp"
+#include "ect/data/tomogram.hpp"
+
+namespace ect::analysis {
+
+struct FluctuationOptions {
+  FrameWindow window;
+  NonFinitePolicy non_finite = NonFinitePolicy::kSkip;
+  void validate() const {}  // no numeric fields; the window is checked against the tomogram
+};
+
+struct PlaneFluctuation {
+  std::string plane;
+  double mean_porosity = 0.0;      // average gas fraction <eps_bar> [-]
+  double std_porosity = 0.0;       // sigma of eps_bar over time [-]
+  double mean_permittivity = 0.0;  // <x_bar>, normalised permittivity [-]
+  double std_permittivity = 0.0;   // sigma of x_bar over time [-]
+  long frames_used = 0;
+  long frames_skipped = 0;
+};
+
+PlaneFluctuation plane_fluctuation(const data::Tomogram& tomo, const std::string& plane,
+                                   const FluctuationOptions& options);
+
+}  // namespace ect::analysis

@@ -1,0 +1,88 @@
+#pragma once
+// A measurement series (thesis Fig. 6.9, 6.12, 6.13, 6.15-6.17): several runs
+// at different pressures, each analysed the same way, combined into overlay
+// data (PDFs on common bins, radial profiles) and a table of gas fraction,
+// fluctuation and bubble velocity versus pressure.
+#include <Eigen/Core>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ect/analysis/cross_correlation.hpp"
+#include "ect/analysis/fluctuation.hpp"
+#include "ect/analysis/porosity_pdf.hpp"
+#include "ect/analysis/radial_profile.hpp"
+#include "ect/analysis/spectrum.hpp"
+#include "ect/analysis/window.hpp"
+#include "ect/data/tomogram.hpp"
+
+namespace ect::analysis {
+
+struct RunOptions {
+  // Applied to every analysis (they override the window/non_finite fields of the
+  // per-analysis options below).
+  FrameWindow window;
+  NonFinitePolicy non_finite = NonFinitePolicy::kSkip;
+  std::vector<std::string> planes;  // planes for PDF/radial/fluctuation/spectrum; empty = all
+  PdfOptions pdf;
+  RadialProfileOptions radial;
+  bool spectrum = true;
+  SpectrumOptions spectra;
+  // Velocity is computed when plane_spacing_m is set; the planes default to the
+  // tomogram's first two planes (lower first).
+  std::optional<double> plane_spacing_m;
+  std::string lower_plane, upper_plane;
+  VelocityOptions velocity;
+  void validate() const;
+};
+
+struct RunAnalysis {
+  std::string label;
+  double pressure_pa = 0.0;
+  std::vector<PorosityPdf> pdfs;             // one per analysed plane
+  std::vector<RadialProfile> radial;
+  std::vector<PlaneFluctuation> fluctuation;
+  std::vector<PlaneSpectrum> spectra;        // empty if RunOptions::spectrum is false
+  std::optional<VelocityAnalysis> velocity;
+
+  // Per-plane lookups; DataError naming the run and the plane if absent.
+  const PorosityPdf& pdf(const std::string& plane) const;
+  const RadialProfile& radial_profile(const std::string& plane) const;
+  const PlaneFluctuation& plane_fluctuation(const std::string& plane) const;
+};
+
+RunAnalysis analyse_run(const data::Tomogram& tomo, const std::string& label, double pressure_pa,
+                        const RunOptions& options);
+
+struct SeriesRow {
+  std::string label;
+  double pressure_pa = 0.0;
+  double mean_porosity = 0.0;       // average gas fraction of the plane
+  double std_porosity = 0.0;        // plane fluctuation
+  double std_permittivity = 0.0;
+  double fraction_above_one = 0.0;  // of the porosity PDF
+  double pdf_l1_to_first = 0.0;     // L1 distance to the lowest-pressure run's PDF
+  bool has_velocity = false;
+  bool velocity_valid = false;
+  double velocity_m_s = std::numeric_limits<double>::quiet_NaN();
+  double correlation_strength = std::numeric_limits<double>::quiet_NaN();
+  std::string velocity_flag;
+};
+
+struct SeriesComparison {
+  std::string plane;
+  std::vector<std::string> labels;   // runs sorted by pressure (stable)
+  std::vector<double> pressures_pa;
+  Eigen::VectorXd pdf_centres;       // union of the runs' bins
+  Eigen::MatrixXd pdf_density;       // bins x runs (0 where a run has no bin)
+  Eigen::MatrixXd radial_radius;     // rings x runs, r/R
+  Eigen::MatrixXd radial_porosity;   // rings x runs
+  std::vector<SeriesRow> rows;
+};
+
+// Throws OptionError if runs is empty, or the PDFs' bin widths / ring counts
+// differ; DataError if a run lacks `plane`.
+SeriesComparison compare_runs(const std::vector<RunAnalysis>& runs, const std::string& plane);
+
+}  // namespace ect::analysis

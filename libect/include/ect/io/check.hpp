@@ -1,0 +1,57 @@
+#pragma once
+// Validation of any libect file against its schema (data-schema/*.md), for
+// `ect check`. Unlike the readers, which stop at the first violation, the
+// checker lists every structural problem it finds (missing attributes, wrong
+// attribute types, missing datasets, /time not a dimension scale, time scale not
+// attached), then runs the kind's reader for the semantic checks (shapes, pair
+// order, value constraints) and adds kind-specific data checks (tomogram pixels
+// outside the mask must be NaN, parameters must be valid JSON).
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "ect/data/recording.hpp"
+#include "ect/io/formats.hpp"
+
+namespace ect::io {
+
+// What the file holds (fields that do not apply to its kind stay 0 / empty).
+struct CheckSummary {
+  std::string format;
+  int format_version = 0;
+  std::string toolkit_version;
+  std::string created;
+  std::string sensor_name;
+  std::string sensor_sha256;
+  int electrode_count = 0;
+  int pair_count = 0;
+  std::vector<std::string> planes;
+  long frames = 0;
+  double frame_rate_hz = 0.0;
+  double duration_s = 0.0;            // last minus first frame time [s]
+  std::vector<data::Segment> segments;
+  int grid_size = 0;
+  int mask_pixels = 0;
+  long nonfinite_values = 0;          // NaN/inf in data (tomograms: inside the mask only)
+  long flagged_frames = 0;            // tomograms: frames with non-zero frame_flags, all planes
+};
+
+struct CheckReport {
+  std::string path;
+  FileKind kind = FileKind::kUnknown;
+  bool ok = false;                    // true iff problems is empty
+  std::vector<std::string> problems;  // schema violations: consumers will reject the file
+  std::vector<std::string> warnings;  // valid but suspicious (e.g. rate disagrees with /time)
+  CheckSummary summary;
+};
+
+// Checks `path`. Throws ect::DataError only if the file cannot be read at all
+// (missing, not HDF5, truncated header); everything else is reported.
+CheckReport check_file(const std::string& path);
+
+// {"path", "kind", "ok", "problems": [...], "warnings": [...], "summary": {...}}
+nlohmann::json to_json(const CheckReport& report);
+// Human-readable multi-line report (what `ect check` prints).
+std::string to_text(const CheckReport& report);
+
+}  // namespace ect::io

@@ -1,0 +1,42 @@
+#pragma once
+// The built-in "csv" importer: delimited text, one frame per row
+// (data-schema/csv-import.md).
+//  * Lines that are empty or start with '#' are skipped; '\r\n' line ends are accepted.
+//  * Delimiter: ImportOptions::delimiter, or detected on the first content line:
+//    the first of tab, ';', ',' that splits it into M or M + 1 fields (M known),
+//    else the one giving the most fields. Decimal point is '.'.
+//  * Header: a first content line with any non-numeric field (Detect::kAuto).
+//    If every pair column of the header names a pair ("1-2", "C1_2", "(1,2)",
+//    "c 1:2"), the names must follow the pair order, which catches exports in a
+//    different order.
+//  * Time column: first column, in seconds, strictly increasing.
+//  * Every field is a finite number; fields may be quoted and padded with blanks.
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ect/io/importer.hpp"
+
+namespace ect::io {
+
+class CsvImporter final : public CapacitanceImporter {
+ public:
+  std::string name() const override { return "csv"; }
+  std::string description() const override {
+    return "delimited text (comma, tab or semicolon), one frame per row, optional header and time column";
+  }
+  ImportedPlane read(const std::string& path, const ImportOptions& options) const override;
+};
+
+// Splits one line at `delimiter` (quotes "..." protect delimiters; blanks
+// around fields are trimmed). A ' ' delimiter splits at runs of blanks.
+std::vector<std::string> split_delimited(std::string_view line, char delimiter);
+
+// Chooses the delimiter of `line` as described above (pair_count 0 = unknown).
+char detect_delimiter(std::string_view line, int pair_count);
+
+// Parses a pair name such as "1-2", "C1_2", "(1,2)" into 1-based electrodes;
+// false if `text` is not a pair name.
+bool parse_pair_name(std::string_view text, int& a, int& b);
+
+}  // namespace ect::io

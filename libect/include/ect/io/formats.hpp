@@ -1,0 +1,44 @@
+#pragma once
+// The libect HDF5 file kinds and their identifiers. Every file carries the root
+// attributes `format` (one of the names below) and `format_version` (int32);
+// readers refuse other formats and versions. Layouts: data-schema/*.md.
+#include <array>
+#include <string>
+#include <string_view>
+#include <utility>
+
+#include "ect/core/enum_names.hpp"
+
+namespace ect::io {
+
+enum class FileKind { kUnknown, kSensitivity, kRecording, kCalibration, kTomogram };
+inline constexpr std::array<std::pair<FileKind, std::string_view>, 5> kFileKindNames{{
+    {FileKind::kUnknown, "unknown"},
+    {FileKind::kSensitivity, "sensitivity"},
+    {FileKind::kRecording, "recording"},
+    {FileKind::kCalibration, "calibration"},
+    {FileKind::kTomogram, "tomogram"},
+}};
+inline std::string to_string(FileKind k) { return enum_to_string(kFileKindNames, k); }
+inline FileKind file_kind_from_string(std::string_view s) { return enum_from_string(kFileKindNames, s, "kind"); }
+
+inline constexpr const char* kSensitivityFormat = "libect-sensitivity";
+inline constexpr const char* kRecordingFormat = "libect-recording";
+inline constexpr const char* kCalibrationFormat = "libect-calibration";
+inline constexpr const char* kTomogramFormat = "libect-tomogram";
+inline constexpr int kSensitivityFormatVersion = 1;
+inline constexpr int kRecordingFormatVersion = 1;
+inline constexpr int kCalibrationFormatVersion = 1;
+inline constexpr int kTomogramFormatVersion = 1;
+
+// Value of the `format` attribute for a kind ("" for kUnknown).
+std::string format_name(FileKind kind);
+// Kind named by a `format` attribute value; kUnknown if it is not a libect format.
+FileKind kind_from_format(const std::string& format);
+
+// Kind of an existing file from its `format` attribute; kUnknown if the file is
+// HDF5 but not a libect file. Throws DataError if the file is missing or not
+// readable as HDF5.
+FileKind detect_file_kind(const std::string& path);
+
+}  // namespace ect::io

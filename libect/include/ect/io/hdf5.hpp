@@ -1,0 +1,223 @@
+#pragma once
+// Thin RAII layer over the HDF5 1.10 C API, shared by every libect file format
+// (data-schema/README.md). Only standard, plugin-free storage types are written
+// so that h5py and MATLAB read the files directly:
+//   f64 -> H5T_IEEE_F64LE, f32 -> H5T_IEEE_F32LE, uint8 -> H5T_STD_U8LE,
+//   int32 -> H5T_STD_I32LE, int64 -> H5T_STD_I64LE,
+//   strings -> variable-length UTF-8 (H5T_C_S1, H5T_VARIABLE, H5T_CSET_UTF8).
+// Datasets are row-major (C order), as HDF5 always is. Readers accept both
+// variable- and fixed-length strings (MATLAB writes fixed-length ones).
+//
+// Error policy: readers throw ect::DataError and writers ect::Error, both
+// starting with "file <path>: <object path>". The automatic printing of the
+// HDF5 error stack is switched off (H5Eset_auto) on first use, because every
+// failure is reported by the exception instead.
+//
+// The HDF5 library of Debian is built without thread safety: do not call ect::io
+// functions from several threads at once.
+#include <hdf5.h>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace ect::io::h5 {
+
+// Switches off HDF5's own error printing (idempotent; called by every opener).
+void silence_error_stack();
+
+// Owns one HDF5 identifier (file, group, dataset, attribute, dataspace,
+// datatype or property list) and closes it with the matching H5?close.
+class Id {
+ public:
+  Id() = default;
+  explicit Id(hid_t id) : id_(id) {}
+  Id(const Id&) = delete;
+  Id& operator=(const Id&) = delete;
+  Id(Id&& other) noexcept : id_(std::exchange(other.id_, H5I_INVALID_HID)) {}
+  Id& operator=(Id&& other) noexcept {
+    if (this != &other) {
+      reset();
+      id_ = std::exchange(other.id_, H5I_INVALID_HID);
+    }
+    return *this;
+  }
+  ~Id() { reset(); }
+
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  // Closes the identifier now; returns false if HDF5 reported an error.
+  bool reset() noexcept;
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+};
+
+// Memory and storage type of a C++ element type.
+template <class T>
+struct TypeOf;
+template <>
+struct TypeOf<double> {
+  static hid_t memory() { return H5T_NATIVE_DOUBLE; }
+  static hid_t storage() { return H5T_IEEE_F64LE; }
+  static constexpr H5T_class_t kClass = H5T_FLOAT;
+};
+template <>
+struct TypeOf<float> {
+  static hid_t memory() { return H5T_NATIVE_FLOAT; }
+  static hid_t storage() { return H5T_IEEE_F32LE; }
+  static constexpr H5T_class_t kClass = H5T_FLOAT;
+};
+template <>
+struct TypeOf<std::uint8_t> {
+  static hid_t memory() { return H5T_NATIVE_UINT8; }
+  static hid_t storage() { return H5T_STD_U8LE; }
+  static constexpr H5T_class_t kClass = H5T_INTEGER;
+};
+template <>
+struct TypeOf<std::int32_t> {
+  static hid_t memory() { return H5T_NATIVE_INT32; }
+  static hid_t storage() { return H5T_STD_I32LE; }
+  static constexpr H5T_class_t kClass = H5T_INTEGER;
+};
+template <>
+struct TypeOf<std::int64_t> {
+  static hid_t memory() { return H5T_NATIVE_INT64; }
+  static hid_t storage() { return H5T_STD_I64LE; }
+  static constexpr H5T_class_t kClass = H5T_INTEGER;
+};
+
+// Storage layout of a new dataset. Chunked datasets have an unlimited first
+// dimension (frames can be appended later) and may be deflate-compressed.
+struct Layout {
+  std::vector<hsize_t> chunk;  // empty = contiguous
+  int deflate_level = 0;       // 0 = no compression, 1..9 = gzip level (needs chunk)
+};
+
+// A file, group or dataset, remembered with the file name and its absolute
+// path inside the file, so that every message can say where it happened.
+class Node {
+ public:
+  Node(Id id, std::string file, std::string path)
+      : id_(std::move(id)), file_(std::move(file)), path_(std::move(path)) {}
+
+  hid_t id() const { return id_.get(); }
+  const std::string& file() const { return file_; }
+  const std::string& path() const { return path_; }
+  // "file <file>: <path>" for messages.
+  std::string where() const;
+  // Absolute path of a child given relative to this node.
+  std::string child_path(const std::string& rel) const;
+  // Is this node a dataset (otherwise file or group)?
+  bool is_dataset() const;
+
+  // ---- links -------------------------------------------------------------
+  // True if the relative path `rel` ("a/b") exists (every component checked).
+  bool has(const std::string& rel) const;
+  bool has_group(const std::string& rel) const;
+  bool has_dataset(const std::string& rel) const;
+  Node open_group(const std::string& rel) const;    // DataError "missing group"
+  Node open_dataset(const std::string& rel) const;  // DataError "missing dataset"
+  // New group; with track_order the attributes and links keep creation order.
+  Node create_group(const std::string& name, bool track_order = false) const;
+  // Names of the direct children, in creation order if tracked, else by name.
+  std::vector<std::string> children() const;
+
+  // ---- attributes ----------------------------------------------------------
+  bool has_attr(const std::string& name) const;
+  // Attribute names, in creation order if tracked, else by name.
+  std::vector<std::string> attr_names() const;
+  void set_attr(const std::string& name, const std::string& value) const;  // vlen UTF-8
+  void set_attr(const std::string& name, const char* value) const { set_attr(name, std::string(value)); }
+  void set_attr(const std::string& name, double value) const;              // f64
+  void set_attr_int32(const std::string& name, long long value) const;     // range-checked
+  void set_attr_int64(const std::string& name, long long value) const;
+  void set_attr(const std::string& name, const std::vector<double>& values) const;
+  void set_attr_int64(const std::string& name, const std::vector<long long>& values) const;
+  void set_attr(const std::string& name, const std::vector<std::string>& values) const;
+
+  // Readers throw DataError naming the attribute if it is missing, has the
+  // wrong type class, or (scalar readers) holds more than one element.
+  std::string attr_string(const std::string& name) const;
+  double attr_double(const std::string& name) const;  // float or integer class
+  long long attr_int(const std::string& name) const;  // integer class only
+  std::vector<double> attr_doubles(const std::string& name) const;
+  std::vector<long long> attr_ints(const std::string& name) const;
+  std::vector<std::string> attr_strings(const std::string& name) const;
+
+  // ---- datasets ------------------------------------------------------------
+  // Creates dataset `name` with storage type TypeOf<T>::storage() and writes
+  // `data` (row-major, prod(dims) elements; may be null to only create it).
+  template <class T>
+  Node write_dataset(const std::string& name, const T* data, const std::vector<hsize_t>& dims,
+                     const Layout& layout = {}) const {
+    return write_raw(name, TypeOf<T>::storage(), TypeOf<T>::memory(), data, dims, layout);
+  }
+  // Writes `count` rows (slices along dimension 0) starting at row `begin`.
+  template <class T>
+  void write_rows(hsize_t begin, hsize_t count, const T* data) const {
+    rows_io(begin, count, TypeOf<T>::memory(), const_cast<T*>(data), true);
+  }
+  // Dimensions of this dataset.
+  std::vector<hsize_t> shape() const;
+  H5T_class_t type_class() const;
+  // Reads the whole dataset, converting to T; requires the class of T
+  // (floating point or integer).
+  template <class T>
+  std::vector<T> read_all() const {
+    check_class(TypeOf<T>::kClass);
+    std::vector<T> out(element_count());
+    read_into(TypeOf<T>::memory(), out.data());
+    return out;
+  }
+  // Reads the whole dataset into caller memory of element_count() elements.
+  template <class T>
+  void read_all_into(T* out) const {
+    check_class(TypeOf<T>::kClass);
+    read_into(TypeOf<T>::memory(), out);
+  }
+  template <class T>
+  void read_rows(hsize_t begin, hsize_t count, T* out) const {
+    check_class(TypeOf<T>::kClass);
+    rows_io(begin, count, TypeOf<T>::memory(), out, false);
+  }
+  hsize_t element_count() const;
+
+ private:
+  Node write_raw(const std::string& name, hid_t storage, hid_t memory, const void* data,
+                 const std::vector<hsize_t>& dims, const Layout& layout) const;
+  void rows_io(hsize_t begin, hsize_t count, hid_t memory, void* data, bool write) const;
+  void read_into(hid_t memory, void* out) const;
+  void check_class(H5T_class_t wanted) const;
+  Id open_attr(const std::string& name) const;
+  void write_attr(const std::string& name, hid_t storage, hid_t memory, const void* data,
+                  const std::vector<hsize_t>& dims) const;
+
+  Id id_;
+  std::string file_;
+  std::string path_;
+};
+
+// Opens an existing file read-only. Throws DataError
+//   "file X: does not exist" / "file X: cannot open as HDF5 (truncated or corrupt?)".
+Node open_file(const std::string& path);
+
+// Creates `path` atomically: `body` fills a new HDF5 file "<path>.tmp-<pid>",
+// which is closed and renamed to `path` only if everything succeeded. On any
+// failure the temporary is removed and the exception propagates (wrapped in
+// ect::Error naming `path` if it was not an ect::Error already).
+void write_file_atomic(const std::string& path, const std::function<void(const Node& root)>& body);
+
+// Root attributes common to all libect files: format, format_version,
+// toolkit_version (libect version) and created (UTC, ISO 8601).
+void write_format_header(const Node& root, const std::string& format, int version);
+// Checks the format attribute and version; throws DataError
+//   "file X: not a libect <kind> (format = ...)" or "... format_version = 2 ...".
+void check_format_header(const Node& root, const std::string& format, int version, const std::string& kind);
+
+// Current UTC time as "YYYY-MM-DDThh:mm:ssZ".
+std::string utc_now_iso8601();
+
+}  // namespace ect::io::h5

@@ -1,0 +1,99 @@
+#include "ect/calibration/validation.hpp"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "ect/calibration/drift.hpp"
+#include "ect/calibration/normalise.hpp"
+#include "ect/core/error.hpp"
+
+namespace ect::calibration {
+
+void ValidationOptions::validate() const {
+  require(std::isfinite(threshold) && threshold > 0.0, "validation options", "threshold", threshold,
+          "finite and > 0 (fraction of the normalised span, e.g. 0.05)");
+}
+
+std::string ValidationReport::to_json() const {
+  nlohmann::json j;
+  j["threshold"] = threshold;
+  j["criterion"] = to_string(criterion);
+  j["start_frames"] = start_frames;
+  j["end_frames"] = end_frames;
+  j["passed"] = passed;
+  j["worst_plane"] = worst_plane;
+  j["worst_statistic"] = worst_statistic;
+  nlohmann::json planes_json = nlohmann::json::array();
+  for (const auto& p : planes) {
+    planes_json.push_back({{"name", p.name},
+                           {"start_mean", p.start_mean},
+                           {"end_mean", p.end_mean},
+                           {"plane_mean_delta", p.plane_mean_delta},
+                           {"mean_abs_delta", p.mean_abs_delta},
+                           {"max_abs_delta", p.max_abs_delta},
+                           {"worst_pair", p.worst_pair_label},
+                           {"start_offset", p.start_offset},
+                           {"statistic", p.statistic},
+                           {"passed", p.passed}});
+  }
+  j["planes"] = std::move(planes_json);
+  return j.dump(2);
+}
+
+ValidationReport validate_calibration(const data::Recording& recording, const data::Calibration& calibration,
+                                      const ValidationOptions& options) {
+  options.validate();
+  recording.validate("calibration check: recording");
+  check_compatible(recording, calibration, "calibration check");
+  const data::Segment& start = recording.segment(data::kSegmentPackedStart);  // DataError names it
+  const data::Segment& end = recording.segment(data::kSegmentPackedEnd);
+
+  DriftOptions drift_options;
+  drift_options.reference = DriftReference::kStart;
+  const DriftCorrection drift = correct_drift(recording, calibration, drift_options);
+
+  ValidationReport report;
+  report.threshold = options.threshold;
+  report.criterion = options.criterion;
+  report.start_frames = start.size();
+  report.end_frames = end.size();
+  report.worst_statistic = -1.0;
+  const int e = recording.electrode_count;
+  for (std::size_t k = 0; k < recording.planes.size(); ++k) {
+    const data::PlaneRecording& rp = recording.planes[k];
+    const Normaliser corrected(drift.calibration.planes[k]);
+    const Normaliser original(calibration.plane(rp.name));
+    // The normalisation is affine, so the mean of normalised frames is the normalised mean.
+    const Eigen::VectorXd raw_start = segment_mean(rp.capacitance, start, rp.name, e);
+    const Eigen::VectorXd raw_end = segment_mean(rp.capacitance, end, rp.name, e);
+    const Eigen::ArrayXd n_start = (raw_start - corrected.offset()).array() * corrected.scale().array();
+    const Eigen::ArrayXd n_end = (raw_end - corrected.offset()).array() * corrected.scale().array();
+    const Eigen::ArrayXd n_start_original = (raw_start - original.offset()).array() * original.scale().array();
+    const Eigen::ArrayXd delta = n_end - n_start;
+
+    PlaneValidation pv;
+    pv.name = rp.name;
+    pv.start_mean = n_start.mean();
+    pv.end_mean = n_end.mean();
+    pv.plane_mean_delta = delta.mean();
+    pv.mean_abs_delta = delta.abs().mean();
+    Eigen::Index worst = 0;
+    pv.max_abs_delta = delta.abs().maxCoeff(&worst);
+    pv.worst_pair = static_cast<int>(worst);
+    pv.worst_pair_label = pair_label(e, pv.worst_pair);
+    pv.start_offset = n_start_original.mean() - 1.0;
+    pv.statistic = options.criterion == ValidationCriterion::kPlaneMean ? std::abs(pv.plane_mean_delta)
+                                                                        : pv.max_abs_delta;
+    pv.passed = pv.statistic <= options.threshold;
+    report.passed = report.passed && pv.passed;
+    if (pv.statistic > report.worst_statistic) {
+      report.worst_statistic = pv.statistic;
+      report.worst_plane = pv.name;
+    }
+    report.planes.push_back(std::move(pv));
+  }
+  return report;
+}
+
+}  // namespace ect::calibration

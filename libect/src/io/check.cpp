@@ -1,0 +1,436 @@
+#include "ect/io/check.hpp"
+
+#include <hdf5_hl.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "common.hpp"
+#include "ect/core/error.hpp"
+#include "ect/geometry/pixel_grid.hpp"
+#include "ect/io/calibration_file.hpp"
+#include "ect/io/hdf5.hpp"
+#include "ect/io/recording_file.hpp"
+#include "ect/io/sensitivity_file.hpp"
+#include "ect/io/tomogram_file.hpp"
+
+namespace ect::io {
+namespace {
+
+enum class AttrType { kString, kNumber, kInteger, kStrings, kNumbers };
+
+struct AttrSpec {
+  const char* name;
+  AttrType type;
+};
+
+struct Checker {
+  CheckReport& report;
+
+  void problem(std::string msg) { report.problems.push_back(std::move(msg)); }
+  void warning(std::string msg) { report.warnings.push_back(std::move(msg)); }
+
+  // Checks presence and type class of attributes of `node`.
+  void attrs(const h5::Node& node, std::initializer_list<AttrSpec> specs) {
+    for (const auto& s : specs) {
+      if (!node.has_attr(s.name)) {
+        problem(node.path() + ": missing attribute '" + s.name + "'");
+        continue;
+      }
+      try {
+        switch (s.type) {
+          case AttrType::kString: (void)node.attr_string(s.name); break;
+          case AttrType::kNumber: (void)node.attr_double(s.name); break;
+          case AttrType::kInteger: (void)node.attr_int(s.name); break;
+          case AttrType::kStrings: (void)node.attr_strings(s.name); break;
+          case AttrType::kNumbers: (void)node.attr_doubles(s.name); break;
+        }
+      } catch (const DataError& e) {
+        problem(strip_file(e.what()));
+      }
+    }
+  }
+
+  bool group(const h5::Node& root, const std::string& rel) {
+    if (root.has_group(rel)) return true;
+    problem(root.child_path(rel) + ": missing group");
+    return false;
+  }
+
+  bool dataset(const h5::Node& root, const std::string& rel) {
+    if (root.has_dataset(rel)) return true;
+    problem(root.child_path(rel) + ": missing dataset");
+    return false;
+  }
+
+  // "file X: " prefixes are redundant in a report about file X.
+  std::string strip_file(const std::string& msg) const {
+    const std::string prefix = "file " + report.path + ": ";
+    return msg.rfind(prefix, 0) == 0 ? msg.substr(prefix.size()) : msg;
+  }
+
+  // /time must be a dimension scale attached to dimension 0 of `rel` datasets.
+  void time_scale(const h5::Node& root, const std::vector<std::string>& frame_datasets) {
+    if (!root.has_dataset("time")) return;
+    const h5::Node time = root.open_dataset("time");
+    if (H5DSis_scale(time.id()) <= 0) problem("/time: not an HDF5 dimension scale (H5DSset_scale)");
+    for (const auto& rel : frame_datasets) {
+      if (!root.has_dataset(rel)) {
+        problem(root.child_path(rel) + ": missing dataset");
+        continue;
+      }
+      const h5::Node ds = root.open_dataset(rel);
+      if (H5DSis_attached(ds.id(), time.id(), 0) <= 0)
+        problem(ds.path() + ": /time is not attached to dimension 0 (H5DSattach_scale)");
+    }
+  }
+
+  // Plane groups listed in /planes@plane_names, with the given per-plane datasets.
+  std::vector<std::string> planes(const h5::Node& root, std::initializer_list<const char*> per_plane) {
+    std::vector<std::string> out;
+    if (!root.has_group("planes")) return out;
+    const h5::Node planes = root.open_group("planes");
+    if (!planes.has_attr("plane_names")) {
+      problem("/planes: missing attribute 'plane_names'");
+      return out;
+    }
+    std::vector<std::string> names;
+    try {
+      names = planes.attr_strings("plane_names");
+      detail::check_plane_names(names, "/planes");
+    } catch (const DataError& e) {
+      problem(strip_file(e.what()));
+      return out;
+    }
+    for (const auto& n : names) {
+      if (!planes.has_group(n)) {
+        problem("/planes/" + n + ": missing group (listed in /planes@plane_names)");
+        continue;
+      }
+      for (const char* d : per_plane) out.push_back("planes/" + n + "/" + d);
+    }
+    for (const auto& child : planes.children())
+      if (std::find(names.begin(), names.end(), child) == names.end())
+        warning("/planes/" + child + ": not listed in /planes@plane_names; ignored by readers");
+    return out;
+  }
+};
+
+void count_nonfinite(const Eigen::MatrixXd& m, long& count) {
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    if (!std::isfinite(m.data()[i])) ++count;
+}
+
+void check_sensitivity(const h5::Node& root, Checker& c) {
+  for (const char* g : {"sensor", "capacitance", "sensitivity", "solver"}) c.group(root, g);
+  for (const char* d : {"pairs", "mask", "capacitance/empty_matrix", "capacitance/full_matrix",
+                        "capacitance/pair_empty", "capacitance/pair_full", "capacitance/gas_derivative",
+                        "sensitivity/raw", "sensitivity/normalised"})
+    c.dataset(root, d);
+  if (root.has_group("sensor"))
+    c.attrs(root.open_group("sensor"),
+            {{"name", AttrType::kString}, {"description", AttrType::kString}, {"source", AttrType::kString},
+             {"source_sha256", AttrType::kString}, {"electrode_count", AttrType::kInteger},
+             {"electrode_span_rad", AttrType::kNumber}, {"first_electrode_angle_rad", AttrType::kNumber},
+             {"numbering", AttrType::kString}, {"electrode_radius_m", AttrType::kNumber},
+             {"electrode_length_m", AttrType::kNumber}, {"pipe_inner_radius_m", AttrType::kNumber},
+             {"pipe_outer_radius_m", AttrType::kNumber}, {"wall_permittivity", AttrType::kNumber},
+             {"screen_radius_m", AttrType::kNumber}, {"gap_permittivity", AttrType::kNumber},
+             {"radial_guards", AttrType::kInteger}, {"guard_inner_radius_m", AttrType::kNumber},
+             {"guard_outer_radius_m", AttrType::kNumber}, {"plane_names", AttrType::kStrings},
+             {"plane_z_m", AttrType::kNumbers}, {"grid_size", AttrType::kInteger},
+             {"pixel_rule", AttrType::kString}, {"empty_permittivity", AttrType::kNumber},
+             {"particle_name", AttrType::kString}, {"particle_permittivity", AttrType::kNumber},
+             {"packing_fraction", AttrType::kNumber}});
+  if (root.has_group("solver"))
+    c.attrs(root.open_group("solver"), {{"spacing_m", AttrType::kNumber}, {"refinement", AttrType::kInteger},
+                                        {"nodes", AttrType::kInteger}, {"radial_nodes", AttrType::kInteger},
+                                        {"angular_nodes", AttrType::kInteger}});
+}
+
+void check_recording(const h5::Node& root, Checker& c) {
+  c.attrs(root, {{"sensor_name", AttrType::kString}, {"sensor_sha256", AttrType::kString},
+                 {"electrode_count", AttrType::kInteger}, {"frame_rate_hz", AttrType::kNumber},
+                 {"description", AttrType::kString}, {"provenance", AttrType::kString}});
+  if (c.group(root, "conditions"))
+    c.attrs(root.open_group("conditions"), {{"pressure_pa", AttrType::kNumber}, {"temperature_k", AttrType::kNumber},
+                                            {"gas", AttrType::kString}, {"particles", AttrType::kString},
+                                            {"superficial_velocity_m_s", AttrType::kNumber}});
+  c.group(root, "segments");
+  c.dataset(root, "pairs");
+  c.dataset(root, "time");
+  if (c.group(root, "planes")) c.time_scale(root, c.planes(root, {"capacitance"}));
+}
+
+void check_calibration(const h5::Node& root, Checker& c) {
+  c.attrs(root, {{"sensor_name", AttrType::kString}, {"sensor_sha256", AttrType::kString},
+                 {"electrode_count", AttrType::kInteger}, {"low_pressure_pa", AttrType::kNumber},
+                 {"high_pressure_pa", AttrType::kNumber}, {"low_gas_permittivity", AttrType::kNumber},
+                 {"measured_at", AttrType::kString}, {"provenance", AttrType::kString}});
+  c.dataset(root, "pairs");
+  if (c.group(root, "planes"))
+    for (const auto& d : c.planes(root, {"c_low", "c_high", "noise_low", "noise_high"})) c.dataset(root, d);
+}
+
+void check_tomogram(const h5::Node& root, Checker& c) {
+  c.attrs(root, {{"sensor_name", AttrType::kString}, {"sensor_sha256", AttrType::kString},
+                 {"grid_size", AttrType::kInteger}, {"frame_rate_hz", AttrType::kNumber},
+                 {"method", AttrType::kString}, {"parameters", AttrType::kString}, {"model", AttrType::kString},
+                 {"packing_fraction", AttrType::kNumber}, {"calibration_source", AttrType::kString},
+                 {"sensitivity_source", AttrType::kString}, {"recording_source", AttrType::kString},
+                 {"pressure_pa", AttrType::kNumber}, {"provenance", AttrType::kString}});
+  c.dataset(root, "mask");
+  c.dataset(root, "time");
+  if (!c.group(root, "planes")) return;
+  const auto datasets = c.planes(root, {"permittivity", "porosity", "frame_flags"});
+  c.time_scale(root, datasets);
+  const h5::Node planes = root.open_group("planes");
+  for (const auto& name : planes.children()) {
+    if (!planes.has_group(name)) continue;
+    const h5::Node g = planes.open_group(name);
+    if (!g.has_attr("clamped_pixels"))
+      c.problem(g.path() + ": missing attribute 'clamped_pixels'");
+    for (const char* d : {"permittivity", "porosity"}) {
+      if (!g.has_dataset(d)) continue;
+      const h5::Node ds = g.open_dataset(d);
+      h5::Id dcpl(H5Dget_create_plist(ds.id()));
+      if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED)
+        c.warning(ds.path() + ": not chunked; partial frame reads will be slow");
+      else if (H5Pget_nfilters(dcpl.get()) == 0)
+        c.warning(ds.path() + ": not compressed");
+    }
+  }
+}
+
+// Kind-specific data checks and summary, on successfully read objects.
+void summarise_sensitivity(const std::string& path, CheckReport& r) {
+  const auto s = read_sensitivity(path);
+  auto& m = r.summary;
+  m.sensor_name = s.sensor.name;
+  m.sensor_sha256 = s.sensor.source_sha256;
+  m.electrode_count = s.sensor.electrode_count;
+  m.pair_count = s.pair_count();
+  for (const auto& p : s.sensor.planes) m.planes.push_back(p.name);
+  m.grid_size = s.sensor.grid_size;
+  const geometry::PixelGrid grid(s.sensor);
+  m.mask_pixels = grid.mask_count();
+  if (s.sensor.source_sha256.empty()) r.warnings.push_back("/sensor: empty source_sha256 (sensor built in code)");
+}
+
+void summarise_recording(const std::string& path, CheckReport& r) {
+  const auto rec = read_recording(path);
+  auto& m = r.summary;
+  m.sensor_name = rec.sensor_name;
+  m.sensor_sha256 = rec.sensor_sha256;
+  m.electrode_count = rec.electrode_count;
+  m.pair_count = rec.pair_count();
+  for (const auto& p : rec.planes) {
+    m.planes.push_back(p.name);
+    count_nonfinite(p.capacitance, m.nonfinite_values);
+  }
+  m.frames = rec.frame_count();
+  m.frame_rate_hz = rec.frame_rate_hz;
+  if (m.frames > 1) m.duration_s = rec.time_s[m.frames - 1] - rec.time_s[0];
+  m.segments = rec.segments;
+  if (m.nonfinite_values > 0)
+    r.warnings.push_back(std::to_string(m.nonfinite_values) + " capacitance values are NaN/inf");
+  if (m.frames > 1) {
+    const double mean_rate = (m.frames - 1) / m.duration_s;
+    if (std::abs(mean_rate - rec.frame_rate_hz) > 0.01 * rec.frame_rate_hz)
+      r.warnings.push_back("frame_rate_hz = " + ect::detail::to_text(rec.frame_rate_hz) +
+                           " differs by more than 1% from the mean rate of /time = " +
+                           ect::detail::to_text(mean_rate) + " Hz");
+  }
+  if (rec.segments.empty()) r.warnings.push_back("/segments: no segments (calibration validation needs them)");
+  if (rec.sensor_sha256.empty()) r.warnings.push_back("/: empty sensor_sha256 (cannot be matched to a sensor file)");
+}
+
+void summarise_calibration(const std::string& path, CheckReport& r) {
+  const auto cal = read_calibration(path);
+  auto& m = r.summary;
+  m.sensor_name = cal.sensor_name;
+  m.sensor_sha256 = cal.sensor_sha256;
+  m.electrode_count = cal.electrode_count;
+  m.pair_count = cal.electrode_count * (cal.electrode_count - 1) / 2;
+  for (const auto& p : cal.planes) m.planes.push_back(p.name);
+}
+
+void summarise_tomogram(const std::string& path, CheckReport& r) {
+  const auto t = read_tomogram(path);
+  auto& m = r.summary;
+  m.sensor_name = t.sensor_name;
+  m.sensor_sha256 = t.sensor_sha256;
+  m.grid_size = t.grid_size;
+  for (auto v : t.mask) m.mask_pixels += v ? 1 : 0;
+  m.frames = t.time_s.size();
+  m.frame_rate_hz = t.frame_rate_hz;
+  if (m.frames > 1) m.duration_s = t.time_s[m.frames - 1] - t.time_s[0];
+  if (!t.parameters_json.empty()) {
+    try {
+      const auto parsed = nlohmann::json::parse(t.parameters_json);
+      (void)parsed;
+    } catch (const nlohmann::json::parse_error& e) {
+      r.problems.push_back("/: attribute 'parameters' is not valid JSON: " + std::string(e.what()));
+    }
+  }
+  const Eigen::Index np = static_cast<Eigen::Index>(t.mask.size());
+  for (const auto& p : t.planes) {
+    m.planes.push_back(p.name);
+    long outside_not_nan = 0;
+    for (const auto* block : {&p.permittivity, &p.porosity})
+      for (Eigen::Index f = 0; f < block->cols(); ++f)
+        for (Eigen::Index q = 0; q < np; ++q) {
+          const float v = (*block)(q, f);
+          if (!t.mask[static_cast<std::size_t>(q)]) {
+            if (!std::isnan(v)) ++outside_not_nan;
+          } else if (!std::isfinite(v)) {
+            ++m.nonfinite_values;
+          }
+        }
+    if (outside_not_nan > 0)
+      r.problems.push_back("/planes/" + p.name + ": " + std::to_string(outside_not_nan) +
+                           " pixel values outside the mask are not NaN");
+    for (auto flag : p.frame_flags) m.flagged_frames += flag ? 1 : 0;
+  }
+  if (m.nonfinite_values > 0)
+    r.warnings.push_back(std::to_string(m.nonfinite_values) + " pixel values inside the mask are NaN/inf");
+}
+
+std::string join(const std::vector<std::string>& v, const char* sep) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
+  return s;
+}
+
+}  // namespace
+
+CheckReport check_file(const std::string& path) {
+  CheckReport report;
+  report.path = path;
+  Checker c{report};
+  {
+    const h5::Node root = h5::open_file(path);  // throws if unreadable
+    auto& m = report.summary;
+    if (!root.has_attr("format")) {
+      c.problem("/: no 'format' attribute: not a libect file");
+      return report;
+    }
+    try {
+      m.format = root.attr_string("format");
+    } catch (const DataError& e) {
+      c.problem(c.strip_file(e.what()));
+      return report;
+    }
+    report.kind = kind_from_format(m.format);
+    if (report.kind == FileKind::kUnknown) {
+      c.problem("/: format = '" + m.format +
+                "' is not a libect format (libect-sensitivity|libect-recording|libect-calibration|libect-tomogram)");
+      return report;
+    }
+    c.attrs(root, {{"format_version", AttrType::kInteger}, {"toolkit_version", AttrType::kString},
+                   {"created", AttrType::kString}});
+    if (root.has_attr("format_version")) {
+      try {
+        m.format_version = static_cast<int>(root.attr_int("format_version"));
+      } catch (const DataError&) {
+      }
+    }
+    if (root.has_attr("toolkit_version")) try {
+        m.toolkit_version = root.attr_string("toolkit_version");
+      } catch (const DataError&) {
+      }
+    if (root.has_attr("created")) try {
+        m.created = root.attr_string("created");
+      } catch (const DataError&) {
+      }
+    if (!report.problems.empty()) return report;
+    const int supported = report.kind == FileKind::kSensitivity ? kSensitivityFormatVersion
+                          : report.kind == FileKind::kRecording ? kRecordingFormatVersion
+                          : report.kind == FileKind::kCalibration ? kCalibrationFormatVersion
+                                                                  : kTomogramFormatVersion;
+    if (m.format_version != supported) {
+      c.problem("/: format_version = " + std::to_string(m.format_version) + " is not supported (supported: " +
+                std::to_string(supported) + ")");
+      return report;
+    }
+    switch (report.kind) {
+      case FileKind::kSensitivity: check_sensitivity(root, c); break;
+      case FileKind::kRecording: check_recording(root, c); break;
+      case FileKind::kCalibration: check_calibration(root, c); break;
+      case FileKind::kTomogram: check_tomogram(root, c); break;
+      default: break;
+    }
+  }
+  // Structure is sound: the reader does the semantic checks (shapes, values).
+  if (report.problems.empty()) {
+    try {
+      switch (report.kind) {
+        case FileKind::kSensitivity: summarise_sensitivity(path, report); break;
+        case FileKind::kRecording: summarise_recording(path, report); break;
+        case FileKind::kCalibration: summarise_calibration(path, report); break;
+        case FileKind::kTomogram: summarise_tomogram(path, report); break;
+        default: break;
+      }
+    } catch (const Error& e) {
+      c.problem(c.strip_file(e.what()));
+    } catch (const std::exception& e) {
+      c.problem(std::string("cannot read: ") + e.what());
+    }
+  }
+  report.ok = report.problems.empty();
+  return report;
+}
+
+nlohmann::json to_json(const CheckReport& r) {
+  const auto& m = r.summary;
+  nlohmann::json segs = nlohmann::json::array();
+  for (const auto& s : m.segments) segs.push_back({{"name", s.name}, {"begin", s.begin}, {"end", s.end}});
+  return {{"path", r.path},
+          {"kind", to_string(r.kind)},
+          {"ok", r.ok},
+          {"problems", r.problems},
+          {"warnings", r.warnings},
+          {"summary",
+           {{"format", m.format},
+            {"format_version", m.format_version},
+            {"toolkit_version", m.toolkit_version},
+            {"created", m.created},
+            {"sensor_name", m.sensor_name},
+            {"sensor_sha256", m.sensor_sha256},
+            {"electrode_count", m.electrode_count},
+            {"pair_count", m.pair_count},
+            {"planes", m.planes},
+            {"frames", m.frames},
+            {"frame_rate_hz", m.frame_rate_hz},
+            {"duration_s", m.duration_s},
+            {"segments", segs},
+            {"grid_size", m.grid_size},
+            {"mask_pixels", m.mask_pixels},
+            {"nonfinite_values", m.nonfinite_values},
+            {"flagged_frames", m.flagged_frames}}}};
+}
+
+std::string to_text(const CheckReport& r) {
+  const auto& m = r.summary;
+  std::ostringstream os;
+  os << r.path << ": " << to_string(r.kind) << ", " << (r.ok ? "valid" : "INVALID") << "\n";
+  if (!m.format.empty())
+    os << "  format " << m.format << " v" << m.format_version << ", written by libect " << m.toolkit_version
+       << (m.created.empty() ? "" : " at " + m.created) << "\n";
+  if (!m.sensor_name.empty())
+    os << "  sensor " << m.sensor_name << (m.sensor_sha256.empty() ? "" : " (sha256 " + m.sensor_sha256 + ")")
+       << "\n";
+  if (m.electrode_count > 0) os << "  " << m.electrode_count << " electrodes, " << m.pair_count << " pairs\n";
+  if (!m.planes.empty()) os << "  planes " << join(m.planes, ", ") << "\n";
+  if (m.grid_size > 0) os << "  image " << m.grid_size << "x" << m.grid_size << ", " << m.mask_pixels << " pixels in the mask\n";
+  if (m.frames > 0)
+    os << "  " << m.frames << " frames at " << m.frame_rate_hz << " Hz, spanning " << m.duration_s << " s\n";
+  for (const auto& s : m.segments) os << "  segment " << s.name << " [" << s.begin << ", " << s.end << ")\n";
+  if (m.flagged_frames > 0) os << "  " << m.flagged_frames << " flagged frames\n";
+  for (const auto& p : r.problems) os << "  problem: " << p << "\n";
+  for (const auto& w : r.warnings) os << "  warning: " << w << "\n";
+  return os.str();
+}
+
+}  // namespace ect::io

@@ -1,0 +1,339 @@
+// Application of a Reconstructor to a block of frames (docs/reconstruction.md).
+//
+// Frames are processed in column blocks of `block_frames`; the block partition
+// does not depend on the thread count and every product inside a block runs on
+// one thread (GemmPlan), so the result is bitwise independent of `threads`.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "ect/core/error.hpp"
+#include "ect/reconstruct/reconstructor.hpp"
+#include "impl.hpp"
+
+namespace ect::reconstruct {
+
+namespace {
+
+using detail::BlockStats;
+using detail::Index;
+using detail::Mat;
+using detail::ThreadBuffers;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+template <class T>
+double column_norm(const T* x, Index m) {
+  double s = 0.0;
+  for (Index i = 0; i < m; ++i) s += static_cast<double>(x[i]) * static_cast<double>(x[i]);
+  return std::sqrt(s);
+}
+
+template <class T>
+long count_out_of_range(const T* x, Index n) {
+  long c = 0;
+  for (Index i = 0; i < n; ++i) c += (x[i] < T(0) || x[i] > T(1)) ? 1 : 0;
+  return c;
+}
+
+// Truncates x to [0, 1] in place; returns the number of truncated values.
+template <class T>
+long project_unit(T* x, Index n) {
+  long c = 0;
+  for (Index i = 0; i < n; ++i) {
+    if (x[i] < T(0)) {
+      x[i] = T(0);
+      ++c;
+    } else if (x[i] > T(1)) {
+      x[i] = T(1);
+      ++c;
+    }
+  }
+  return c;
+}
+
+double relative(double r, double cnorm) { return cnorm > 0.0 ? r / cnorm : r; }
+
+void record(BlockStats& st, int iterations, double rho, bool early, bool diverged, long clamped, long out_of_range,
+            double growth = 1.0) {
+  ++st.frames;
+  st.iterations_sum += iterations;
+  st.iterations_min = std::min(st.iterations_min, iterations);
+  st.iterations_max = std::max(st.iterations_max, iterations);
+  st.stopped_early += early ? 1 : 0;
+  st.residual_sum += rho;
+  // NaN residual (diverged frame) must show up in the maximum.
+  st.residual_max = (std::isnan(rho) || std::isnan(st.residual_max)) ? kNaN : std::max(st.residual_max, rho);
+  st.growth_max = (std::isnan(growth) || std::isnan(st.growth_max)) ? kNaN : std::max(st.growth_max, growth);
+  st.diverged += diverged ? 1 : 0;
+  st.clamped += clamped;
+  st.out_of_range += out_of_range;
+}
+
+struct Block {
+  Index first;  // first frame
+  Index cols;   // frames in the block
+};
+
+// Linear methods: K = R Cn for the frames of one block.
+template <class T>
+BlockStats linear_block(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::MatrixXd>& cn,
+                        const unsigned char* finite, Block blk, Eigen::MatrixXd& k_out, ThreadBuffers<T>& buf) {
+  const detail::Operators<T>& ops = d.template ops<T>();
+  const Index m = d.m, n = d.n, b = blk.cols;
+  BlockStats st;
+  double* out = k_out.data() + blk.first * n;
+  const double* in = cn.data() + blk.first * cn.outerStride();
+  const T* kmat;  // images of the block in precision T (column stride n)
+  const T* cmat;  // frames of the block in precision T
+  Index cstride;
+  if constexpr (std::is_same_v<T, double>) {
+    Eigen::Map<Eigen::MatrixXd>(out, n, b).setZero();
+    buf.backward->run(ops.linear.data(), n, in, cn.outerStride(), out, n, b, 1.0);
+    kmat = out;
+    cmat = in;
+    cstride = cn.outerStride();
+  } else {
+    buf.c.leftCols(b) = cn.middleCols(blk.first, b).template cast<T>();
+    buf.k.leftCols(b).setZero();
+    buf.backward->run(ops.linear.data(), n, buf.c.data(), m, buf.k.data(), n, b, T(1));
+    k_out.middleCols(blk.first, b) = buf.k.leftCols(b).template cast<double>();
+    kmat = buf.k.data();
+    cmat = buf.c.data();
+    cstride = m;
+  }
+  const bool residual = d.options.compute_residual;
+  if (residual) {
+    for (Index j = 0; j < b; ++j)
+      for (Index i = 0; i < m; ++i) buf.r(i, j) = -cmat[j * cstride + i];
+    buf.forward->run(ops.s.data(), m, kmat, n, buf.r.data(), m, b, T(1));
+  }
+  const int iterations = d.options.method == Method::kLandweber ? d.options.iterations : 0;
+  for (Index j = 0; j < b; ++j) {
+    double* col = out + j * n;
+    if (!finite[blk.first + j]) {
+      std::fill(col, col + n, kNaN);
+      continue;
+    }
+    double rho = kNaN;
+    if (residual) rho = relative(column_norm(&buf.r(0, j), m), column_norm(cmat + j * cstride, m));
+    record(st, iterations, rho, false, false, 0, count_out_of_range(col, n));
+  }
+  return st;
+}
+
+// Iterative methods: K <- P(K + alpha * back * clip(S K - Cn)) per frame, with
+// the finite, still-running frames packed into the leading slots of the buffers
+// so that each product covers exactly the active frames.
+template <class T>
+BlockStats iterative_block(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::MatrixXd>& cn,
+                           const unsigned char* finite, Block blk, Eigen::MatrixXd& k_out, ThreadBuffers<T>& buf) {
+  const detail::Operators<T>& ops = d.template ops<T>();
+  const ReconstructionOptions& o = d.options;
+  const Index m = d.m, n = d.n;
+  const int max_iter = o.iterations;
+  const T alpha = static_cast<T>(d.alpha);
+  const T clip = static_cast<T>(d.clip);
+  const bool clipping = std::isfinite(d.clip);
+  const bool stopping = d.stop_threshold >= 0.0;
+  BlockStats st;
+
+  Index a = 0;  // active slots
+  for (Index j = 0; j < blk.cols; ++j) {
+    const Index f = blk.first + j;
+    if (!finite[f]) {
+      k_out.col(f).setConstant(kNaN);
+      continue;
+    }
+    buf.c.col(a) = cn.col(f).template cast<T>();
+    buf.frame[a] = static_cast<long>(f);
+    buf.cnorm[a] = column_norm(&buf.c(0, a), m);
+    buf.rmin[a] = std::numeric_limits<double>::infinity();
+    buf.clamps[a] = 0;
+    buf.diverged[a] = 0;
+    ++a;
+  }
+  if (a == 0) return st;
+
+  buf.k.leftCols(a).setZero();
+  if (ops.start.size() > 0) {
+    buf.backward->run(ops.start.data(), n, buf.c.data(), m, buf.k.data(), n, a, T(1));
+    if (d.project)
+      for (Index s = 0; s < a; ++s) buf.clamps[s] = project_unit(&buf.k(0, s), n);
+  }
+
+  auto swap_slots = [&](Index s, Index t) {
+    if (s == t) return;
+    buf.k.col(s).swap(buf.k.col(t));
+    buf.c.col(s).swap(buf.c.col(t));
+    buf.r.col(s).swap(buf.r.col(t));
+    std::swap(buf.frame[s], buf.frame[t]);
+    std::swap(buf.rmin[s], buf.rmin[t]);
+    std::swap(buf.cnorm[s], buf.cnorm[t]);
+    std::swap(buf.clamps[s], buf.clamps[t]);
+    std::swap(buf.diverged[s], buf.diverged[t]);
+  };
+
+  for (int it = 0;; ++it) {
+    // Residual of the current images.
+    buf.r.leftCols(a) = -buf.c.leftCols(a);
+    buf.forward->run(ops.s.data(), m, buf.k.data(), n, buf.r.data(), m, a, T(1));
+    for (Index s = 0; s < a;) {
+      const double rn = column_norm(&buf.r(0, s), m);
+      if (!std::isfinite(rn) || rn > o.divergence_factor * buf.rmin[s]) buf.diverged[s] = 1;
+      buf.rmin[s] = std::min(buf.rmin[s], rn);
+      const bool converged = stopping && rn <= d.stop_threshold;
+      if (it == max_iter || converged) {
+        const long f = buf.frame[s];
+        const T* ks = &buf.k(0, s);
+        for (Index i = 0; i < n; ++i) k_out(i, f) = static_cast<double>(ks[i]);
+        record(st, it, relative(rn, buf.cnorm[s]), converged && it < max_iter, buf.diverged[s] != 0, buf.clamps[s],
+               count_out_of_range(ks, n), buf.rmin[s] > 0.0 ? rn / buf.rmin[s] : 1.0);
+        swap_slots(s, a - 1);
+        --a;
+        continue;  // slot s now holds the former last active frame
+      }
+      ++s;
+    }
+    if (a == 0) break;
+    if (clipping) buf.r.leftCols(a) = buf.r.leftCols(a).cwiseMax(-clip).cwiseMin(clip);
+    buf.backward->run(ops.back.data(), n, buf.r.data(), m, buf.k.data(), n, a, alpha);
+    if (d.project)
+      for (Index s = 0; s < a; ++s) buf.clamps[s] = project_unit(&buf.k(0, s), n);
+  }
+  return st;
+}
+
+template <class T>
+std::vector<std::unique_ptr<ThreadBuffers<T>>>& buffers_of(ReconstructionWorkspace::Impl& w) {
+  if constexpr (std::is_same_v<T, float>)
+    return w.buffers32;
+  else
+    return w.buffers64;
+}
+
+template <class T>
+void run_blocks(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::MatrixXd>& cn, Eigen::MatrixXd& k_out,
+                ReconstructionWorkspace::Impl& w, Index nblocks, int workers) {
+  auto& bufs = buffers_of<T>(w);
+  if (static_cast<int>(bufs.size()) < workers) bufs.resize(workers);
+  for (int t = 0; t < workers; ++t)
+    if (!bufs[t]) bufs[t] = std::make_unique<ThreadBuffers<T>>(d.m, d.n, w.block);
+  const Index frames = cn.cols();
+  const unsigned char* finite = w.finite.data();
+  auto one = [&](Index bi, ThreadBuffers<T>& buf) {
+    const Block blk{bi * w.block, std::min<Index>(w.block, frames - bi * w.block)};
+    w.blocks[bi] = d.is_linear ? linear_block<T>(d, cn, finite, blk, k_out, buf)
+                               : iterative_block<T>(d, cn, finite, blk, k_out, buf);
+  };
+  if (workers == 1) {
+    for (Index bi = 0; bi < nblocks; ++bi) one(bi, *bufs[0]);
+  } else {
+#pragma omp parallel for num_threads(workers) schedule(dynamic, 1)
+    for (Index bi = 0; bi < nblocks; ++bi) one(bi, *bufs[omp_get_thread_num()]);
+  }
+}
+
+}  // namespace
+
+ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::MatrixXd>& cn,
+                                                 Eigen::MatrixXd& k_out) const {
+  ReconstructionWorkspace workspace;
+  return reconstruct(cn, k_out, workspace);
+}
+
+ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::MatrixXd>& cn, Eigen::MatrixXd& k_out,
+                                                 ReconstructionWorkspace& workspace) const {
+  const Impl& d = *impl_;
+  const ReconstructionOptions& o = d.options;
+  if (cn.rows() != d.m)
+    throw DataError("reconstruct: normalised capacitances have " + std::to_string(cn.rows()) +
+                    " rows but the sensitivity matrix has " + std::to_string(d.m) +
+                    " pairs; expected one row per pair and one column per frame");
+  const Index frames = cn.cols();
+  ReconstructionSummary sum;
+  sum.method = o.method;
+  sum.frames = frames;
+
+  ReconstructionWorkspace::Impl& w = workspace.impl();
+  if (w.m != d.m || w.n != d.n || w.block != o.block_frames) {
+    w = ReconstructionWorkspace::Impl{};
+    w.m = d.m;
+    w.n = d.n;
+    w.block = o.block_frames;
+  }
+  w.finite.resize(static_cast<std::size_t>(frames));
+  for (Index f = 0; f < frames; ++f) {
+    bool ok = true;
+    for (Index i = 0; i < d.m && ok; ++i) {
+      if (!std::isfinite(cn(i, f))) {
+        ok = false;
+        if (o.nonfinite == NonFinitePolicy::kReject)
+          throw DataError("reconstruct: frame " + std::to_string(f) + ", pair row " + std::to_string(i) +
+                          " has non-finite normalised capacitance " + ect::detail::to_text(cn(i, f)) +
+                          " (nonfinite = reject)");
+      }
+    }
+    w.finite[f] = ok ? 1 : 0;
+    if (!ok) {
+      ++sum.nonfinite_frames;
+      sum.nonfinite_frame_indices.push_back(static_cast<long>(f));
+    }
+  }
+  if (k_out.rows() != d.n || k_out.cols() != frames) k_out.resize(d.n, frames);
+  sum.residual_computed = !d.is_linear || o.compute_residual;
+  if (frames == 0) return sum;
+
+  const Index nblocks = (frames + w.block - 1) / w.block;
+  w.blocks.assign(static_cast<std::size_t>(nblocks), detail::BlockStats{});
+  const int workers = static_cast<int>(std::min<Index>(o.threads, nblocks));
+  if (o.precision == Precision::kFloat32)
+    run_blocks<float>(d, cn, k_out, w, nblocks, workers);
+  else
+    run_blocks<double>(d, cn, k_out, w, nblocks, workers);
+
+  // Reduce in block order so that sums do not depend on the thread schedule.
+  detail::BlockStats all;
+  for (const detail::BlockStats& b : w.blocks) {
+    all.frames += b.frames;
+    all.iterations_sum += b.iterations_sum;
+    all.iterations_min = std::min(all.iterations_min, b.iterations_min);
+    all.iterations_max = std::max(all.iterations_max, b.iterations_max);
+    all.stopped_early += b.stopped_early;
+    all.residual_sum += b.residual_sum;
+    all.residual_max = (std::isnan(b.residual_max) || std::isnan(all.residual_max))
+                           ? kNaN
+                           : std::max(all.residual_max, b.residual_max);
+    all.growth_max = (std::isnan(b.growth_max) || std::isnan(all.growth_max)) ? kNaN
+                                                                             : std::max(all.growth_max, b.growth_max);
+    all.diverged += b.diverged;
+    all.clamped += b.clamped;
+    all.out_of_range += b.out_of_range;
+  }
+  if (all.frames > 0) {
+    sum.iterations_min = all.iterations_min;
+    sum.iterations_max = all.iterations_max;
+    sum.iterations_mean = static_cast<double>(all.iterations_sum) / static_cast<double>(all.frames);
+    sum.final_residual_mean = all.residual_sum / static_cast<double>(all.frames);
+    sum.final_residual_max = all.residual_max;
+  } else {
+    sum.final_residual_mean = kNaN;
+    sum.final_residual_max = kNaN;
+  }
+  if (!sum.residual_computed) {
+    sum.final_residual_mean = kNaN;
+    sum.final_residual_max = kNaN;
+  }
+  sum.stopped_early_frames = all.stopped_early;
+  sum.max_residual_growth = all.growth_max;
+  sum.diverged_frames = all.diverged;
+  sum.diverged = all.diverged > 0;
+  sum.clamped_pixels = all.clamped;
+  sum.out_of_range_pixels = all.out_of_range;
+  return sum;
+}
+
+}  // namespace ect::reconstruct
