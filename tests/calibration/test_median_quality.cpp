@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "ect/calibration/median.hpp"
 #include "ect/calibration/quality.hpp"

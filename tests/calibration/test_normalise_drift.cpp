@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <string>
+#include <random>
 
 #include "ect/calibration/drift.hpp"
 #include "ect/calibration/normalise.hpp"

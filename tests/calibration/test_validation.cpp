@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "ect/calibration/validation.hpp"
 #include "ect/core/error.hpp"
@@ -71,12 +73,12 @@ TEST(VerificationCalibrationCheck, PairMaxCriterionCatchesOneBadPair) {
   spec.noise = 0.005;
   spec.start_drift = {Eigen::VectorXd::Zero(kPairs)};
   spec.end_drift = {Eigen::VectorXd::Zero(kPairs)};
-  spec.end_drift[0][20] = 0.2;  // pair (3,4)
+  spec.end_drift[0][21] = 0.2;  // pair (3,4)
   const auto run = ect_test::make_run(cal, spec);
   const auto mean_report = validate_calibration(run, cal);
   EXPECT_TRUE(mean_report.passed);  // 0.2 / 66 = 0.003 on the plane mean
   EXPECT_NEAR(mean_report.planes[0].max_abs_delta, 0.2, 0.003);
-  EXPECT_EQ(mean_report.planes[0].worst_pair, 20);
+  EXPECT_EQ(mean_report.planes[0].worst_pair, 21);
   EXPECT_EQ(mean_report.planes[0].worst_pair_label, "(3,4)");
   ValidationOptions o;
   o.criterion = ValidationCriterion::kPairMax;

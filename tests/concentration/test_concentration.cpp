@@ -18,12 +18,35 @@ constexpr ConcentrationModel kAllModels[] = {ConcentrationModel::kParallel, Conc
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-ConcentrationOptions options_for(ConcentrationModel m, double k_high, double k_low = 1.0) {
+constexpr RangePolicy kAllPolicies[] = {RangePolicy::kClamp, RangePolicy::kExtrapolate};
+
+// Clamp by default: these options are also used at ratios K where the default
+// extrapolation limit 0.5 would put the pole of series/maxwell inside the range.
+ConcentrationOptions options_for(ConcentrationModel m, double k_high, double k_low = 1.0,
+                                 RangePolicy policy = RangePolicy::kClamp) {
   ConcentrationOptions o;
   o.model = m;
   o.k_high = k_high;
   o.k_low = k_low;
+  o.range_policy = policy;
+  if (policy == RangePolicy::kExtrapolate) {
+    // Largest "round" limit <= 0.5 that keeps the pole -1/g at least 2x outside.
+    const double g = moebius_parameter(m, (k_high - k_low) / k_low);
+    o.extrapolation_limit = g * 0.5 < 0.5 ? 0.5 : 0.25 / g;
+  }
   return o;
+}
+
+// Closed-form inverses written from the model formulas in absolute form (thesis 3.28,
+// 3.32, 3.34 and the derived inverted-Maxwell inverse), valid as analytic continuation.
+double closed_form_inverse(ConcentrationModel m, double y, double k) {
+  switch (m) {
+    case ConcentrationModel::kParallel: return y;
+    case ConcentrationModel::kSeries: return k * y / (1 + y * (k - 1));
+    case ConcentrationModel::kMaxwell: return y * (2 + k) / (3 + y * (k - 1));
+    case ConcentrationModel::kInvertedMaxwell: return 3 * k * y / (2 * k + 1 + (k - 1) * y);
+  }
+  return kNaN;
 }
 
 // Independent references in ABSOLUTE permittivities, straight from the mixing laws,
@@ -57,6 +80,10 @@ TEST(UnitConcentrationNames, RoundTripAndRejectUnknown) {
   for (auto m : kAllModels) EXPECT_EQ(concentration_model_from_string(to_string(m)), m);
   EXPECT_EQ(to_string(ConcentrationModel::kInvertedMaxwell), "inverted-maxwell");
   EXPECT_EQ(concentration_quantity_from_string("porosity"), ConcentrationQuantity::kPorosity);
+  for (auto p : kAllPolicies) EXPECT_EQ(range_policy_from_string(to_string(p)), p);
+  EXPECT_EQ(to_string(RangePolicy::kClamp), "clamp");
+  EXPECT_EQ(to_string(RangePolicy::kExtrapolate), "extrapolate");
+  EXPECT_THROW(range_policy_from_string("extrapolated"), ect::OptionError);
   try {
     concentration_model_from_string("maxwel");
     FAIL() << "expected OptionError";
@@ -74,8 +101,9 @@ TEST(KnownAnswerConcentration, PackedBedPermittivityEq325) {
 
 TEST(KnownAnswerConcentration, EndpointsMapToThemselves) {
   for (double k : {1.0 + 1e-9, 1.75, 4.0, 80.0})
-    for (auto m : kAllModels) {
-      ConcentrationConverter c(options_for(m, k));
+    for (auto m : kAllModels)
+    for (auto policy : kAllPolicies) {
+      ConcentrationConverter c(options_for(m, k, 1.0, policy));
       EXPECT_EQ(c.volume_fraction(0.0), 0.0) << to_string(m);
       EXPECT_NEAR(c.volume_fraction(1.0), 1.0, 1e-15) << to_string(m);
       EXPECT_EQ(c.normalised_permittivity(0.0), 0.0);
@@ -126,8 +154,9 @@ TEST(KnownAnswerConcentration, ThesisEq335IsTheForwardRelation) {
 
 TEST(InvariantConcentration, RoundTripAndMonotone) {
   for (double k : {1.0 + 1e-6, 1.75, 6.0, 80.0})
-    for (auto m : kAllModels) {
-      ConcentrationConverter c(options_for(m, k));
+    for (auto m : kAllModels)
+    for (auto policy : kAllPolicies) {
+      ConcentrationConverter c(options_for(m, k, 1.0, policy));
       double prev = -1.0;
       for (int i = 0; i <= 1000; ++i) {
         const double x = i / 1000.0;
@@ -163,6 +192,14 @@ TEST(InvariantConcentration, RatioNearOneStaysFiniteAndTendsToParallel) {
         ASSERT_TRUE(std::isfinite(x));
         EXPECT_NEAR(x, y, 2 * eps + 1e-15);
       }
+      // Extrapolated, including beyond the limit guard: still finite and ~ parallel.
+      ConcentrationConverter e(options_for(m, 1.0 + eps, 1.0, RangePolicy::kExtrapolate));
+      for (double y : {-1e300, -0.5, -0.25, 1.25, 1.5, 1e300}) {
+        const double x = e.volume_fraction(y);
+        const double yl = std::fmin(std::fmax(y, -0.5), 1.5);
+        ASSERT_TRUE(std::isfinite(x));
+        EXPECT_NEAR(x, yl, 4 * eps + 1e-15) << to_string(m) << " y=" << y;
+      }
     }
   }
 }
@@ -170,25 +207,95 @@ TEST(InvariantConcentration, RatioNearOneStaysFiniteAndTendsToParallel) {
 TEST(InvariantConcentration, AnyFiniteInputGivesFiniteBoundedOutput) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> exponent(-300, 300);
+  for (double k : {1.0 + 1e-12, 1.75, 80.0})
+    for (auto m : kAllModels)
+      for (auto policy : kAllPolicies) {
+        ConcentrationOptions o = options_for(m, k, 1.0, policy);
+        ConcentrationConverter c(o);
+        // Bounds of the policy from the model formula at the ends of the K_EN range.
+        const double lo = policy == RangePolicy::kClamp ? 0.0 : -o.extrapolation_limit;
+        const double hi = policy == RangePolicy::kClamp ? 1.0 : 1.0 + o.extrapolation_limit;
+        EXPECT_EQ(c.lowest_normalised_permittivity(), lo);
+        EXPECT_EQ(c.highest_normalised_permittivity(), hi);
+        const double x_lo = closed_form_inverse(m, lo, k);
+        const double x_hi = closed_form_inverse(m, hi, k);
+        const double tol = 1e-12 * (1 + std::fabs(x_lo) + std::fabs(x_hi));
+        for (int i = 0; i < 2000; ++i) {
+          const double v = (i % 2 ? 1 : -1) * std::pow(10.0, exponent(rng));
+          const double x = c.volume_fraction(v);
+          const double p = c.porosity(v);
+          ASSERT_TRUE(std::isfinite(x) && x >= x_lo - tol && x <= x_hi + tol) << to_string(policy) << " " << v;
+          ASSERT_TRUE(std::isfinite(p) && p >= 1 - o.packing_fraction * (x_hi + tol) &&
+                      p <= 1 - o.packing_fraction * (x_lo - tol))
+              << to_string(policy) << " " << v;
+        }
+        for (double v : {std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(),
+                         std::numeric_limits<double>::denorm_min(), 1.0 + 1e-16, -0.0, -1e-300, 1.0 - 1e-16})
+          ASSERT_TRUE(std::isfinite(c.volume_fraction(v)) && std::isfinite(c.porosity(v)));
+      }
+}
+
+// Under kExtrapolate, outside [0, 1] the converter is the model formula itself, whose
+// forward form, evaluated with the absolute-permittivity mixing law, returns K_EN.
+TEST(VerificationConcentration, ExtrapolateIsTheAnalyticContinuation) {
+  const double kh = 1.750224, kl = 1.00056, k = kh / kl;
   for (auto m : kAllModels) {
-    ConcentrationOptions o = options_for(m, 1.75);
+    ConcentrationOptions o = options_for(m, kh, kl, RangePolicy::kExtrapolate);
+    ASSERT_EQ(o.extrapolation_limit, 0.5);  // default limit is valid at this K for all models
     ConcentrationConverter c(o);
-    for (int i = 0; i < 2000; ++i) {
-      const double v = (i % 2 ? 1 : -1) * std::pow(10.0, exponent(rng));
-      const double x = c.volume_fraction(v);
-      const double p = c.porosity(v);
-      ASSERT_TRUE(std::isfinite(x) && x >= 0 && x <= 1) << v;
-      ASSERT_TRUE(std::isfinite(p) && p >= 1 - o.packing_fraction && p <= 1) << v;
+    for (double y : {-0.5, -0.3, -0.05, -1e-9, 1 + 1e-9, 1.05, 1.3, 1.5}) {
+      const double x = c.volume_fraction(y);
+      EXPECT_NEAR(x, closed_form_inverse(m, y, k), 1e-13) << to_string(m) << " y=" << y;
+      EXPECT_NEAR(reference(m, x, kh, kl), y, 1e-12) << to_string(m) << " y=" << y;
+      const double p = c.porosity(y);
+      EXPECT_NEAR(p, 1 - o.packing_fraction * x, 1e-15);
+      if (y < 0) {
+        EXPECT_LT(x, 0.0);
+        EXPECT_GT(p, 1.0);  // porosity above 1 is kept (thesis section 6.3.1)
+      } else {
+        EXPECT_GT(x, 1.0);
+        EXPECT_LT(p, 1.0 - o.packing_fraction);  // denser than the packed bed
+      }
     }
-    for (double v : {std::numeric_limits<double>::max(), -std::numeric_limits<double>::max(),
-                     std::numeric_limits<double>::denorm_min(), 1.0 + 1e-16, -0.0})
-      ASSERT_TRUE(std::isfinite(c.volume_fraction(v)));
+    // Strictly monotone over the whole extended range.
+    double prev = -kInf;
+    for (int i = 0; i <= 2000; ++i) {
+      const double y = -0.5 + 2.0 * i / 2000.0;
+      const double x = c.volume_fraction(y);
+      EXPECT_GT(x, prev) << to_string(m) << " y=" << y;
+      prev = x;
+    }
+    // The guard: beyond +-limit the value at the limit.
+    EXPECT_EQ(c.volume_fraction(-0.7), c.volume_fraction(-0.5));
+    EXPECT_EQ(c.volume_fraction(-1e300), c.volume_fraction(-0.5));
+    EXPECT_EQ(c.volume_fraction(2.0), c.volume_fraction(1.5));
+    EXPECT_EQ(c.volume_fraction(1e300), c.volume_fraction(1.5));
+  }
+}
+
+TEST(InvariantConcentration, PoliciesAgreeInsideTheUnitInterval) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (auto m : kAllModels) {
+    ConcentrationConverter clamp(options_for(m, 1.75, 1.0, RangePolicy::kClamp));
+    ConcentrationConverter extra(options_for(m, 1.75, 1.0, RangePolicy::kExtrapolate));
+    for (int i = 0; i < 1000; ++i) {
+      const double y = i == 0 ? 0.0 : i == 1 ? 1.0 : u(rng);
+      EXPECT_EQ(clamp.volume_fraction(y), extra.volume_fraction(y));
+      EXPECT_EQ(clamp.porosity(y), extra.porosity(y));
+    }
+    // Outside, clamp pins to the endpoints and extrapolate does not.
+    EXPECT_EQ(clamp.volume_fraction(-0.2), 0.0);
+    EXPECT_EQ(clamp.volume_fraction(1.2), 1.0);
+    EXPECT_LT(extra.volume_fraction(-0.2), 0.0);
+    EXPECT_GT(extra.volume_fraction(1.2), 1.0);
   }
 }
 
 TEST(UnitConcentrationBatch, CountsClampedAndNonFiniteFloat) {
   ConcentrationOptions o = options_for(ConcentrationModel::kInvertedMaxwell, 1.75);
   o.packing_fraction = 0.6;
+  o.range_policy = RangePolicy::kClamp;
   ConcentrationConverter c(o);
   Eigen::MatrixXf k(3, 3);  // pixels x frames
   k << -0.2f, 0.5f, 1.3f,
@@ -201,6 +308,7 @@ TEST(UnitConcentrationBatch, CountsClampedAndNonFiniteFloat) {
   EXPECT_EQ(s.clamped_high, 2);
   EXPECT_EQ(s.non_finite, 2);
   EXPECT_EQ(s.clamped(), 4);
+  EXPECT_EQ(s.limited, 0);  // no limit guard under clamp
   EXPECT_FLOAT_EQ(out(0, 0), 1.0f);   // clamped to K_EN = 0 -> gas
   EXPECT_FLOAT_EQ(out(0, 2), 0.4f);   // clamped to K_EN = 1 -> packed bed, eps = 1 - alpha
   EXPECT_TRUE(std::isnan(out(1, 1)));
@@ -213,6 +321,111 @@ TEST(UnitConcentrationBatch, CountsClampedAndNonFiniteFloat) {
   EXPECT_EQ(s2.non_finite, s.non_finite);
   for (int i = 0; i < 9; ++i)
     if (!std::isnan(out(i))) EXPECT_EQ(inplace(i), out(i));
+}
+
+TEST(UnitConcentrationBatch, CountsOutOfRangeAndLimitedUnderExtrapolate) {
+  ConcentrationOptions o = options_for(ConcentrationModel::kInvertedMaxwell, 1.75);
+  o.packing_fraction = 0.6;
+  o.range_policy = RangePolicy::kExtrapolate;
+  o.extrapolation_limit = 0.5;
+  ConcentrationConverter c(o);
+  Eigen::MatrixXf k(3, 4);  // pixels x frames
+  k << -0.2f, 0.5f, 1.3f, -0.5f,
+       0.0f, std::numeric_limits<float>::quiet_NaN(), 1.0f, 1.5f,
+       2.0f, std::numeric_limits<float>::infinity(), -1e30f, 1e30f;
+  Eigen::MatrixXf out(3, 4);
+  const ConcentrationSummary s = c.convert(k, out, ConcentrationQuantity::kPorosity);
+  EXPECT_EQ(s.values, 12);
+  EXPECT_EQ(s.clamped_low, 3);   // -0.2, -1e30, -0.5: out of range, converted by extrapolation
+  EXPECT_EQ(s.clamped_high, 4);  // 1.3, 2.0, 1.5, 1e30
+  EXPECT_EQ(s.clamped(), 7);
+  EXPECT_EQ(s.non_finite, 2);
+  EXPECT_EQ(s.limited, 3);  // 2.0, -1e30, 1e30 beyond [-0.5, 1.5]; the limits themselves are not
+  EXPECT_NEAR(out(0, 0), 1.0 - 0.6 * closed_form_inverse(o.model, -0.2, 1.75), 1e-6);
+  EXPECT_GT(out(0, 0), 1.0f);
+  EXPECT_LT(out(0, 2), 0.4f);
+  EXPECT_NEAR(out(0, 2), 1.0 - 0.6 * closed_form_inverse(o.model, 1.3, 1.75), 1e-6);
+  EXPECT_EQ(out(2, 0), out(1, 3));  // 2.0 limited to 1.5
+  EXPECT_EQ(out(2, 2), out(0, 3));  // -1e30 limited to -0.5
+  EXPECT_EQ(out(2, 3), out(1, 3));
+  EXPECT_TRUE(std::isnan(out(1, 1)));
+  EXPECT_TRUE(std::isnan(out(2, 1)));
+  for (int i = 0; i < 12; ++i)
+    if (std::isfinite(k(i))) EXPECT_TRUE(std::isfinite(out(i)));
+  // Double, in place, same counts.
+  Eigen::MatrixXd kd = k.cast<double>();
+  const ConcentrationSummary sd = c.convert(kd, ConcentrationQuantity::kVolumeFraction);
+  EXPECT_EQ(sd.clamped_low, 3);
+  EXPECT_EQ(sd.clamped_high, 4);
+  EXPECT_EQ(sd.limited, 3);
+  EXPECT_EQ(sd.non_finite, 2);
+}
+
+TEST(UnitConcentrationOptions, DefaultsExtrapolateWithLimitHalf) {
+  const ConcentrationOptions o;
+  EXPECT_EQ(o.range_policy, RangePolicy::kExtrapolate);
+  EXPECT_EQ(o.extrapolation_limit, 0.5);
+  ConcentrationConverter c(o);
+  EXPECT_GT(c.porosity(-0.1), 1.0);
+}
+
+// Pole of X = (1+g) y / (1 + g y) at y = -1/g. Series at K = 4: g = 3, pole -1/3.
+TEST(BadInputConcentration, PoleInsideExtrapolationRangeIsRejected) {
+  ConcentrationOptions o = options_for(ConcentrationModel::kSeries, 4.0);
+  o.range_policy = RangePolicy::kExtrapolate;
+  o.extrapolation_limit = 0.5;
+  try {
+    o.validate();
+    FAIL() << "expected OptionError";
+  } catch (const ect::OptionError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("extrapolation_limit = 0.5"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("pole"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("series"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("0.333333"), std::string::npos) << msg;  // 1/g
+  }
+  EXPECT_THROW(ConcentrationConverter{o}, ect::OptionError);
+  o.extrapolation_limit = 1.0 / 3.0;  // pole exactly at -limit (3 * (1/3.0) == 1 in double)
+  EXPECT_THROW(o.validate(), ect::OptionError);
+  o.range_policy = RangePolicy::kClamp;  // the limit is irrelevant under clamp
+  EXPECT_NO_THROW(o.validate());
+
+  // Maxwell: valid below K = 7 (g = 2) at limit 0.5, rejected above; inverted-maxwell never.
+  EXPECT_NO_THROW(options_for(ConcentrationModel::kMaxwell, 6.9, 1.0, RangePolicy::kClamp).validate());
+  ConcentrationOptions mx = options_for(ConcentrationModel::kMaxwell, 6.9);
+  mx.range_policy = RangePolicy::kExtrapolate;
+  EXPECT_NO_THROW(mx.validate());
+  mx.k_high = 7.1;
+  EXPECT_THROW(mx.validate(), ect::OptionError);
+  ConcentrationOptions im = options_for(ConcentrationModel::kInvertedMaxwell, 1e12);
+  im.range_policy = RangePolicy::kExtrapolate;
+  EXPECT_NO_THROW(im.validate());
+}
+
+// The largest accepted limit brings the pole within rounding of -limit: the result at the
+// guard is huge but finite, for any finite input.
+TEST(InvariantConcentration, LimitNextToThePoleStaysFinite) {
+  ConcentrationOptions o = options_for(ConcentrationModel::kSeries, 4.0);
+  o.range_policy = RangePolicy::kExtrapolate;
+  double limit = 1.0 / 3.0;
+  while (!(1.0 - 3.0 * limit > 0.0)) limit = std::nextafter(limit, 0.0);
+  o.extrapolation_limit = limit;
+  ConcentrationConverter c(o);
+  for (double v : {-std::numeric_limits<double>::max(), -1.0, -limit, -0.3, 0.0, 1.0, 1.0 + limit,
+                   std::numeric_limits<double>::max()}) {
+    EXPECT_TRUE(std::isfinite(c.volume_fraction(v))) << v;
+    EXPECT_TRUE(std::isfinite(c.porosity(v))) << v;
+  }
+  EXPECT_LT(c.volume_fraction(-1.0), -1e10);  // near the pole, as the formula says
+  // Parallel has no pole: any finite limit is accepted and stays finite.
+  ConcentrationOptions par = options_for(ConcentrationModel::kParallel, 1.75);
+  par.range_policy = RangePolicy::kExtrapolate;
+  par.extrapolation_limit = std::numeric_limits<double>::max();
+  ConcentrationConverter cp(par);
+  for (double v : {-std::numeric_limits<double>::max(), std::numeric_limits<double>::max()}) {
+    EXPECT_TRUE(std::isfinite(cp.volume_fraction(v))) << v;
+    EXPECT_TRUE(std::isfinite(cp.porosity(v))) << v;
+  }
 }
 
 TEST(UnitConcentrationBatch, DoubleVolumeFractionAndColumnBlock) {
@@ -263,6 +476,13 @@ TEST(BadInputConcentration, OptionsValidation) {
   ConcentrationOptions nan_high = o;
   nan_high.k_high = kNaN;
   expect_option_error(nan_high, "k_high");
+  for (double l : {-0.1, kNaN, kInf})
+    for (auto policy : kAllPolicies) {
+      ConcentrationOptions p = o;
+      p.range_policy = policy;
+      p.extrapolation_limit = l;
+      expect_option_error(p, "extrapolation_limit");
+    }
 }
 
 TEST(BadInputConcentration, ForwardOutsideRangeAndShapeMismatch) {

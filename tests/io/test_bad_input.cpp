@@ -161,10 +161,15 @@ TEST(BadInputFiles, SensitivityMaskMustMatchSensor) {
   ScratchDir dir;
   write_sensitivity(dir.path("s.h5"), make_sensitivity(thesis_sensor()));
   {
+    // Mark the corner pixel (outside the pipe) as imaged.
     h5::Node root(open_rw(dir.path("s.h5")), dir.path("s.h5"), "/");
-    root.open_group("sensor").set_attr("pixel_rule", std::string("half-area"));
+    const h5::Node mask = root.open_dataset("mask");
+    auto v = mask.read_all<std::uint8_t>();
+    v[0] = 1;
+    ASSERT_GE(H5Dwrite(mask.id(), H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), 0);
   }
-  expect_data_error([&] { (void)read_sensitivity(dir.path("s.h5")); }, {"/mask", "differs from the mask"});
+  expect_data_error([&] { (void)read_sensitivity(dir.path("s.h5")); },
+                    {"/mask", "pixel 0 (row 0, col 0) differs from the mask"});
 }
 
 TEST(BadInputFiles, SensitivityWithInvalidStoredSensorIsRejected) {

@@ -93,6 +93,11 @@ TEST(UnitPlot, LineChartPngSvgCsvAreWritten) {
       coloured += std::abs(p.r - p.b) > 0.3;  // palette blue/red, not grey grid
     }
   EXPECT_GT(coloured, 300);
+  // The title is drawn (dark text in the band above the plot area).
+  int dark = 0;
+  for (int y = 8; y < a.y - 4; ++y)
+    for (int x = 200; x < 440; ++x) dark += brightness(img.at(x, y)) < 0.3;
+  EXPECT_GT(dark, 40);
   const std::string s = slurp(svg);
   EXPECT_GT(s.size(), 1000u);
   EXPECT_NE(s.find("<svg"), std::string::npos);

@@ -220,20 +220,21 @@ TEST(VerificationTikhonov, LimitsOfTheConstant) {
   const Eigen::MatrixXd c = phantom_frames(1, 0.0, 5);
   const Eigen::VectorXd bp = S().transpose() * c.col(0);  // unnormalised LBP direction
   double previous_gain = 0.0;
-  double previous_dev = std::numeric_limits<double>::infinity();
-  for (double rel : {1e2, 1e0, 1e-2, 1e-4, 1e-6}) {
+  double previous_dev = 0.0;
+  for (double rel : {1e4, 1e2, 1e0, 1e-2, 1e-4, 1e-6}) {
     ReconstructionOptions o = options_for(Method::kTikhonov);
     o.tikhonov_t = rel;
     const Reconstructor r(S(), o);
     Eigen::MatrixXd k;
     r.reconstruct(c, k);
-    // Large t: K ~ S^T Cn / t (eq 3.20 with t I dominating).
+    // Large t: K -> S^T Cn / t (eq 3.20 with t I dominating); the deviation from
+    // that direction grows as t decreases.
     const double dev = (k.col(0) * r.tikhonov_t() - bp).norm() / bp.norm();
-    if (rel >= 1e0) {
-      EXPECT_LT(dev, previous_dev);
-      previous_dev = dev;
+    EXPECT_GT(dev, previous_dev) << rel;
+    previous_dev = dev;
+    if (rel == 1e4) {
+      EXPECT_LT(dev, 1e-3);
     }
-    if (rel == 1e2) EXPECT_LT(dev, 2e-2);
     // Small t: the noise gain grows, bounded by 1 / (2 sqrt t).
     EXPECT_GT(r.noise_gain(), previous_gain) << rel;
     EXPECT_LE(r.noise_gain(), 0.5 / std::sqrt(r.tikhonov_t()) * (1 + 1e-9));
@@ -364,13 +365,13 @@ TEST(InvariantResidual, IterativeMethodsFitBetterThanLbp) {
 }
 
 TEST(InvariantDiscrepancy, MoreNoiseStopsEarlier) {
-  const double low = 0.002, high = 0.02;
+  const double low = 0.005, high = 0.03;
   const Eigen::MatrixXd c_low = phantom_frames(12, low, 23);
   const Eigen::MatrixXd c_high = phantom_frames(12, high, 23);
   for (Method m : {Method::kProjectedLandweber, Method::kLandweber, Method::kIlbp}) {
     ReconstructionOptions o = options_for(m);
     o.stopping = StoppingRule::kDiscrepancy;
-    o.iterations = 3000;
+    o.iterations = 2000;
     o.noise_level = low;
     Eigen::MatrixXd k;
     const ReconstructionSummary s_low = Reconstructor(S(), o).reconstruct(c_low, k);
@@ -395,7 +396,7 @@ TEST(InvariantPrecision, Float32CloseToFloat64) {
     Eigen::MatrixXd k64, k32;
     r64.reconstruct(c, k64);
     r32.reconstruct(c, k32);
-    EXPECT_LT((k64 - k32).cwiseAbs().maxCoeff(), 1e-3) << to_string(m);
+    EXPECT_LT((k64 - k32).cwiseAbs().maxCoeff(), 1e-4) << to_string(m);
     EXPECT_GT((k64 - k32).cwiseAbs().maxCoeff(), 0.0) << to_string(m);  // really ran in float
   }
 }

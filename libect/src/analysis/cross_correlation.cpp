@@ -96,14 +96,24 @@ CcfResult cross_correlate(const Eigen::Ref<const Eigen::VectorXd>& lower_x,
   r.lags.resize(nl);
   r.raw.resize(nl);
   r.normalised.setZero(nl);
+  // One dot product per lag, on the centred signals; the raw product follows from
+  //   sum f1 f2 = sum g1 g2 + mu2 sum g1 + mu1 sum g2 + len mu1 mu2
+  // with the partial sums of g over the overlap taken from prefix sums.
+  Eigen::VectorXd p1(n + 1), p2(n + 1);
+  p1[0] = p2[0] = 0.0;
+  for (long t = 0; t < n; ++t) {
+    p1[t + 1] = p1[t] + g1[t];
+    p2[t + 1] = p2[t] + g2[t];
+  }
   for (int i = 0; i < nl; ++i) {
     const int m = i - L;
     r.lags[i] = m;
     const long t0 = std::max(0, -m), t1 = std::min(n, n - m);  // t in [t0, t1), t + m in range
-    const long len = t1 - t0;
-    const double raw = f1.segment(t0, len).dot(f2.segment(t0 + m, len));
-    r.raw[i] = raw / static_cast<double>(len);
-    if (!flat) r.normalised[i] = g1.segment(t0, len).dot(g2.segment(t0 + m, len)) / (len * s1 * s2);
+    const double len = static_cast<double>(t1 - t0);
+    const double c = g1.segment(t0, t1 - t0).dot(g2.segment(t0 + m, t1 - t0));
+    const double sg1 = p1[t1] - p1[t0], sg2 = p2[t1 + m] - p2[t0 + m];
+    r.raw[i] = (c + mu2 * sg1 + mu1 * sg2) / len + mu1 * mu2;
+    if (!flat) r.normalised[i] = c / (len * s1 * s2);
   }
   r.raw_max = r.raw.maxCoeff();
   r.raw_min = r.raw.minCoeff();

@@ -12,36 +12,52 @@ namespace {
 
 constexpr const char* kWhere = "concentration options";
 
-// Moebius form (header): X = (1+g) y / (1 + g y), y = K_EN in [0, 1], g >= 0.
+// Moebius form (header): X = (1+g) y / (1 + g y), y = K_EN, g >= 0. For y in [-L, 1 + L]
+// with g L < 1 (validate()) the denominator is >= 1 - g L > 0.
 inline double inverse_moebius(double y, double g) { return (1.0 + g) * y / (1.0 + g * y); }
 inline double forward_moebius(double x, double g) { return x / (1.0 + g - g * x); }
+
+double k_minus_one(double k_high, double k_low) { return (k_high - k_low) / k_low; }
 
 struct Counts {
   long low = 0;
   long high = 0;
   long bad = 0;
+  long limited = 0;
 };
 
-// Applies the clamp/NaN policy and the inversion to one value.
-inline double convert_value(double k_en, double g, double alpha, bool porosity, Counts& c) {
+// Range of the policy: [lo, hi] = [0, 1] (clamp) or [-L, 1 + L] (extrapolate).
+struct Range {
+  double lo;
+  double hi;
+};
+
+// Applies the range/NaN policy and the inversion to one value.
+inline double convert_value(double k_en, double g, double alpha, Range r, bool porosity, Counts& c) {
   if (!std::isfinite(k_en)) {
     ++c.bad;
     return std::numeric_limits<double>::quiet_NaN();
   }
-  if (k_en < 0.0) {
-    ++c.low;
-    k_en = 0.0;
-  } else if (k_en > 1.0) {
-    ++c.high;
-    k_en = 1.0;
+  // Out-of-range values are counted under both policies; under clamp lo = 0, hi = 1.
+  if (k_en < 0.0) ++c.low;
+  if (k_en > 1.0) ++c.high;
+  if (k_en < r.lo) {
+    if (r.lo < 0.0) ++c.limited;
+    k_en = r.lo;
+  } else if (k_en > r.hi) {
+    if (r.hi > 1.0) ++c.limited;
+    k_en = r.hi;
   }
-  // Rounding can put (1+g)y/(1+gy) one ulp above 1; keep X inside [0, 1].
-  double x = std::fmin(inverse_moebius(k_en, g), 1.0);
+  // Rounding can put (1+g)y/(1+gy) one ulp on the wrong side of 1; keep X <= 1 for y <= 1
+  // (clamp result in [0, 1], round trip unchanged) and X >= 1 for y > 1 (monotone).
+  const double x_raw = inverse_moebius(k_en, g);
+  const double x = k_en <= 1.0 ? std::fmin(x_raw, 1.0) : std::fmax(x_raw, 1.0);
   return porosity ? 1.0 - alpha * x : x;
 }
 
 template <class In, class Out>
-ConcentrationSummary convert_block(const In& in, Out& out, double g, double alpha, ConcentrationQuantity q) {
+ConcentrationSummary convert_block(const In& in, Out& out, double g, double alpha, Range r,
+                                   ConcentrationQuantity q) {
   using Scalar = typename Out::Scalar;
   const bool porosity = q == ConcentrationQuantity::kPorosity;
   Counts c;
@@ -49,12 +65,13 @@ ConcentrationSummary convert_block(const In& in, Out& out, double g, double alph
   const Eigen::Index cols = in.cols();
   for (Eigen::Index j = 0; j < cols; ++j)
     for (Eigen::Index i = 0; i < rows; ++i)
-      out(i, j) = static_cast<Scalar>(convert_value(static_cast<double>(in(i, j)), g, alpha, porosity, c));
+      out(i, j) = static_cast<Scalar>(convert_value(static_cast<double>(in(i, j)), g, alpha, r, porosity, c));
   ConcentrationSummary s;
   s.values = static_cast<long>(rows * cols);
   s.clamped_low = c.low;
   s.clamped_high = c.high;
   s.non_finite = c.bad;
+  s.limited = c.limited;
   return s;
 }
 
@@ -85,6 +102,23 @@ void ConcentrationOptions::validate() const {
   require(k_high > k_low, kWhere, "k_high", k_high,
           "k_high > k_low = " + detail::to_text(k_low) +
               " (packed bed must have the higher permittivity; K = k_high/k_low = 1 is degenerate)");
+  require(std::isfinite(extrapolation_limit) && extrapolation_limit >= 0.0, kWhere, "extrapolation_limit",
+          extrapolation_limit, "finite and >= 0");
+  if (range_policy == RangePolicy::kExtrapolate) {
+    // The inverse X = (1+g) y / (1 + g y) has its pole at y = -1/g (none for g = 0). It lies
+    // outside [-L, 1 + L] iff 1 - g L > 0; test that exact floating-point expression, which
+    // is the smallest denominator the converter evaluates.
+    const double g = moebius_parameter(model, k_minus_one(k_high, k_low));
+    const double min_denominator = 1.0 - g * extrapolation_limit;
+    if (!(min_denominator > 0.0)) {
+      require(false, kWhere, "extrapolation_limit", extrapolation_limit,
+              "extrapolation_limit < 1/g = " + detail::to_text(1.0 / g) + " (range_policy = extrapolate, model " +
+                  to_string(model) + ", K = " + detail::to_text(ratio()) + ": the pole K_EN = -1/g = " +
+                  detail::to_text(-1.0 / g) +
+                  " of the inverse must lie outside [-extrapolation_limit, 1 + extrapolation_limit]); "
+                  "use a smaller extrapolation_limit or range_policy = clamp");
+    }
+  }
 }
 
 double moebius_parameter(ConcentrationModel model, double k_minus_one) {
@@ -110,19 +144,24 @@ double volume_fraction(ConcentrationModel model, double normalised_permittivity,
   return inverse_moebius(normalised_permittivity, moebius_parameter(model, ratio - 1.0));
 }
 
-ConcentrationConverter::ConcentrationConverter(const ConcentrationOptions& options) : options_(options), g_(0.0) {
+ConcentrationConverter::ConcentrationConverter(const ConcentrationOptions& options)
+    : options_(options), g_(0.0), lo_(0.0), hi_(1.0) {
   options_.validate();
-  g_ = concentration::moebius_parameter(options_.model, (options_.k_high - options_.k_low) / options_.k_low);
+  g_ = concentration::moebius_parameter(options_.model, k_minus_one(options_.k_high, options_.k_low));
+  if (options_.range_policy == RangePolicy::kExtrapolate) {
+    lo_ = -options_.extrapolation_limit;
+    hi_ = 1.0 + options_.extrapolation_limit;
+  }
 }
 
 double ConcentrationConverter::volume_fraction(double k_en) const {
   Counts c;
-  return convert_value(k_en, g_, options_.packing_fraction, false, c);
+  return convert_value(k_en, g_, options_.packing_fraction, Range{lo_, hi_}, false, c);
 }
 
 double ConcentrationConverter::porosity(double k_en) const {
   Counts c;
-  return convert_value(k_en, g_, options_.packing_fraction, true, c);
+  return convert_value(k_en, g_, options_.packing_fraction, Range{lo_, hi_}, true, c);
 }
 
 double ConcentrationConverter::normalised_permittivity(double x) const {
@@ -133,26 +172,26 @@ double ConcentrationConverter::normalised_permittivity(double x) const {
 
 ConcentrationSummary ConcentrationConverter::convert(Eigen::Ref<Eigen::MatrixXf> block,
                                                      ConcentrationQuantity quantity) const {
-  return convert_block(block, block, g_, options_.packing_fraction, quantity);
+  return convert_block(block, block, g_, options_.packing_fraction, Range{lo_, hi_}, quantity);
 }
 
 ConcentrationSummary ConcentrationConverter::convert(Eigen::Ref<Eigen::MatrixXd> block,
                                                      ConcentrationQuantity quantity) const {
-  return convert_block(block, block, g_, options_.packing_fraction, quantity);
+  return convert_block(block, block, g_, options_.packing_fraction, Range{lo_, hi_}, quantity);
 }
 
 ConcentrationSummary ConcentrationConverter::convert(const Eigen::Ref<const Eigen::MatrixXf>& in,
                                                      Eigen::Ref<Eigen::MatrixXf> out,
                                                      ConcentrationQuantity quantity) const {
   require_same_shape(in.rows(), in.cols(), out.rows(), out.cols());
-  return convert_block(in, out, g_, options_.packing_fraction, quantity);
+  return convert_block(in, out, g_, options_.packing_fraction, Range{lo_, hi_}, quantity);
 }
 
 ConcentrationSummary ConcentrationConverter::convert(const Eigen::Ref<const Eigen::MatrixXd>& in,
                                                      Eigen::Ref<Eigen::MatrixXd> out,
                                                      ConcentrationQuantity quantity) const {
   require_same_shape(in.rows(), in.cols(), out.rows(), out.cols());
-  return convert_block(in, out, g_, options_.packing_fraction, quantity);
+  return convert_block(in, out, g_, options_.packing_fraction, Range{lo_, hi_}, quantity);
 }
 
 }  // namespace ect::concentration

@@ -146,7 +146,9 @@ data::Recording import_recording(const std::vector<std::string>& files, const st
       rec.frame_rate_hz = options.rate_hz;
       rate_note = "frame rate given";
     } else if (frames > 1) {
-      rec.frame_rate_hz = mean_rate;
+      // Rounded to 1 uHz: times exported with a few decimals would otherwise
+      // give rates like 99.99999999999999 Hz.
+      rec.frame_rate_hz = std::round(mean_rate * 1e6) / 1e6;
       rate_note = "frame rate from the time column";
     } else {
       rec.frame_rate_hz = kDefaultFrameRateHz;

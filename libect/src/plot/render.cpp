@@ -169,6 +169,7 @@ void render_png(const std::string& path, Size size, const std::function<void(cai
   cairo_t* cr = cairo_create(s);
   cairo_set_source_rgb(cr, 1, 1, 1);
   cairo_paint(cr);
+  cairo_set_source_rgb(cr, 0, 0, 0);  // text and frames default to black
   draw(cr);
   const cairo_status_t draw_status = cairo_status(cr);
   cairo_destroy(cr);
@@ -186,6 +187,7 @@ void render_svg(const std::string& path, Size size, const std::function<void(cai
     cairo_t* cr = cairo_create(s);
     cairo_set_source_rgb(cr, 1, 1, 1);
     cairo_paint(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);  // text and frames default to black
     draw(cr);
     st = cairo_status(cr);
     cairo_destroy(cr);

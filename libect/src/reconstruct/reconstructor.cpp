@@ -31,8 +31,7 @@ Eigen::VectorXd lbp_normaliser(const Eigen::MatrixXd& s, Method method) {
   const Eigen::VectorXd d = s.colwise().sum().transpose();
   for (Eigen::Index p = 0; p < d.size(); ++p) {
     if (!(d(p) > 0.0)) {
-      throw DataError("sensitivity matrix: column " + std::to_string(p) + " (masked pixel " +
-                      std::to_string(p) + ") has S^T 1 = " + num(d(p)) +
+      throw DataError("sensitivity matrix: pixel column " + std::to_string(p) + " has S^T 1 = " + num(d(p)) +
                       " <= 0; the normalised LBP used by method " + to_string(method) +
                       " needs a positive full-bed response in every pixel");
     }

@@ -8,6 +8,7 @@
 // is normalised in one pass without per-frame allocation.
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 
 #include "ect/data/calibration.hpp"
 #include "ect/data/recording.hpp"

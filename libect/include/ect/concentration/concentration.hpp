@@ -62,6 +62,23 @@ inline ConcentrationQuantity concentration_quantity_from_string(std::string_view
   return enum_from_string(kConcentrationQuantityNames, s, "quantity");
 }
 
+// What the converter does with a finite K_EN outside [0, 1] (measurement noise, smoothing
+// of the reconstruction; thesis section 6.3.1 reports ~8% of the porosity PDF above 1).
+//  clamp        K_EN is clamped to [0, 1] first: X in [0, 1], porosity in [1 - alpha, 1].
+//  extrapolate  the model formula is applied to K_EN as is (analytic continuation of the
+//               Moebius map), guarded by clamping K_EN to [-limit, 1 + limit] so that the pole
+//               K_EN = -1/g is never reached. Porosity may exceed 1 (K_EN < 0) or fall below
+//               1 - alpha (K_EN > 1); that keeps the PDFs comparable with the thesis.
+enum class RangePolicy { kClamp, kExtrapolate };
+inline constexpr std::array<std::pair<RangePolicy, std::string_view>, 2> kRangePolicyNames{{
+    {RangePolicy::kClamp, "clamp"},
+    {RangePolicy::kExtrapolate, "extrapolate"},
+}};
+inline std::string to_string(RangePolicy p) { return enum_to_string(kRangePolicyNames, p); }
+inline RangePolicy range_policy_from_string(std::string_view s) {
+  return enum_from_string(kRangePolicyNames, s, "range_policy");
+}
+
 // Thesis eq. 3.25 (parallel mixing of particles and gas in the packed bed):
 //   K_H = eps_particle * alpha + eps_gas * (1 - alpha).
 double packed_bed_permittivity(double particle_permittivity, double gas_permittivity, double packing_fraction);
@@ -71,10 +88,19 @@ struct ConcentrationOptions {
   double packing_fraction = 0.6;  // alpha, solids fraction of the packed bed, in (0, 1]
   double k_high = 1.750224;       // K_H, packed bed; default LLDPE 2.25 in gas 1.00056, alpha 0.6
   double k_low = 1.00056;         // K_L, gas (thesis Table 3.1, 1 bar)
+  RangePolicy range_policy = RangePolicy::kExtrapolate;  // comparability with the thesis PDFs
+  // Under kExtrapolate, K_EN is clamped to [-extrapolation_limit, 1 + extrapolation_limit]
+  // (dimensionless, in units of K_EN); unused under kClamp.
+  double extrapolation_limit = 0.5;
 
   double ratio() const { return k_high / k_low; }  // K
   // Throws OptionError: finite values, 0 < packing_fraction <= 1, k_low > 0, k_high > k_low
-  // (so K > 1; K == 1 makes the normalisation K_H - K_L meaningless).
+  // (so K > 1; K == 1 makes the normalisation K_H - K_L meaningless), extrapolation_limit
+  // finite and >= 0, and under kExtrapolate the pole K_EN = -1/g of the model's Moebius map
+  // outside [-limit, 1 + limit], i.e. g * limit < 1 (evaluated as 1 - g * limit > 0 in
+  // floating point, the smallest denominator the converter can meet). With limit 0.5 this
+  // holds for parallel and inverted-maxwell at every K, for maxwell if K < 7 and for series
+  // if K < 3.
   void validate() const;
 };
 
@@ -82,30 +108,43 @@ struct ConcentrationOptions {
 double moebius_parameter(ConcentrationModel model, double k_minus_one);
 
 // Scalar model relations without any range policy. Precondition: K > 1 and the
-// argument in [0, 1] (outside it the denominators may vanish); use
-// ConcentrationConverter for measured data.
+// argument in [0, 1] (outside it the denominators may vanish: the inverse has its pole at
+// K_EN = -1/g, the forward map at X = 1 + 1/g); use ConcentrationConverter for measured data.
 double normalised_permittivity(ConcentrationModel model, double volume_fraction, double ratio);  // X -> K_EN
 double volume_fraction(ConcentrationModel model, double normalised_permittivity, double ratio);  // K_EN -> X
 
 // Outcome of a batch conversion.
+// The names clamped_low/high are kept for compatibility: under kExtrapolate they count
+// OUT-OF-RANGE values (converted by extrapolation, not clamped to [0, 1]).
 struct ConcentrationSummary {
   long values = 0;        // values converted (including the ones counted below)
-  long clamped_low = 0;   // finite K_EN < 0, converted as K_EN = 0
-  long clamped_high = 0;  // finite K_EN > 1, converted as K_EN = 1
+  long clamped_low = 0;   // finite K_EN < 0 (kClamp: converted as K_EN = 0)
+  long clamped_high = 0;  // finite K_EN > 1 (kClamp: converted as K_EN = 1)
   long non_finite = 0;    // NaN or +-inf input, written as NaN
-  long clamped() const { return clamped_low + clamped_high; }
+  long limited = 0;       // kExtrapolate only: finite K_EN outside [-limit, 1 + limit], converted
+                          // at the limit (also counted in clamped_low/high); 0 under kClamp
+  long clamped() const { return clamped_low + clamped_high; }  // out-of-range values
 };
 
-// K_EN -> X or porosity with one documented out-of-range policy:
-//   finite K_EN is clamped to [0, 1] before inversion (counted as clamped_low/high),
-//   non-finite K_EN (NaN, +-inf) gives NaN (counted as non_finite).
-// Hence every finite input gives X in [0, 1] and porosity in [1 - alpha, 1].
+// K_EN -> X or porosity with the out-of-range policy of the options (RangePolicy above):
+//   kClamp: finite K_EN is clamped to [0, 1] before inversion, so X in [0, 1] and porosity
+//     in [1 - alpha, 1].
+//   kExtrapolate: finite K_EN is clamped to [-L, 1 + L] (L = extrapolation_limit) and the
+//     Moebius map applied as is, so X in [X(-L), X(1 + L)] with X(-L) < 0 and X(1 + L) > 1,
+//     porosity in [1 - alpha X(1 + L), 1 - alpha X(-L)]; all finite (validate() keeps the pole
+//     out). Inside [0, 1] both policies give identical results.
+//   Both: non-finite K_EN (NaN, +-inf) gives NaN (counted as non_finite); a finite K_EN
+//     never gives NaN or inf. Out-of-range values are counted in clamped_low/high.
 class ConcentrationConverter {
  public:
   explicit ConcentrationConverter(const ConcentrationOptions& options);  // validates
 
   const ConcentrationOptions& options() const { return options_; }
   double moebius_parameter() const { return g_; }
+
+  // K_EN range the converter maps without clamping: [0, 1] (kClamp) or [-L, 1 + L].
+  double lowest_normalised_permittivity() const { return lo_; }
+  double highest_normalised_permittivity() const { return hi_; }
 
   // Single values with the policy above (no counting).
   double volume_fraction(double k_en) const;
@@ -125,6 +164,8 @@ class ConcentrationConverter {
  private:
   ConcentrationOptions options_;
   double g_;
+  double lo_;  // K_EN clamp interval of the policy
+  double hi_;
 };
 
 }  // namespace ect::concentration

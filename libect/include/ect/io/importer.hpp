@@ -57,7 +57,7 @@ struct ImportOptions {
   Detect time_column = Detect::kAuto;      // auto: header names the first column time/t/time_s, or a
                                            // header-less file has M + 1 columns
   int pair_count = 0;                      // expected pairs per frame; 0 = any (import_recording sets it)
-  // Frame rate [Hz]. 0 = mean rate of the time column, or kDefaultFrameRateHz
+  // Frame rate [Hz]. 0 = mean rate of the time column (rounded to 1e-6 Hz), or kDefaultFrameRateHz
   // without one. If given together with a time column the two must agree to 1%.
   double rate_hz = 0.0;
   std::vector<data::Segment> segments;     // half-open frame ranges [begin, end)

@@ -1,0 +1,163 @@
+// ect import FILE.csv [FILE2.csv ...] --sensor SENSOR.toml --units fF -o REC.h5:
+// vendor capacitance exports (one file per plane) to a recording file
+// (data-schema/csv-import.md, data-schema/recording.md).
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "ect/core/error.hpp"
+#include "ect/io/importer.hpp"
+#include "ect/io/recording_file.hpp"
+
+namespace ect::cli {
+namespace {
+
+struct ImportArgs {
+  std::vector<std::string> files;
+  std::string sensor;
+  std::string units;
+  double rate_hz = 0.0;
+  std::vector<std::string> planes;
+  std::vector<std::string> segments;
+  double pressure_bar = 1.01325;
+  double temperature_k = 293.15;
+  std::string gas = "nitrogen";
+  std::string particles;  // default: the sensor's particle_name
+  double velocity_m_s = 0.0;
+  std::string description;
+  std::string delimiter = "auto";
+  std::string header = "auto";
+  std::string time_column = "auto";
+  std::string importer = "csv";
+  std::string output;
+  bool json = false;
+};
+
+// "NAME:BEGIN:END" -> half-open frame range [BEGIN, END).
+data::Segment parse_segment(const std::string& text) {
+  const auto c2 = text.rfind(':');
+  const auto c1 = c2 == std::string::npos || c2 == 0 ? std::string::npos : text.rfind(':', c2 - 1);
+  auto fail = [&] {
+    return OptionError("--segment = '" + text + "' violates NAME:BEGIN:END with integer frame indices "
+                       "(half-open range [BEGIN, END), 0-based)");
+  };
+  if (c1 == std::string::npos || c1 == 0) throw fail();
+  data::Segment s;
+  s.name = text.substr(0, c1);
+  try {
+    std::size_t used = 0;
+    const std::string b = text.substr(c1 + 1, c2 - c1 - 1), e = text.substr(c2 + 1);
+    s.begin = std::stol(b, &used);
+    if (used != b.size()) throw fail();
+    s.end = std::stol(e, &used);
+    if (used != e.size()) throw fail();
+  } catch (const std::logic_error&) {
+    throw fail();
+  }
+  return s;
+}
+
+char parse_delimiter(const std::string& d) {
+  if (d == "auto") return '\0';
+  if (d == "comma" || d == ",") return ',';
+  if (d == "tab" || d == "\\t" || d == "\t") return '\t';
+  if (d == "semicolon" || d == ";") return ';';
+  if (d == "space" || d == " ") return ' ';
+  throw OptionError("--delimiter = '" + d + "' is not one of auto|comma|tab|semicolon|space");
+}
+
+int run(const ImportArgs& a) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> inputs = a.files;
+  inputs.push_back(a.sensor);
+  for (const auto& in : inputs)
+    if (fs::exists(a.output) && fs::exists(in) && fs::equivalent(a.output, in))
+      throw Error("output " + a.output + " is the input " + in + "; refusing to overwrite an input");
+
+  const auto sensor = geometry::load_sensor(a.sensor);
+  io::ImportOptions opt;
+  opt.importer = a.importer;
+  opt.unit = io::capacitance_unit_from_string(a.units);
+  opt.delimiter = parse_delimiter(a.delimiter);
+  opt.header = io::detect_from_string(a.header, "--header");
+  opt.time_column = io::detect_from_string(a.time_column, "--time-column");
+  opt.rate_hz = a.rate_hz;
+  for (const auto& s : a.segments) opt.segments.push_back(parse_segment(s));
+  require(a.pressure_bar > 0.0, "--pressure-bar", "pressure", a.pressure_bar, "> 0 (absolute pressure)");
+  require(a.temperature_k > 0.0, "--temperature-k", "temperature", a.temperature_k, "> 0");
+  require(a.velocity_m_s >= 0.0, "--velocity-m-s", "velocity", a.velocity_m_s, ">= 0 (0 = unknown)");
+  opt.conditions.pressure_pa = a.pressure_bar * 1e5;
+  opt.conditions.temperature_k = a.temperature_k;
+  opt.conditions.gas = a.gas;
+  opt.conditions.particles = a.particles.empty() ? sensor.particle_name : a.particles;
+  opt.conditions.superficial_velocity_m_s = a.velocity_m_s;
+  opt.description = a.description;
+
+  const data::Recording rec = io::import_recording(a.files, a.planes, sensor, opt);
+  io::write_recording(a.output, rec);
+
+  if (a.json) {
+    nlohmann::json j;
+    j["output"] = a.output;
+    j["sensor"] = sensor.name;
+    j["sensor_sha256"] = sensor.source_sha256;
+    j["frames"] = rec.frame_count();
+    j["frame_rate_hz"] = rec.frame_rate_hz;
+    j["pairs"] = rec.pair_count();
+    for (const auto& p : rec.planes) j["planes"].push_back(p.name);
+    j["segments"] = nlohmann::json::array();
+    for (const auto& s : rec.segments) j["segments"].push_back({{"name", s.name}, {"begin", s.begin}, {"end", s.end}});
+    j["provenance"] = rec.provenance;
+    std::cout << j.dump(2) << "\n";
+    return kExitOk;
+  }
+  std::string planes;
+  for (const auto& p : rec.planes) planes += (planes.empty() ? "" : ",") + p.name;
+  std::printf("imported %ld frames at %.6g Hz of %zu plane(s) %s, %d pairs each (sensor %s)\n", rec.frame_count(),
+              rec.frame_rate_hz, rec.planes.size(), planes.c_str(), rec.pair_count(), sensor.name.c_str());
+  for (const auto& s : rec.segments)
+    std::printf("segment %s: frames [%ld, %ld)\n", s.name.c_str(), s.begin, s.end);
+  std::printf("wrote %s\n", a.output.c_str());
+  return kExitOk;
+}
+
+const CommandRegistrar kRegistrar("import", [](CLI::App& app) {
+  auto args = std::make_shared<ImportArgs>();
+  auto* sub = app.add_subcommand("import",
+                                 "Import capacitance exports (one CSV/TSV file per plane, one frame per row, "
+                                 "pairs in the order (1,2),(1,3)..(E-1,E)) into a recording file");
+  sub->add_option("files", args->files, "Input files, one per plane")->required()->check(CLI::ExistingFile);
+  sub->add_option("--sensor", args->sensor, "Sensor file (TOML, data-schema/sensor.md)")->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("--units", args->units, "Unit of the capacitance values: F, pF or fF")->required()
+      ->check(CLI::IsMember({"F", "pF", "fF"}));
+  sub->add_option("--rate", args->rate_hz,
+                  "Frame rate [Hz]; default: from the time column, else 100");
+  sub->add_option("--plane", args->planes, "Sensor plane of each file, in file order (default: the sensor's "
+                                           "planes in order)");
+  sub->add_option("--segment", args->segments,
+                  "Named frame range NAME:BEGIN:END, half-open [BEGIN, END), 0-based; e.g. packed-start:0:500, "
+                  "analysis:500:60500, packed-end:60500:61000");
+  sub->add_option("--pressure-bar", args->pressure_bar, "Absolute operating pressure [bar]")->capture_default_str();
+  sub->add_option("--temperature-k", args->temperature_k, "Gas temperature [K]")->capture_default_str();
+  sub->add_option("--gas", args->gas, "Fluidising gas")->capture_default_str();
+  sub->add_option("--particles", args->particles, "Particle material (default: the sensor's particle_name)");
+  sub->add_option("--velocity-m-s", args->velocity_m_s, "Superficial gas velocity [m/s] (0 = unknown)")
+      ->capture_default_str();
+  sub->add_option("--description", args->description, "Free-text description stored in the file");
+  sub->add_option("--delimiter", args->delimiter, "auto|comma|tab|semicolon|space")->capture_default_str();
+  sub->add_option("--header", args->header, "Header line: auto|yes|no")->capture_default_str();
+  sub->add_option("--time-column", args->time_column,
+                  "First column is time [s]: auto (header 'time'/'t', or E(E-1)/2+1 columns)|yes|no")
+      ->capture_default_str();
+  sub->add_option("--importer", args->importer, "File layout (registered importer name)")->capture_default_str();
+  sub->add_option("-o,--output", args->output, "Output recording file (HDF5)")->required();
+  sub->add_flag("--json", args->json, "Print a machine-readable JSON summary");
+  return std::function<int()>([args] { return run(*args); });
+});
+
+}  // namespace
+}  // namespace ect::cli

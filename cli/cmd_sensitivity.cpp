@@ -1,0 +1,133 @@
+// ect sensitivity SENSOR.toml -o S.h5: standing capacitances and sensitivity matrix
+// from the finite-difference solver (libect sensitivity module).
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "ect/core/error.hpp"
+#include "ect/io/sensitivity_file.hpp"
+#include "ect/sensitivity/sensitivity.hpp"
+
+namespace ect::cli {
+namespace {
+
+struct SensitivityArgs {
+  std::string sensor;
+  std::string output;
+  double spacing_mm = forward::MeshOptions{}.spacing_m * 1e3;
+  int refinement = 1;
+  std::vector<std::string> check;
+  double check_delta = 1e-3;
+  bool json = false;
+};
+
+int run(const SensitivityArgs& a) {
+  namespace fs = std::filesystem;
+  if (!a.output.empty() && fs::exists(a.output) && fs::equivalent(a.output, a.sensor))
+    throw ect::Error("output " + a.output + " is the input sensor file; refusing to overwrite an input");
+  const auto sensor = geometry::load_sensor(a.sensor);
+  sensitivity::SensitivityOptions opt;
+  opt.mesh.spacing_m = a.spacing_mm * 1e-3;
+  opt.mesh.refinement = a.refinement;
+  opt.validate();
+  const bool tty = stderr_is_terminal();
+  auto progress = [tty](double f, const char* stage) {
+    if (tty) std::fprintf(stderr, "\r[%3.0f%%] %-24s", 100 * f, stage), std::fflush(stderr);
+  };
+  sensitivity::SensitivitySummary summary;
+  forward::ForwardSolver solver(sensor, opt.mesh);
+  const auto s = sensitivity::build_sensitivity(solver, &summary, progress);
+  if (tty) std::fprintf(stderr, "\r%40s\r", "");
+  if (!a.output.empty()) io::write_sensitivity(a.output, s);
+
+  geometry::PixelGrid grid(sensor);
+  nlohmann::json j;
+  j["sensor"] = sensor.name;
+  j["sensor_sha256"] = sensor.source_sha256;
+  j["output"] = a.output;
+  j["electrodes"] = sensor.electrode_count;
+  j["pairs"] = sensor.pair_count();
+  j["pixels_in_mask"] = grid.mask_count();
+  j["mesh"] = {{"spacing_m", opt.mesh.spacing_m}, {"refinement", opt.mesh.refinement},
+               {"nodes", s.resolution.nodes}, {"rings", s.resolution.radial_nodes},
+               {"angles", s.resolution.angular_nodes}};
+  j["seconds"] = {{"total", summary.total_seconds}, {"factor_empty", summary.empty_solve.factor_seconds},
+                  {"factor_full", summary.full_solve.factor_seconds}, {"sensitivity", summary.sensitivity_seconds}};
+  auto pair_json = [&](int a1, int b1) {
+    const int m = sensor.pair_index(a1 - 1, b1 - 1);
+    return nlohmann::json{{"pair", std::to_string(a1) + "-" + std::to_string(b1)},
+                          {"empty_F", s.pair_empty[m]}, {"full_F", s.pair_full[m]}};
+  };
+  const int e = sensor.electrode_count;
+  j["capacitance"] = {pair_json(1, 2), pair_json(1, 1 + e / 4), pair_json(1, 1 + e / 2)};
+  j["capacitance_range_empty_F"] = {s.pair_empty.minCoeff(), s.pair_empty.maxCoeff()};
+  j["linearity_ratio"] = {summary.min_linearity_ratio, summary.max_linearity_ratio};
+  j["max_unmasked_fraction"] = summary.max_unmasked_fraction;
+  j["solver_residual"] = std::max(summary.empty_solve.max_residual, summary.full_solve.max_residual);
+
+  if (!a.check.empty()) {
+    std::vector<int> pixels;
+    for (const auto& rc : a.check) {
+      const auto colon = rc.find(':');
+      if (colon == std::string::npos) throw OptionError("--check " + rc + ": expected ROW:COL");
+      const int row = std::stoi(rc.substr(0, colon)), col = std::stoi(rc.substr(colon + 1));
+      require(row >= 0 && row < grid.n() && col >= 0 && col < grid.n(), "--check", "ROW:COL", rc,
+              "0 <= row, col < " + std::to_string(grid.n()));
+      pixels.push_back(grid.index(row, col));
+    }
+    sensitivity::PerturbationOptions po;
+    po.delta = a.check_delta;
+    const auto res = sensitivity::check_perturbation(solver, s, pixels, po);
+    for (std::size_t k = 0; k < res.size(); ++k)
+      j["check"].push_back({{"pixel", a.check[k]}, {"max_relative_error", res[k].max_relative_error}});
+  }
+  if (a.json) {
+    std::cout << j.dump(2) << "\n";
+    return kExitOk;
+  }
+  std::printf("sensor %s: %d electrodes, %d pairs, %d of %d pixels in the mask\n", sensor.name.c_str(), e,
+              sensor.pair_count(), grid.mask_count(), grid.pixel_count());
+  std::printf("mesh: spacing %.2f mm x refinement %d -> %ld nodes (%ld rings x %ld angles)\n", a.spacing_mm,
+              a.refinement, s.resolution.nodes, s.resolution.radial_nodes, s.resolution.angular_nodes);
+  std::printf("time: %.3f s total (factorisations %.3f + %.3f s, field products %.3f s)\n", summary.total_seconds,
+              summary.empty_solve.factor_seconds, summary.full_solve.factor_seconds, summary.sensitivity_seconds);
+  for (const auto& p : j["capacitance"])
+    std::printf("C(%s): empty %.4f fF, full %.4f fF\n", p["pair"].get<std::string>().c_str(),
+                p["empty_F"].get<double>() * 1e15, p["full_F"].get<double>() * 1e15);
+  std::printf("sum of normalised sensitivity per pair (linearity ratio): %.4f .. %.4f\n",
+              summary.min_linearity_ratio, summary.max_linearity_ratio);
+  std::printf("largest share of a pair's sensitivity in rim pixels outside the mask: %.2f%%\n",
+              100 * summary.max_unmasked_fraction);
+  if (j.contains("check"))
+    for (const auto& c : j["check"])
+      std::printf("perturbation check pixel %s: max relative error %.2e\n", c["pixel"].get<std::string>().c_str(),
+                  c["max_relative_error"].get<double>());
+  if (!a.output.empty()) std::printf("wrote %s\n", a.output.c_str());
+  return kExitOk;
+}
+
+const CommandRegistrar kRegistrar("sensitivity", [](CLI::App& app) {
+  auto args = std::make_shared<SensitivityArgs>();
+  auto* sub = app.add_subcommand("sensitivity",
+                                 "Compute standing capacitances and the sensitivity matrix of a sensor file "
+                                 "with the finite-difference solver, and write them to HDF5");
+  sub->add_option("sensor", args->sensor, "Sensor file (TOML, see data-schema/sensor.md)")->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("-o,--output", args->output, "Output HDF5 file (data-schema/sensitivity.md); omit to only print");
+  sub->add_option("--spacing-mm", args->spacing_mm, "Grid spacing at the electrode radius [mm]")
+      ->capture_default_str();
+  sub->add_option("--refinement", args->refinement, "Integer refinement factor of every mesh segment")
+      ->capture_default_str();
+  sub->add_option("--check", args->check,
+                  "Pixels ROW:COL to verify against an explicit perturbation (re-solve and difference)");
+  sub->add_option("--check-delta", args->check_delta, "Permittivity step of the perturbation check")
+      ->capture_default_str();
+  sub->add_flag("--json", args->json, "Print a machine-readable JSON summary");
+  return std::function<int()>([args] { return run(*args); });
+});
+
+}  // namespace
+}  // namespace ect::cli

@@ -1,0 +1,110 @@
+#pragma once
+// The toolkit's main job as one library call: a recording, a sensitivity matrix
+// and a calibration in, porosity tomograms and a verdict out. `ect reconstruct`
+// is a thin layer over this.
+//
+// Steps, per plane (thesis chapter 3 and section 6.2.3):
+//  1. consistency: recording, calibration and sensitivity belong to the same sensor
+//     (SHA-256 of the sensor file, electrode count) -> DataError otherwise;
+//  2. optional temporal median over N frames (thesis: 5 frames, 100 -> 20 Hz);
+//  3. calibration moved to the run's pressure (gas permittivity, ideal gas), if the
+//     calibration was measured at another pressure;
+//  4. drift check: packed-bed frames at the start and end of the run compared in
+//     normalised units; a failing run throws ValidationFailed unless `force`;
+//  5. drift-corrected normalisation (eq. 3.7 with the sign derived in docs/calibration.md),
+//     C_H,1 from the packed-start frames;
+//  6. reconstruction with one precomputed operator for the whole block of frames;
+//  7. concentration model K_EN -> X -> porosity eps = 1 - alpha X.
+// Frames with non-finite or saturated inputs are flagged (Tomogram::frame_flags) and
+// imaged as NaN, never silently.
+#include <functional>
+#include <string>
+
+#include "ect/calibration/drift.hpp"
+#include "ect/calibration/median.hpp"
+#include "ect/calibration/validation.hpp"
+#include "ect/concentration/concentration.hpp"
+#include "ect/core/error.hpp"
+#include "ect/data/calibration.hpp"
+#include "ect/data/recording.hpp"
+#include "ect/data/tomogram.hpp"
+#include "ect/reconstruct/reconstructor.hpp"
+#include "ect/sensitivity/sensitivity_matrix.hpp"
+
+namespace ect::pipeline {
+
+// Thrown when the drift check fails and the run was not forced.
+class ValidationFailed : public DataError {
+ public:
+  ValidationFailed(const std::string& what, calibration::ValidationReport report)
+      : DataError(what), report_(std::move(report)) {}
+  const calibration::ValidationReport& report() const { return report_; }
+
+ private:
+  calibration::ValidationReport report_;
+};
+
+struct ReconstructRunOptions {
+  reconstruct::ReconstructionOptions reconstruction;  // defaults: thesis Landweber, 50 iterations
+  concentration::ConcentrationModel model = concentration::ConcentrationModel::kInvertedMaxwell;
+  double packing_fraction = 0.0;  // alpha; 0 = from the sensor file
+  calibration::ValidationOptions validation;  // threshold 0.05
+  bool force = false;                         // image a run that fails validation
+  bool drift_correction = true;
+  calibration::DriftReference drift_reference = calibration::DriftReference::kStart;
+  bool pressure_correction = true;
+  int median_window = 1;  // 1 = off; odd N > 1 = median over N frames
+  calibration::MedianMode median_mode = calibration::MedianMode::kDecimate;
+  std::string segment;    // "" = every frame; else only this segment
+  std::vector<std::string> planes;  // "" = every plane of the recording
+  void validate() const;
+};
+
+struct PlaneRunSummary {
+  std::string name;
+  reconstruct::ReconstructionSummary reconstruction;
+  concentration::ConcentrationSummary concentration;
+  long flagged_frames = 0;
+  double drift_mean_normalised = 0.0;  // drift of the packed-start bed vs the calibration
+};
+
+struct ReconstructRunSummary {
+  long frames = 0;  // per plane, after median filtering and segment selection
+  double frame_rate_hz = 0.0;
+  std::vector<PlaneRunSummary> planes;
+  bool validated = false;  // validation could be run (segments present)
+  calibration::ValidationReport validation;
+  bool forced = false;
+  std::string method;
+  std::string model;
+  double relaxation = 0.0;        // absolute Landweber relaxation used (NaN if none)
+  double relaxation_limit = 0.0;  // 2 / sigma_max^2
+  double sigma_max = 0.0;
+  double seconds_setup = 0.0;       // operator precomputation
+  double seconds_reconstruct = 0.0; // normalisation + reconstruction + concentration
+  std::vector<std::string> notes;   // what was corrected (pressure, drift, median)
+  long clamped_pixels() const;
+  std::string to_json() const;
+};
+
+struct ReconstructRunResult {
+  data::Tomogram tomogram;
+  ReconstructRunSummary summary;
+};
+
+using ProgressFn = std::function<void(double fraction)>;
+
+// Throws DataError for inconsistent inputs, ValidationFailed for a drifted run.
+ReconstructRunResult reconstruct_run(const data::Recording& recording, const sensitivity::SensitivityMatrix& s,
+                                     const data::Calibration& calibration, const ReconstructRunOptions& options,
+                                     const ProgressFn& progress = {});
+
+// Masked columns of the normalised sensitivity matrix (M x mask count): what the
+// reconstructors take. Pixel order: ascending flat index of the masked pixels.
+Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s);
+
+// Throws DataError unless recording/calibration/sensitivity name the same sensor file hash.
+void check_same_sensor(const data::Recording& recording, const data::Calibration& calibration,
+                       const sensitivity::SensitivityMatrix& s);
+
+}  // namespace ect::pipeline

@@ -1,0 +1,271 @@
+#include "ect/pipeline/reconstruct_run.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "ect/calibration/gas.hpp"
+#include "ect/calibration/normalise.hpp"
+#include "ect/calibration/quality.hpp"
+#include "ect/geometry/pixel_grid.hpp"
+#include "ect/version.hpp"
+
+namespace ect::pipeline {
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string short_hash(const std::string& h) { return h.empty() ? "(none)" : h.substr(0, 12); }
+}  // namespace
+
+void ReconstructRunOptions::validate() const {
+  reconstruction.validate();
+  validation.validate();
+  require(packing_fraction == 0.0 || (packing_fraction > 0.0 && packing_fraction < 1.0), "ReconstructRunOptions",
+          "packing_fraction", packing_fraction, "0 (from the sensor file) or 0 < alpha < 1");
+  require(median_window >= 1 && median_window % 2 == 1, "ReconstructRunOptions", "median_window", median_window,
+          "odd and >= 1 (1 = no median)");
+}
+
+long ReconstructRunSummary::clamped_pixels() const {
+  long n = 0;
+  for (const auto& p : planes) n += p.concentration.clamped();
+  return n;
+}
+
+std::string ReconstructRunSummary::to_json() const {
+  nlohmann::json j;
+  j["frames"] = frames;
+  j["frame_rate_hz"] = frame_rate_hz;
+  j["method"] = method;
+  j["model"] = model;
+  j["relaxation"] = std::isfinite(relaxation) ? nlohmann::json(relaxation) : nlohmann::json(nullptr);
+  j["relaxation_limit"] = relaxation_limit;
+  j["sigma_max"] = sigma_max;
+  j["seconds"] = {{"setup", seconds_setup}, {"reconstruct", seconds_reconstruct}};
+  j["forced"] = forced;
+  j["validated"] = validated;
+  if (validated) j["validation"] = nlohmann::json::parse(validation.to_json());
+  j["notes"] = notes;
+  j["clamped_pixels"] = clamped_pixels();
+  for (const auto& p : planes) {
+    j["planes"].push_back({{"name", p.name},
+                           {"flagged_frames", p.flagged_frames},
+                           {"drift_mean_normalised", p.drift_mean_normalised},
+                           {"iterations_mean", p.reconstruction.iterations_mean},
+                           {"diverged", p.reconstruction.diverged},
+                           {"nonfinite_frames", p.reconstruction.nonfinite_frames},
+                           {"out_of_range_pixels", p.reconstruction.out_of_range_pixels},
+                           {"concentration_clamped_low", p.concentration.clamped_low},
+                           {"concentration_clamped_high", p.concentration.clamped_high},
+                           {"concentration_non_finite", p.concentration.non_finite}});
+  }
+  return j.dump(2);
+}
+
+Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s) {
+  const geometry::PixelGrid grid(s.sensor);
+  if (s.normalised.cols() != grid.pixel_count())
+    throw DataError("sensitivity matrix has " + std::to_string(s.normalised.cols()) + " pixels, the sensor's grid " +
+                    std::to_string(grid.pixel_count()));
+  Eigen::MatrixXd out(s.normalised.rows(), grid.mask_count());
+  const auto& px = grid.masked_pixels();
+  for (int k = 0; k < grid.mask_count(); ++k) out.col(k) = s.normalised.col(px[k]);
+  return out;
+}
+
+void check_same_sensor(const data::Recording& rec, const data::Calibration& cal,
+                       const sensitivity::SensitivityMatrix& s) {
+  const auto& sh = s.sensor.source_sha256;
+  if (rec.electrode_count != s.sensor.electrode_count)
+    throw DataError("recording has " + std::to_string(rec.electrode_count) + " electrodes, the sensitivity matrix (" +
+                    s.sensor.name + ") " + std::to_string(s.sensor.electrode_count));
+  if (!rec.sensor_sha256.empty() && !sh.empty() && rec.sensor_sha256 != sh)
+    throw DataError("sensor mismatch: the recording was made with sensor '" + rec.sensor_name + "' (file sha256 " +
+                    short_hash(rec.sensor_sha256) + "), the sensitivity matrix with '" + s.sensor.name + "' (sha256 " +
+                    short_hash(sh) + "); rebuild the sensitivity with `ect sensitivity` from the recording's sensor file");
+  if (!cal.sensor_sha256.empty() && !rec.sensor_sha256.empty() && cal.sensor_sha256 != rec.sensor_sha256)
+    throw DataError("sensor mismatch: the calibration was made with sensor '" + cal.sensor_name + "' (sha256 " +
+                    short_hash(cal.sensor_sha256) + "), the recording with '" + rec.sensor_name + "' (sha256 " +
+                    short_hash(rec.sensor_sha256) + ")");
+}
+
+ReconstructRunResult reconstruct_run(const data::Recording& input, const sensitivity::SensitivityMatrix& s,
+                                     const data::Calibration& calibration_in, const ReconstructRunOptions& options,
+                                     const ProgressFn& progress) {
+  options.validate();
+  input.validate("recording");
+  calibration_in.validate("calibration");
+  check_same_sensor(input, calibration_in, s);
+  calibration::check_compatible(input, calibration_in, "reconstruct");
+  ReconstructRunResult result;
+  auto& sum = result.summary;
+
+  // 2. Median filter (changes the time axis and the segments consistently).
+  data::Recording filtered;
+  const data::Recording* rec = &input;
+  if (options.median_window > 1) {
+    calibration::MedianOptions mo;
+    mo.window = options.median_window;
+    mo.mode = options.median_mode;
+    filtered = calibration::median_filter(input, mo).recording;
+    rec = &filtered;
+    sum.notes.push_back("median over " + std::to_string(mo.window) + " frames (" + calibration::to_string(mo.mode) + ")");
+  }
+
+  // 3. Pressure correction of the calibration to the run's pressure.
+  data::Calibration cal = calibration_in;
+  const double alpha = options.packing_fraction > 0 ? options.packing_fraction : s.sensor.packing_fraction;
+  const double p_run = rec->conditions.pressure_pa;
+  if (options.pressure_correction && s.gas_derivative.size() == s.pair_count() &&
+      (std::abs(cal.low_pressure_pa - p_run) > 1.0 || std::abs(cal.high_pressure_pa - p_run) > 1.0)) {
+    calibration::PressureCorrectionOptions po;
+    po.target_pressure_pa = p_run;
+    po.temperature_k = rec->conditions.temperature_k;
+    po.packing_fraction = alpha;
+    cal = calibration::correct_for_pressure(cal, s.gas_derivative, po);
+    sum.notes.push_back("calibration moved from " + detail::to_text(calibration_in.low_pressure_pa / 1e5) +
+                        " bar to the run's " + detail::to_text(p_run / 1e5) + " bar (gas permittivity)");
+  }
+
+  // 4. Drift check.
+  const bool have_segments =
+      rec->has_segment(data::kSegmentPackedStart) && rec->has_segment(data::kSegmentPackedEnd);
+  if (have_segments) {
+    sum.validation = calibration::validate_calibration(*rec, cal, options.validation);
+    sum.validated = true;
+    if (!sum.validation.passed && !options.force)
+      throw ValidationFailed("calibration drift check failed: plane " + sum.validation.worst_plane + " changed by " +
+                                 detail::to_text(sum.validation.worst_statistic) + " (normalised) between the packed "
+                                 "bed at the start and at the end, threshold " +
+                                 detail::to_text(options.validation.threshold) + "; use --force to image it anyway",
+                             sum.validation);
+    sum.forced = !sum.validation.passed;
+  } else {
+    sum.notes.push_back("no packed-start/packed-end segments: drift check and drift correction skipped");
+  }
+
+  // 5. Drift-corrected calibration from the packed bed at the start.
+  std::vector<double> drift_mean(rec->planes.size(), 0.0);
+  if (options.drift_correction && have_segments) {
+    calibration::DriftOptions dopt;
+    dopt.reference = options.drift_reference;
+    const auto dc = calibration::correct_drift(*rec, cal, dopt);
+    cal = dc.calibration;
+    for (std::size_t p = 0; p < dc.planes.size(); ++p) drift_mean[p] = dc.planes[p].mean_normalised;
+    sum.notes.push_back("drift-corrected calibration (C_H from the " + calibration::to_string(dopt.reference) +
+                        " packed bed)");
+  }
+
+  // Frame range.
+  long f0 = 0, f1 = rec->frame_count();
+  if (!options.segment.empty()) {
+    const auto& seg = rec->segment(options.segment);
+    f0 = seg.begin;
+    f1 = seg.end;
+  }
+  const long nf = f1 - f0;
+
+  // 6. Operator, built once for all planes.
+  auto t0 = Clock::now();
+  const Eigen::MatrixXd sm = masked_sensitivity(s);
+  const reconstruct::Reconstructor recon(sm, options.reconstruction);
+  sum.seconds_setup = seconds_since(t0);
+  sum.method = reconstruct::to_string(options.reconstruction.method);
+  sum.model = concentration::to_string(options.model);
+  sum.relaxation = recon.relaxation();
+  sum.relaxation_limit = recon.relaxation_limit();
+  sum.sigma_max = recon.sigma_max();
+
+  concentration::ConcentrationOptions copt;
+  copt.model = options.model;
+  copt.packing_fraction = alpha;
+  const double eps_gas = calibration::gas_permittivity(1.00056, p_run, rec->conditions.temperature_k);
+  copt.k_low = eps_gas;
+  copt.k_high = concentration::packed_bed_permittivity(s.sensor.particle_permittivity, eps_gas, alpha);
+  const concentration::ConcentrationConverter converter(copt);
+
+  const geometry::PixelGrid grid(s.sensor);
+  auto& tomo = result.tomogram;
+  tomo.sensor_name = s.sensor.name;
+  tomo.sensor_sha256 = s.sensor.source_sha256;
+  tomo.grid_size = grid.n();
+  tomo.mask.resize(grid.pixel_count());
+  for (int p = 0; p < grid.pixel_count(); ++p) tomo.mask[p] = grid.in_mask(p) ? 1 : 0;
+  tomo.time_s = rec->time_s.segment(f0, nf);
+  tomo.frame_rate_hz = rec->frame_rate_hz;
+  tomo.method = sum.method;
+  tomo.model = sum.model;
+  tomo.packing_fraction = alpha;
+  tomo.pressure_pa = p_run;
+  nlohmann::json params = {{"method", sum.method},
+                           {"iterations", options.reconstruction.iterations},
+                           {"relaxation_absolute", std::isfinite(sum.relaxation) ? nlohmann::json(sum.relaxation) : nlohmann::json(nullptr)},
+                           {"relaxation_limit", sum.relaxation_limit},
+                           {"tikhonov_t", recon.tikhonov_t()},
+                           {"model", sum.model},
+                           {"k_high", copt.k_high},
+                           {"k_low", copt.k_low},
+                           {"median_window", options.median_window},
+                           {"drift_correction", options.drift_correction && have_segments},
+                           {"segment", options.segment}};
+  if (!std::isfinite(recon.tikhonov_t())) params["tikhonov_t"] = nullptr;
+  tomo.parameters_json = params.dump();
+  tomo.provenance = std::string("libect ") + kVersion + " pipeline::reconstruct_run";
+
+  const auto& px = grid.masked_pixels();
+  const int np = grid.pixel_count(), nm = grid.mask_count();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  t0 = Clock::now();
+  std::size_t plane_done = 0;
+  for (std::size_t pi = 0; pi < rec->planes.size(); ++pi) {
+    const auto& plane = rec->planes[pi];
+    if (!options.planes.empty() &&
+        std::find(options.planes.begin(), options.planes.end(), plane.name) == options.planes.end())
+      continue;
+    PlaneRunSummary ps;
+    ps.name = plane.name;
+    ps.drift_mean_normalised = drift_mean[pi];
+    const auto raw = plane.capacitance.middleCols(f0, nf);
+    const auto quality = calibration::assess_quality(raw);
+    Eigen::MatrixXd cn(raw.rows(), nf);
+    calibration::Normaliser(cal.plane(plane.name)).apply(raw, cn);
+    Eigen::MatrixXd k;
+    ps.reconstruction = recon.reconstruct(cn, k);
+    data::PlaneTomogram pt;
+    pt.name = plane.name;
+    pt.permittivity.setConstant(np, nf, nan);
+    for (long f = 0; f < nf; ++f)
+      for (int q = 0; q < nm; ++q) pt.permittivity(px[q], f) = static_cast<float>(k(q, f));
+    pt.frame_flags.assign(nf, 0);
+    for (long f = 0; f < nf; ++f) {
+      pt.frame_flags[f] = quality.frame_flags[f];
+      if (!std::isfinite(k.col(f).sum())) pt.frame_flags[f] |= calibration::kFrameNonFinite;
+      if (pt.frame_flags[f]) {
+        ++ps.flagged_frames;
+        for (int q = 0; q < nm; ++q) pt.permittivity(px[q], f) = nan;
+      }
+    }
+    // Concentration on the masked pixels only (NaN outside the mask stays NaN, uncounted).
+    pt.porosity.setConstant(np, nf, nan);
+    Eigen::MatrixXf kin(nm, nf), por(nm, nf);
+    for (long f = 0; f < nf; ++f)
+      for (int q = 0; q < nm; ++q) kin(q, f) = pt.permittivity(px[q], f);
+    ps.concentration = converter.convert(kin, por, concentration::ConcentrationQuantity::kPorosity);
+    for (long f = 0; f < nf; ++f)
+      for (int q = 0; q < nm; ++q) pt.porosity(px[q], f) = por(q, f);
+    pt.clamped_pixels = ps.concentration.clamped();
+    tomo.planes.push_back(std::move(pt));
+    sum.planes.push_back(std::move(ps));
+    if (progress) progress(static_cast<double>(++plane_done) / rec->planes.size());
+  }
+  if (tomo.planes.empty()) throw OptionError("reconstruct: none of the requested planes is in the recording");
+  sum.seconds_reconstruct = seconds_since(t0);
+  sum.frames = nf;
+  sum.frame_rate_hz = rec->frame_rate_hz;
+  return result;
+}
+
+}  // namespace ect::pipeline
