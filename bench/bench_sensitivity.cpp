@@ -26,8 +26,8 @@ void BM_BuildSensitivity(benchmark::State& state) {
   state.counters["nodes"] = static_cast<double>(nodes);
   state.counters["spacing_mm"] = state.range(0) * 0.1;
 }
-// 2.3 mm: default; 1.1 mm: the 0.1 % resolution of the study.
-BENCHMARK(BM_BuildSensitivity)->Arg(23)->Arg(11)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+// 2.3 mm: default; 1.0 mm: about the 0.1 % resolution of the study.
+BENCHMARK(BM_BuildSensitivity)->Arg(23)->Arg(10)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 }  // namespace
 
 BENCHMARK_MAIN();

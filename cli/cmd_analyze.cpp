@@ -522,7 +522,7 @@ void write_series(What what, const std::vector<ea::RunAnalysis>& runs, const fs:
       versus_pressure("average gas fraction", "average gas fraction [-]",
                       [](const ea::SeriesRow& r) { return r.mean_porosity; }, "gas_fraction");
     }
-    if (does(what, What::kVelocity)) {
+    if (does(what, What::kVelocity) && plane == planes.front()) {  // one velocity per run, not per plane
       versus_pressure("bubble velocity (overall cross-correlation)", "bubble velocity [m/s]",
                       [](const ea::SeriesRow& r) { return r.velocity_valid ? r.velocity_m_s : std::nan(""); }, "velocity");
       versus_pressure("correlation strength (eq. 6.2)", "CS [-]",
@@ -720,7 +720,9 @@ void add_common(CLI::App* sub, AnalyzeArgs& a) {
   sub->add_option("--quantity", a.quantity, "Spectrum of the plane-averaged permittivity | porosity")
       ->capture_default_str();
   sub->add_option("--label", a.labels, "Run label per tomogram (default: file stem)");
-  sub->add_option("--pressure-bar", a.pressures_bar, "Absolute pressure per tomogram [bar] (default: from the file)");
+  sub->add_option("--pressure-bar", a.pressures_bar,
+                  "Absolute pressure per tomogram [bar], repeat or comma separated (default: from the file)")
+      ->delimiter(',');
   sub->add_option("--non-finite", a.non_finite, "Frames with NaN/inf pixels: skip | error")->capture_default_str();
   sub->add_option("--frame-s", a.frame_s, "Time of the frame picture [s] (default: highest plane porosity)");
   sub->add_option("--slice-s", a.slice_s, "Duration of the slice-versus-time picture [s]")->capture_default_str();

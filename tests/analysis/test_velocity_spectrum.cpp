@@ -129,6 +129,36 @@ TEST(InvariantVelocity, ReversedPlanesGiveNegativeDelayAndAFlag) {
   EXPECT_TRUE(std::isnan(v.overall.velocity_m_s));
 }
 
+TEST(UnitVelocity, RawAndNormalisedCcfMatchTheirDefinitions) {
+  // Direct evaluation of eq. 6.1 (mean over the overlapping products) and of rho.
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> u(0.3, 1.0);
+  const Eigen::VectorXd x1 = signal(60, [&](long) { return u(rng); });
+  const Eigen::VectorXd x2 = signal(60, [&](long) { return u(rng); });
+  ea::CcfOptions o;
+  o.max_lag = 7;
+  const auto c = ea::cross_correlate(x1, x2, kFrameRate, kSpacing, o);
+  const Eigen::VectorXd f1 = (1.0 - x1.array()).matrix(), f2 = (1.0 - x2.array()).matrix();
+  const double m1 = f1.mean(), m2 = f2.mean();
+  const double s1 = std::sqrt((f1.array() - m1).square().mean()), s2 = std::sqrt((f2.array() - m2).square().mean());
+  for (int i = 0; i < c.lags.size(); ++i) {
+    const int m = c.lags[i];
+    double raw = 0, cov = 0;
+    int count = 0;
+    for (int t = 0; t < 60; ++t)
+      if (t + m >= 0 && t + m < 60) {
+        raw += f1[t] * f2[t + m];
+        cov += (f1[t] - m1) * (f2[t + m] - m2);
+        ++count;
+      }
+    EXPECT_EQ(count, 60 - std::abs(m));
+    EXPECT_NEAR(c.raw[i], raw / count, 1e-12) << "lag " << m;
+    EXPECT_NEAR(c.normalised[i], cov / count / (s1 * s2), 1e-12) << "lag " << m;
+  }
+  EXPECT_EQ(c.lags[0], -7);
+  EXPECT_EQ(c.lags[14], 7);
+}
+
 TEST(InvariantVelocity, FlatSignalIsFlagged) {
   const Eigen::VectorXd flat = Eigen::VectorXd::Constant(500, 0.7);
   const Eigen::VectorXd other = signal(500, [](long i) { return 0.7 + 0.01 * std::sin(i * 0.3); });

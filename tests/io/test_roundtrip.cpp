@@ -369,3 +369,40 @@ TEST(UnitFormats, DetectsKindAndEnumNamesRoundTrip) {
   for (const auto& [k, name] : kFileKindNames) EXPECT_EQ(file_kind_from_string(to_string(k)), k);
   EXPECT_THROW(file_kind_from_string("image"), OptionError);
 }
+
+TEST(UnitHdf5, ReadsFixedLengthStringsAsWrittenByMatlab) {
+  ScratchDir dir;
+  h5::silence_error_stack();
+  {
+    h5::Id f(H5Fcreate(dir.path("m.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+    h5::Id type(H5Tcopy(H5T_C_S1));
+    H5Tset_size(type.get(), 8);
+    H5Tset_strpad(type.get(), H5T_STR_SPACEPAD);
+    h5::Id scalar(H5Screate(H5S_SCALAR));
+    h5::Id a(H5Acreate2(f.get(), "gas", type.get(), scalar.get(), H5P_DEFAULT, H5P_DEFAULT));
+    H5Awrite(a.get(), type.get(), "argon   ");
+    const hsize_t two = 2;
+    h5::Id space(H5Screate_simple(1, &two, nullptr));
+    h5::Id b(H5Acreate2(f.get(), "names", type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT));
+    H5Awrite(b.get(), type.get(), "P1      lower   ");
+  }
+  const h5::Node root = h5::open_file(dir.path("m.h5"));
+  EXPECT_EQ(root.attr_string("gas"), "argon");
+  EXPECT_EQ(root.attr_strings("names"), (std::vector<std::string>{"P1", "lower"}));
+  EXPECT_THROW(root.attr_double("gas"), DataError);
+  EXPECT_THROW(root.attr_string("names"), DataError);  // two elements, one expected
+  EXPECT_TRUE(root.has("/"));
+  EXPECT_FALSE(root.has("planes/P1"));
+}
+
+TEST(UnitRecordingFile, EmptyRecordingRoundTrips) {
+  ScratchDir dir;
+  auto rec = make_recording(thesis_sensor(), 0, 1);
+  rec.segments.clear();
+  write_recording(dir.path("r.h5"), rec);
+  const auto back = read_recording(dir.path("r.h5"));
+  EXPECT_EQ(back.frame_count(), 0);
+  ASSERT_EQ(back.planes.size(), 1u);
+  EXPECT_EQ(back.planes[0].capacitance.rows(), 66);
+  EXPECT_EQ(back.planes[0].capacitance.cols(), 0);
+}

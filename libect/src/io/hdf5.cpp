@@ -105,9 +105,10 @@ bool Node::is_dataset() const { return H5Iget_type(id()) == H5I_DATASET; }
 // ---- Node: links -----------------------------------------------------------
 
 bool Node::has(const std::string& rel) const {
-  std::string prefix;
+  const bool absolute = !rel.empty() && rel.front() == '/';
+  std::string prefix = absolute ? "/" : "";
   for (const auto& part : split_path(rel)) {
-    prefix += (prefix.empty() ? "" : "/") + part;
+    prefix += (prefix.empty() || prefix == "/" ? "" : "/") + part;
     if (H5Lexists(id(), prefix.c_str(), H5P_DEFAULT) <= 0) return false;
   }
   // A dangling soft link exists as a link but not as an object.

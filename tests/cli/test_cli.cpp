@@ -1,0 +1,110 @@
+// CLI = library, exit codes and bad input, by running the real `ect` binary.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "ect/io/sensitivity_file.hpp"
+#include "ect/io/tomogram_file.hpp"
+#include "ect/sensitivity/sensitivity.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+const std::string kEct = std::string(ECT_BINARY_DIR) + "/cli/ect";
+const std::string kSrc = ECT_SOURCE_DIR;
+
+struct Result {
+  int code;
+  std::string out, err;
+};
+
+Result run(const std::string& args) {
+  const fs::path dir = fs::temp_directory_path() / ("ect-cli-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string o = (dir / "stdout").string(), e = (dir / "stderr").string();
+  const int status = std::system((kEct + " " + args + " >" + o + " 2>" + e).c_str());
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  return {WEXITSTATUS(status), slurp(o), slurp(e)};
+}
+
+fs::path scratch() {
+  static const fs::path dir = [] {
+    fs::path d = fs::temp_directory_path() / ("ect-cli-data-" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+}  // namespace
+
+TEST(InvariantCli, SensitivityFileEqualsLibraryResult) {
+  const std::string out = (scratch() / "s.h5").string();
+  const auto r = run("sensitivity " + kSrc + "/sensors/pvc300-12e.toml --spacing-mm 6 -o " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto file = ect::io::read_sensitivity(out);
+  ect::sensitivity::SensitivityOptions opt;
+  opt.mesh.spacing_m = 6e-3;
+  const auto lib = ect::sensitivity::build_sensitivity(ect::geometry::load_sensor(kSrc + "/sensors/pvc300-12e.toml"), opt);
+  EXPECT_EQ((file.raw - lib.raw).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((file.normalised - lib.normalised).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(file.sensor.source_sha256, lib.sensor.source_sha256);
+}
+
+TEST(InvariantCli, MainJobPassesAndDriftedRunIsRefused) {
+  const fs::path d = scratch();
+  const std::string s = (d / "s.h5").string();
+  if (!fs::exists(s)) ASSERT_EQ(run("sensitivity " + kSrc + "/sensors/pvc300-12e.toml --spacing-mm 6 -o " + s).code, 0);
+  const std::string shortrun = " --packed-start 1 --ramp 0.5 --bubbling 3 --packed-end 1 --spacing-mm 6 --shapes 2";
+  ASSERT_EQ(run("synth --sensor " + kSrc + "/sensors/pvc300-12e.toml -o " + (d / "ok").string() + shortrun).code, 0);
+  ASSERT_EQ(run("synth --sensor " + kSrc + "/sensors/pvc300-12e.toml --drift 0.2 --jump 0 -o " +
+                (d / "drifted").string() + shortrun).code, 0);
+  ASSERT_EQ(run("calibrate --empty " + (d / "ok/empty.h5").string() + " --full " + (d / "ok/full.h5").string() +
+                " -o " + (d / "cal.h5").string()).code, 0);
+  const std::string cal = " --calibration " + (d / "cal.h5").string();
+  EXPECT_EQ(run("validate " + (d / "ok/run.h5").string() + cal).code, 0);
+  const auto bad = run("validate " + (d / "drifted/run.h5").string() + cal + " --json");
+  EXPECT_EQ(bad.code, 3) << bad.out;
+  EXPECT_NE(bad.out.find("\"passed\": false"), std::string::npos) << bad.out;
+
+  const std::string tomo = (d / "tomo.h5").string();
+  const auto ok = run("reconstruct " + (d / "ok/run.h5").string() + " --sensitivity " + s + cal + " -o " + tomo + " --json");
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("\"clamped_pixels\""), std::string::npos);
+  const auto t = ect::io::read_tomogram(tomo);
+  EXPECT_EQ(t.planes.size(), 2u);
+  EXPECT_EQ(t.planes[0].porosity.cols(), 550);
+
+  // A drifted run is refused, nothing is written; --force images it.
+  const std::string tomo2 = (d / "tomo2.h5").string();
+  const auto refused = run("reconstruct " + (d / "drifted/run.h5").string() + " --sensitivity " + s + cal + " -o " + tomo2);
+  EXPECT_EQ(refused.code, 3);
+  EXPECT_FALSE(fs::exists(tomo2));
+  EXPECT_EQ(run("reconstruct " + (d / "drifted/run.h5").string() + " --sensitivity " + s + cal + " --force -o " + tomo2).code, 0);
+  EXPECT_TRUE(fs::exists(tomo2));
+
+  // Refuses to overwrite an input.
+  const auto over = run("reconstruct " + (d / "ok/run.h5").string() + " --sensitivity " + s + cal + " -o " + s);
+  EXPECT_EQ(over.code, 1);
+  EXPECT_NE(over.err.find("refusing to overwrite"), std::string::npos) << over.err;
+}
+
+TEST(BadInputCli, InvalidSensorGivesOneLineAndExitCode1) {
+  const auto r = run("sensitivity " + kSrc + "/sensors/invalid/arcs-overlap.toml -o " + (scratch() / "x.h5").string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("electrodes.span_deg = 31"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(scratch() / "x.h5"));
+}
+
+TEST(BadInputCli, UnknownOptionIsAUsageError) {
+  EXPECT_EQ(run("reconstruct --no-such-option").code, 2);
+}
