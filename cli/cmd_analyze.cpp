@@ -422,6 +422,7 @@ void write_run(const AnalyzeArgs& a, What what, const data::Tomogram& tomo, cons
           }
         m.mask = tomo.mask;
         m.colour_map = plot::ColourMap::kDiverging;
+        m.background = {0.85, 0.85, 0.85, 1.0};  // grey: the diverging map uses blue
         m.value_min = std::isfinite(lo) ? lo : 0.0;
         m.value_max = std::isfinite(hi) && hi > m.value_min ? hi : m.value_min + 1.0;
         m.x_min = m.y_min = -geom.radius;

@@ -21,11 +21,15 @@ namespace {
 struct ReconstructArgs {
   std::string recording, sensitivity, calibration, output;
   std::string method = "landweber", model = "inverted-maxwell", relaxation_mode = "relative";
+  std::string range_policy = "extrapolate";
+  std::string precision = "float32";
   std::string criterion = "plane-mean", median_mode = "decimate", stopping = "fixed";
   int iterations = 50;
   double relaxation = reconstruct::ReconstructionOptions{}.relaxation;
   double tikhonov = reconstruct::ReconstructionOptions{}.tikhonov_t;
   std::string tikhonov_mode = "relative";
+  double ilbp_gain = reconstruct::ReconstructionOptions{}.ilbp_gain;
+  std::string ilbp_gain_mode = "relative";
   double packing = 0.0, threshold = 0.05, noise_level = 0.0;
   int median = 1, threads = 1;
   bool force = false, json = false, no_drift = false;
@@ -48,10 +52,14 @@ int run(const ReconstructArgs& a) {
   r.tikhonov_t = a.tikhonov;
   r.tikhonov_mode = reconstruct::parameter_mode_from_string(a.tikhonov_mode);
   r.stopping = reconstruct::stopping_rule_from_string(a.stopping);
+  r.ilbp_gain = a.ilbp_gain;
+  r.ilbp_gain_mode = reconstruct::parameter_mode_from_string(a.ilbp_gain_mode);
   r.noise_level = a.noise_level;
   r.threads = a.threads;
+  r.precision = reconstruct::precision_from_string(a.precision);
   opt.model = concentration::concentration_model_from_string(a.model);
   opt.packing_fraction = a.packing;
+  opt.range_policy = concentration::range_policy_from_string(a.range_policy);
   opt.validation.threshold = a.threshold;
   opt.validation.criterion = calibration::validation_criterion_from_string(a.criterion);
   opt.force = a.force;
@@ -127,9 +135,15 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--tikhonov", a->tikhonov, "Tikhonov constant t (see --tikhonov-mode)")->capture_default_str();
   sub->add_option("--tikhonov-mode", a->tikhonov_mode, "relative: t * sigma_max^2; absolute: t")->capture_default_str();
+  sub->add_option("--ilbp-gain", a->ilbp_gain, "Iterative-LBP gain (see --ilbp-gain-mode)")->capture_default_str();
+  sub->add_option("--ilbp-gain-mode", a->ilbp_gain_mode, "relative: fraction of the stability limit; absolute")
+      ->capture_default_str();
   sub->add_option("--stopping", a->stopping, "fixed|discrepancy (iterative methods)")->capture_default_str();
   sub->add_option("--noise-level", a->noise_level, "RMS noise per pair in normalised units (discrepancy rule)");
   sub->add_option("--model", a->model, "parallel|series|maxwell|inverted-maxwell")->capture_default_str();
+  sub->add_option("--range-policy", a->range_policy,
+                  "K_EN outside [0,1]: extrapolate (porosity may exceed 1, as in the thesis PDFs) | clamp")
+      ->capture_default_str();
   sub->add_option("--packing", a->packing, "Packing solids fraction alpha (default: sensor file)");
   sub->add_option("--threshold", a->threshold, "Drift-check threshold (normalised units)")->capture_default_str();
   sub->add_option("--criterion", a->criterion, "Drift-check criterion plane-mean|pair-max")->capture_default_str();
@@ -141,6 +155,9 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--segment", a->segment, "Reconstruct only this segment (e.g. analysis)");
   sub->add_option("--plane", a->planes, "Reconstruct only these planes");
+  sub->add_option("--precision", a->precision,
+                  "float32 (default: tomograms are stored as float32; 2x faster) | float64")
+      ->capture_default_str();
   sub->add_option("--threads", a->threads, "Threads for iterative methods")->capture_default_str();
   sub->add_flag("--json", a->json, "Print a machine-readable JSON summary");
   return std::function<int()>([a] { return run(*a); });

@@ -8,7 +8,7 @@
 #include "ect/core/error.hpp"
 #include "ect/pipeline/reconstruct_run.hpp"
 
-namespace ect::testing {
+namespace ect::known_answer {
 namespace {
 
 forward::MeshOptions coarse_mesh() {
@@ -17,17 +17,18 @@ forward::MeshOptions coarse_mesh() {
   return m;
 }
 
-// Normalised sensitivity of the masked pixels for another packed-bed permittivity:
-// S_m(p) = s_m(p) (eps_high - eps_low) / (C_m,high - C_m,low), as build_sensitivity
-// does for the sensor file's materials (sensitivity_matrix.hpp).
-Eigen::MatrixXd normalised_for(const sensitivity::SensitivityMatrix& s, const geometry::PixelGrid& grid,
-                               double eps_low, double eps_high, const Eigen::VectorXd& c_low,
-                               const Eigen::VectorXd& c_high) {
-  Eigen::MatrixXd out(s.raw.rows(), grid.mask_count());
-  const auto& px = grid.masked_pixels();
-  for (int m = 0; m < s.raw.rows(); ++m) {
+// Normalised sensitivity of the masked pixels for another packed-bed permittivity.
+// S_m(p) = s_m(p) (eps_high - eps_low) / (C_m,high - C_m,low) (sensitivity_matrix.hpp):
+// only the per-row factor depends on the contrast, so the library's matrix (with
+// whatever rim attribution it applies) is rescaled row by row.
+Eigen::MatrixXd normalised_for(const sensitivity::SensitivityMatrix& s, double eps_low, double eps_high,
+                               const Eigen::VectorXd& c_low, const Eigen::VectorXd& c_high) {
+  Eigen::MatrixXd out = pipeline::masked_sensitivity(s);
+  const double d_file = s.sensor.full_permittivity() - s.sensor.empty_permittivity;
+  for (int m = 0; m < out.rows(); ++m) {
+    const double scale_file = d_file / (s.pair_full[m] - s.pair_empty[m]);
     const double scale = (eps_high - eps_low) / (c_high[m] - c_low[m]);
-    for (int q = 0; q < grid.mask_count(); ++q) out(m, q) = s.raw(m, px[q]) * scale;
+    out.row(m) *= scale / scale_file;
   }
   return out;
 }
@@ -52,6 +53,10 @@ void write_table(const World& w, const std::string& path) {
 reconstruct::ReconstructionOptions known_answer_options(reconstruct::Method method) {
   reconstruct::ReconstructionOptions o;
   o.method = method;
+  if (method == reconstruct::Method::kIlbp) {
+    o.ilbp_gain_mode = reconstruct::ParameterMode::kRelative;
+    o.ilbp_gain = 0.9;
+  }
   return o;
 }
 
@@ -82,7 +87,7 @@ World::World()
   const auto ref = sim::fd_reference(solver, glass.eps_low, glass.eps_high);
   glass.c_low = ref.c_low;
   glass.c_high = ref.c_high;
-  glass.s = normalised_for(s, grid, glass.eps_low, glass.eps_high, glass.c_low, glass.c_high);
+  glass.s = normalised_for(s, glass.eps_low, glass.eps_high, glass.c_low, glass.c_high);
   for (const char* name : {"central-bubble", "off-centre-bubble", "core-annulus", "stratified-0.50"})
     glass.phantoms.push_back(phantom_index(name));
   contrasts = {lldpe, glass};
@@ -98,6 +103,7 @@ World::World()
     }
     for (auto method : methods) {
       const reconstruct::Reconstructor rec(c.s, known_answer_options(method));
+      if (method == reconstruct::Method::kIlbp) std::printf("MEASURE %s ilbp limit %.4f\n", c.name.c_str(), rec.ilbp_gain_limit());
       for (std::size_t n = 0; n < noise_levels.size(); ++n) {
         const Eigen::MatrixXd& cn_block = per_noise[n];
         Eigen::MatrixXd k;
@@ -138,4 +144,4 @@ const World& world() {
   return w;
 }
 
-}  // namespace ect::testing
+}  // namespace ect::known_answer

@@ -13,7 +13,7 @@
 #include "ect/sensitivity/sensitivity.hpp"
 #include "ect/sim/phantoms.hpp"
 
-namespace ect::testing {
+namespace ect::known_answer {
 
 inline std::string source_path(const std::string& rel) { return std::string(ECT_SOURCE_DIR) + "/" + rel; }
 
@@ -65,4 +65,4 @@ const World& world();
 // Reconstruction options of the known-answer tests: defaults except the method.
 reconstruct::ReconstructionOptions known_answer_options(reconstruct::Method method);
 
-}  // namespace ect::testing
+}  // namespace ect::known_answer

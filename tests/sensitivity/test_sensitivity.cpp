@@ -92,3 +92,22 @@ TEST(InvariantSensitivity, GuardedClockwiseSensorWorks) {
   const auto res = sensitivity::check_perturbation(f.solver, f.s, {grid.index(10, 20)});
   EXPECT_LT(res[0].max_relative_error, 1e-4);
 }
+
+TEST(InvariantSensitivity, RimAttributionKeepsTheSumAndTheMask) {
+  // kNearest moves the rim slivers into masked pixels: rows of `normalised` then sum to the
+  // linearisation ratio over ALL pixels; with kDrop they sum to less by the sliver share.
+  const auto& f = pvc();
+  const auto drop = sensitivity::build_sensitivity(f.solver, nullptr, {}, sensitivity::RimAttribution::kDrop);
+  geometry::PixelGrid grid(f.sensor);
+  for (int m = 0; m < f.sensor.pair_count(); ++m) {
+    const double scale = (f.sensor.full_permittivity() - f.sensor.empty_permittivity) /
+                         (f.s.pair_full[m] - f.s.pair_empty[m]);
+    EXPECT_NEAR(f.s.normalised.row(m).sum(), f.s.raw.row(m).sum() * scale, 1e-12);
+    double masked_raw = 0;
+    for (int p : grid.masked_pixels()) masked_raw += f.s.raw(m, p);
+    EXPECT_NEAR(drop.normalised.row(m).sum(), masked_raw * scale, 1e-12);
+    EXPECT_LT(drop.normalised.row(m).sum(), f.s.normalised.row(m).sum());
+  }
+  EXPECT_EQ(f.s.rim_attribution, "nearest");
+  EXPECT_EQ(drop.rim_attribution, "drop");
+}

@@ -87,6 +87,7 @@ void write_sensitivity(const std::string& path, const sensitivity::SensitivityMa
     const h5::Node sens = root.create_group("sensitivity");
     write_matrix(sens, "raw", s.raw, {hsize_t(m), hsize_t(n), hsize_t(n)}, "F");
     write_matrix(sens, "normalised", s.normalised, {hsize_t(m), hsize_t(n), hsize_t(n)}, "1");
+    sens.set_attr("rim_attribution", s.rim_attribution);
 
     const h5::Node solver = root.create_group("solver");
     solver.set_attr("spacing_m", s.resolution.spacing_m);
@@ -130,6 +131,7 @@ sensitivity::SensitivityMatrix read_sensitivity(const std::string& path) {
   const h5::Node sens = root.open_group("sensitivity");
   s.raw = read_matrix(sens, "raw", m, np, {hsize_t(m), hsize_t(n), hsize_t(n)}, "pairs x n x n");
   s.normalised = read_matrix(sens, "normalised", m, np, {hsize_t(m), hsize_t(n), hsize_t(n)}, "pairs x n x n");
+  s.rim_attribution = sens.has_attr("rim_attribution") ? sens.attr_string("rim_attribution") : std::string("drop");
   for (int p = 0; p < np; ++p) {
     if (grid.in_mask(p)) continue;
     for (int i = 0; i < m; ++i)

@@ -182,6 +182,7 @@ ReconstructRunResult reconstruct_run(const data::Recording& input, const sensiti
   concentration::ConcentrationOptions copt;
   copt.model = options.model;
   copt.packing_fraction = alpha;
+  copt.range_policy = options.range_policy;
   const double eps_gas = calibration::gas_permittivity(1.00056, p_run, rec->conditions.temperature_k);
   copt.k_low = eps_gas;
   copt.k_high = concentration::packed_bed_permittivity(s.sensor.particle_permittivity, eps_gas, alpha);
@@ -206,6 +207,7 @@ ReconstructRunResult reconstruct_run(const data::Recording& input, const sensiti
                            {"relaxation_limit", sum.relaxation_limit},
                            {"tikhonov_t", recon.tikhonov_t()},
                            {"model", sum.model},
+                           {"range_policy", concentration::to_string(options.range_policy)},
                            {"k_high", copt.k_high},
                            {"k_low", copt.k_low},
                            {"median_window", options.median_window},

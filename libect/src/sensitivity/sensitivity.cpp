@@ -28,7 +28,7 @@ SensitivityMatrix build_sensitivity(const geometry::Sensor& sensor, const Sensit
   if (progress) progress(0.0, "mesh");
   forward::ForwardSolver solver(sensor, options.mesh);
   const double setup = seconds_since(t0);
-  SensitivityMatrix s = build_sensitivity(solver, summary, progress);
+  SensitivityMatrix s = build_sensitivity(solver, summary, progress, options.rim);
   if (summary) {
     summary->setup_seconds += setup;
     summary->total_seconds = seconds_since(t0);
@@ -37,7 +37,7 @@ SensitivityMatrix build_sensitivity(const geometry::Sensor& sensor, const Sensit
 }
 
 SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, SensitivitySummary* summary,
-                                    const ProgressFn& progress) {
+                                    const ProgressFn& progress, RimAttribution rim) {
   const auto t0 = Clock::now();
   const auto& sensor = solver.sensor();
   const auto& mesh = solver.mesh();
@@ -77,6 +77,21 @@ SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, Sensit
   const geometry::PixelGrid& grid = solver.grid();
   const int np = grid.pixel_count(), nm = sensor.pair_count();
   out.normalised = Eigen::MatrixXd::Zero(nm, np);
+  out.rim_attribution = to_string(rim);
+  // Masked pixel that receives each pixel's sensitivity (itself, its nearest masked
+  // neighbour, or -1 to drop it).
+  std::vector<int> target(np, -1);
+  for (int p = 0; p < np; ++p) {
+    if (grid.in_mask(p)) {
+      target[p] = p;
+    } else if (rim == RimAttribution::kNearest && grid.inside_fraction()[p] > 0) {
+      double best = 1e300;
+      for (int q : grid.masked_pixels()) {
+        const double dx = grid.centre_x(p) - grid.centre_x(q), dy = grid.centre_y(p) - grid.centre_y(q);
+        if (dx * dx + dy * dy < best) best = dx * dx + dy * dy, target[p] = q;
+      }
+    }
+  }
   double min_ratio = 1e300, max_ratio = -1e300, max_unmasked = 0.0;
   for (int m = 0; m < nm; ++m) {
     const double dc = out.pair_full[m] - out.pair_empty[m];
@@ -86,8 +101,8 @@ SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, Sensit
     double total = 0.0, unmasked = 0.0;
     for (int p = 0; p < np; ++p) {
       total += out.raw(m, p);
-      if (grid.in_mask(p)) out.normalised(m, p) = out.raw(m, p) * scale;
-      else unmasked += out.raw(m, p);
+      if (target[p] >= 0) out.normalised(m, target[p]) += out.raw(m, p) * scale;
+      if (!grid.in_mask(p)) unmasked += out.raw(m, p);
     }
     const double ratio = total * scale;
     min_ratio = std::min(min_ratio, ratio);

@@ -48,6 +48,9 @@ struct ReconstructRunOptions {
   reconstruct::ReconstructionOptions reconstruction;  // defaults: thesis Landweber, 50 iterations
   concentration::ConcentrationModel model = concentration::ConcentrationModel::kInvertedMaxwell;
   double packing_fraction = 0.0;  // alpha; 0 = from the sensor file
+  // K_EN outside [0,1]: extrapolate the model (thesis-comparable PDFs, porosity may
+  // exceed 1) or clamp; counted either way (docs/concentration.md).
+  concentration::RangePolicy range_policy = concentration::RangePolicy::kExtrapolate;
   calibration::ValidationOptions validation;  // threshold 0.05
   bool force = false;                         // image a run that fails validation
   bool drift_correction = true;

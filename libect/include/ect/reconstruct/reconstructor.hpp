@@ -151,8 +151,8 @@ struct ReconstructionOptions {
   ParameterMode tikhonov_mode = ParameterMode::kRelative;
   // ilbp gain g applied to the normalised LBP operator D^-1 S^T (1 = thesis eq 3.14-3.15
   // with a normalised S). absolute: g as given; relative: g = value * ilbp_gain_limit().
-  double ilbp_gain = 1.0;
-  ParameterMode ilbp_gain_mode = ParameterMode::kAbsolute;
+  double ilbp_gain = 0.9;  // default: 90% of the stability limit (relative mode), see docs/reconstruction.md
+  ParameterMode ilbp_gain_mode = ParameterMode::kRelative;
   double ilbp_clip = kThesisIlbpClip;    // c > 0, +inf disables the clipping
   StartImage start = StartImage::kLbp;   // projected-landweber only
   // Accept L >= 2/sigma_max^2 (or g >= ilbp_gain_limit()). landweber then runs the

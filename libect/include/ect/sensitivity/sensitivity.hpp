@@ -9,8 +9,25 @@
 
 namespace ect::sensitivity {
 
+// What happens to the in-pipe part of rim pixels outside the mask (the thin
+// slivers between the 812-pixel staircase and the pipe wall, which carry up to ~9%
+// of an adjacent pair's sensitivity on pvc300-12e).
+enum class RimAttribution {
+  kNearest,  // added to the nearest masked pixel: the mask tiles the whole pipe (default)
+  kDrop,     // left out: S_m(p) = 0 there and the image cannot explain those slivers
+};
+inline constexpr std::array<std::pair<RimAttribution, std::string_view>, 2> kRimAttributionNames{{
+    {RimAttribution::kNearest, "nearest"},
+    {RimAttribution::kDrop, "drop"},
+}};
+inline std::string to_string(RimAttribution r) { return enum_to_string(kRimAttributionNames, r); }
+inline RimAttribution rim_attribution_from_string(std::string_view s) {
+  return enum_from_string(kRimAttributionNames, s, "rim");
+}
+
 struct SensitivityOptions {
   forward::MeshOptions mesh;
+  RimAttribution rim = RimAttribution::kNearest;
   void validate() const { mesh.validate(); }
 };
 
@@ -39,7 +56,8 @@ SensitivityMatrix build_sensitivity(const geometry::Sensor& sensor, const Sensit
 
 // Same, reusing an existing solver (its mesh options are used).
 SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, SensitivitySummary* summary = nullptr,
-                                    const ProgressFn& progress = {});
+                                    const ProgressFn& progress = {},
+                                    RimAttribution rim = RimAttribution::kNearest);
 
 // Explicit-perturbation check of the field-product sensitivity: for each chosen
 // pixel, raise its permittivity from eps_empty by `delta`, re-solve with the full

@@ -11,7 +11,9 @@
 // derivative dC_m/d eps_p of the discrete capacitance (see docs/forward-solver.md).
 // Normalised sensitivity (the matrix reconstructions use):
 //   S_m(p) = s_m(p) * (eps_full - eps_empty) / (C_m,full - C_m,empty),
-// zero outside the mask. Rows = pairs in sensor pair order, columns = all n*n
+// zero outside the mask; by default the in-pipe part of each rim pixel outside the
+// mask is attributed to its nearest masked pixel (RimAttribution, sensitivity.hpp), so
+// that the masked pixels tile the whole cross-section. Rows = pairs in sensor pair order, columns = all n*n
 // pixels in flat order p = row*n + col.
 #include <Eigen/Core>
 #include <string>
@@ -41,6 +43,7 @@ struct SensitivityMatrix {
   Eigen::VectorXd gas_derivative;  // dC_m/d eps_gas for gas in interior and gap [F]
   Eigen::MatrixXd raw;         // M x n*n, s_m(p) [F], including rim pixels outside the mask
   Eigen::MatrixXd normalised;  // M x n*n, S_m(p), zero outside the mask
+  std::string rim_attribution = "nearest";  // RimAttribution name used for `normalised`
 
   int pair_count() const { return static_cast<int>(pair_empty.size()); }
   int pixel_count() const { return static_cast<int>(raw.cols()); }

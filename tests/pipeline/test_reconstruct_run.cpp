@@ -1,0 +1,216 @@
+// End-to-end known answers of pipeline::reconstruct_run on short synthetic
+// recordings (sim::make_synthetic_run, FD capacitances) with the cached
+// pvc300-12e sensitivity of known_answer_world.hpp.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "ect/calibration/build.hpp"
+#include "ect/calibration/quality.hpp"
+#include "ect/core/error.hpp"
+#include "ect/pipeline/reconstruct_run.hpp"
+#include "ect/sim/synthetic_recording.hpp"
+#include "known_answer_world.hpp"
+
+using namespace ect;
+using ect::known_answer::world;
+
+namespace {
+
+sim::SyntheticRunOptions short_run(double drift_fraction) {
+  sim::SyntheticRunOptions o;
+  o.packed_start_s = 1.0;
+  o.ramp_s = 0.5;
+  o.bubbling_s = 3.0;
+  o.packed_end_s = 1.0;
+  o.bubble_shapes = 3;
+  o.mesh.spacing_m = 6e-3;
+  o.drift_fraction = drift_fraction;
+  return o;
+}
+
+struct Run {
+  sim::SyntheticRun synth;
+  data::Calibration calibration;
+  explicit Run(double drift_fraction)
+      : synth(sim::make_synthetic_run(world().sensor, short_run(drift_fraction))),
+        calibration(calibration::calibration_from_recordings(synth.empty, synth.full)) {}
+};
+
+const Run& default_run() {
+  static const Run r(sim::SyntheticRunOptions{}.drift_fraction);
+  return r;
+}
+
+const Run& drifted_run() {
+  static const Run r(0.2);
+  return r;
+}
+
+// Mean and maximum |value - target| over the masked pixels of the given frames.
+struct PixelStats {
+  double mean = 0.0;
+  double max_dev = 0.0;
+  long count = 0;
+};
+PixelStats stats(const Eigen::MatrixXf& img, const std::vector<unsigned char>& mask, long f0, long f1, double target) {
+  PixelStats s;
+  double sum = 0.0;
+  for (long f = f0; f < f1; ++f)
+    for (int p = 0; p < img.rows(); ++p)
+      if (mask[p]) {
+        sum += img(p, f);
+        s.max_dev = std::max(s.max_dev, std::abs(img(p, f) - target));
+        ++s.count;
+      }
+  s.mean = sum / s.count;
+  return s;
+}
+
+}  // namespace
+
+TEST(KnownAnswerPipeline, DefaultDriftPassesValidationAndImagesEveryFrame) {
+  const auto& r = default_run();
+  const auto res = pipeline::reconstruct_run(r.synth.run, world().s, r.calibration, {});
+  EXPECT_TRUE(res.summary.validated);
+  EXPECT_TRUE(res.summary.validation.passed);
+  EXPECT_FALSE(res.summary.forced);
+  EXPECT_LT(res.summary.validation.worst_statistic, 0.05);
+  ASSERT_EQ(res.tomogram.planes.size(), 2u);
+  EXPECT_EQ(res.summary.frames, r.synth.run.frame_count());
+  for (const auto& pl : res.tomogram.planes) {
+    EXPECT_EQ(pl.permittivity.cols(), r.synth.run.frame_count());
+    for (long f = 0; f < pl.permittivity.cols(); ++f) {
+      EXPECT_EQ(pl.frame_flags[f], 0) << pl.name << " frame " << f;
+      for (int p = 0; p < pl.permittivity.rows(); ++p)
+        if (res.tomogram.mask[p]) ASSERT_TRUE(std::isfinite(pl.porosity(p, f))) << pl.name << " " << f << " " << p;
+    }
+  }
+}
+
+TEST(KnownAnswerPipeline, LargeDriftFailsValidationUnlessForced) {
+  const auto& r = drifted_run();
+  try {
+    pipeline::reconstruct_run(r.synth.run, world().s, r.calibration, {});
+    FAIL() << "expected ValidationFailed for drift_fraction 0.2";
+  } catch (const pipeline::ValidationFailed& e) {
+    EXPECT_FALSE(e.report().passed);
+    EXPECT_GT(e.report().worst_statistic, 0.05);
+    EXPECT_NE(std::string(e.what()).find("drift check failed"), std::string::npos) << e.what();
+  }
+  pipeline::ReconstructRunOptions o;
+  o.force = true;
+  const auto res = pipeline::reconstruct_run(r.synth.run, world().s, r.calibration, o);
+  EXPECT_TRUE(res.summary.forced);
+  EXPECT_FALSE(res.summary.validation.passed);
+  EXPECT_EQ(res.summary.frames, r.synth.run.frame_count());
+}
+
+TEST(KnownAnswerPipeline, InjectedNaNFramesAreFlaggedAndNaN) {
+  const auto& r = default_run();
+  data::Recording rec = r.synth.run;
+  const auto& analysis = rec.segment(data::kSegmentAnalysis);
+  const long bad0 = analysis.begin + 20, bad1 = analysis.begin + 21;
+  rec.planes[0].capacitance(5, bad0) = std::numeric_limits<double>::quiet_NaN();
+  rec.planes[0].capacitance(40, bad1) = std::numeric_limits<double>::infinity();
+  const auto res = pipeline::reconstruct_run(rec, world().s, r.calibration, {});
+  const auto& p1 = res.tomogram.planes[0];
+  const auto& p2 = res.tomogram.planes[1];
+  EXPECT_EQ(res.summary.planes[0].flagged_frames, 2);
+  EXPECT_EQ(res.summary.planes[1].flagged_frames, 0);
+  for (long f : {bad0, bad1}) {
+    EXPECT_TRUE(p1.frame_flags[f] & calibration::kFrameNonFinite) << "frame " << f;
+    for (int p = 0; p < p1.permittivity.rows(); ++p) {
+      EXPECT_TRUE(std::isnan(p1.permittivity(p, f))) << "frame " << f << " pixel " << p;
+      EXPECT_TRUE(std::isnan(p1.porosity(p, f))) << "frame " << f << " pixel " << p;
+    }
+    // The other plane and the neighbouring frames are imaged normally.
+    EXPECT_EQ(p2.frame_flags[f], 0);
+  }
+  for (long f : {bad0 - 1, bad1 + 1}) {
+    EXPECT_EQ(p1.frame_flags[f], 0);
+    for (int p = 0; p < p1.permittivity.rows(); ++p)
+      if (res.tomogram.mask[p]) EXPECT_TRUE(std::isfinite(p1.permittivity(p, f)));
+  }
+}
+
+TEST(KnownAnswerPipeline, SensitivityOfAnotherSensorIsRejected) {
+  const auto& r = default_run();
+  // A real sensitivity matrix of the 8-electrode lab sensor.
+  const auto lab = geometry::load_sensor(known_answer::source_path("sensors/lab100-8e-guarded.toml"));
+  sensitivity::SensitivityOptions so;
+  so.mesh.spacing_m = 6e-3;
+  const auto s_lab = sensitivity::build_sensitivity(lab, so);
+  try {
+    pipeline::check_same_sensor(r.synth.run, r.calibration, s_lab);
+    FAIL() << "expected DataError for the lab100 sensitivity matrix";
+  } catch (const DataError& e) {
+    const std::string msg = e.what();
+    // The electrode counts differ, which check_same_sensor reports first.
+    EXPECT_NE(msg.find("lab100-8e-guarded"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("12"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("8"), std::string::npos) << msg;
+  }
+  EXPECT_THROW(pipeline::reconstruct_run(r.synth.run, s_lab, r.calibration, {}), DataError);
+
+  // Same electrode count, different sensor file (another wall permittivity): the hash
+  // check must fire with "sensor mismatch".
+  std::string toml = "name = \"pvc300-12e-modified\"\n[electrodes]\ncount = 12\nspan_deg = 25.0\n"
+                     "first_angle_deg = 0.0\ndirection = \"counter-clockwise\"\nradius_m = 0.160\nlength_m = 0.05\n"
+                     "[pipe]\ninner_radius_m = 0.150\nouter_radius_m = 0.160\nwall_permittivity = 3.5\n"
+                     "[screen]\nradius_m = 0.200\ngap_permittivity = 1.0\n"
+                     "[[planes]]\nname = \"P1\"\nz_m = 0.025\n[[planes]]\nname = \"P2\"\nz_m = 0.075\n"
+                     "[image]\ngrid_size = 32\npixel_rule = \"centre-inside\"\n";
+  sensitivity::SensitivityMatrix other = world().s;
+  other.sensor = geometry::parse_sensor(toml, "modified-pvc300");
+  ASSERT_NE(other.sensor.source_sha256, r.synth.run.sensor_sha256);
+  try {
+    pipeline::check_same_sensor(r.synth.run, r.calibration, other);
+    FAIL() << "expected DataError for a sensitivity matrix of another 12-electrode sensor";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("sensor mismatch"), std::string::npos) << e.what();
+  }
+  // The matching matrix passes.
+  EXPECT_NO_THROW(pipeline::check_same_sensor(r.synth.run, r.calibration, world().s));
+}
+
+// Full bed -> porosity 1 - alpha, empty vessel -> porosity 1 (inverted Maxwell model).
+// Normalised LBP maps Cn = 1 to K = 1 exactly, so only the 1 % noise remains; the
+// default SVD-Landweber does not reproduce a uniform bed (the uniform image is not in
+// its well-resolved subspace): measured full-bed mean porosity 0.4218, per-pixel
+// deviations up to 0.46. Bounds = measured values + ~20 % (docs/phantoms.md).
+TEST(KnownAnswerPipeline, PackedBedAndEmptyVesselPorosity) {
+  const auto& r = default_run();
+  const double alpha = world().sensor.packing_fraction;
+  struct Expectation {
+    reconstruct::Method method;
+    double full_mean_tol, full_max_dev, empty_mean_tol, empty_max_dev;
+  };
+  // Measured (plane P1): lbp full |mean - 0.4| < 1e-5, max dev 0.0268; empty |mean - 1|
+  // 1e-5, max dev 0.0417. landweber: full mean 0.4218 (dev 0.0218), max dev 0.4635;
+  // empty mean 1.00004, max dev 0.0947 (plane P2).
+  const Expectation cases[] = {
+      {reconstruct::Method::kLbp, 0.002, 0.035, 0.002, 0.05},
+      {reconstruct::Method::kLandweber, 0.027, 0.56, 0.002, 0.12},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(reconstruct::to_string(c.method));
+    pipeline::ReconstructRunOptions o;
+    o.reconstruction.method = c.method;
+    o.segment = data::kSegmentPackedStart;
+    const auto full = pipeline::reconstruct_run(r.synth.run, world().s, r.calibration, o);
+    for (const auto& pl : full.tomogram.planes) {
+      const auto s = stats(pl.porosity, full.tomogram.mask, 0, pl.porosity.cols(), 1.0 - alpha);
+      EXPECT_NEAR(s.mean, 1.0 - alpha, c.full_mean_tol) << pl.name;
+      EXPECT_LT(s.max_dev, c.full_max_dev) << pl.name;
+    }
+    o.segment.clear();  // the empty-vessel recording has no segments
+    const auto empty = pipeline::reconstruct_run(r.synth.empty, world().s, r.calibration, o);
+    for (const auto& pl : empty.tomogram.planes) {
+      const auto s = stats(pl.porosity, empty.tomogram.mask, 0, pl.porosity.cols(), 1.0);
+      EXPECT_NEAR(s.mean, 1.0, c.empty_mean_tol) << pl.name;
+      EXPECT_LT(s.max_dev, c.empty_max_dev) << pl.name;
+    }
+  }
+}
