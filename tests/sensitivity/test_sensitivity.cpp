@@ -106,8 +106,16 @@ TEST(InvariantSensitivity, RimAttributionKeepsTheSumAndTheMask) {
     double masked_raw = 0;
     for (int p : grid.masked_pixels()) masked_raw += f.s.raw(m, p);
     EXPECT_NEAR(drop.normalised.row(m).sum(), masked_raw * scale, 1e-12);
-    EXPECT_LT(drop.normalised.row(m).sum(), f.s.normalised.row(m).sum());
   }
+  // Only pixels next to the rim change: interior columns are identical.
+  int changed = 0;
+  for (int p : grid.masked_pixels()) {
+    const double r = std::hypot(grid.centre_x(p), grid.centre_y(p));
+    const double diff = (drop.normalised.col(p) - f.s.normalised.col(p)).cwiseAbs().maxCoeff();
+    if (r < grid.radius() - 1.5 * grid.pixel_size()) EXPECT_EQ(diff, 0.0) << p;
+    changed += diff > 0;
+  }
+  EXPECT_GE(changed, 24);  // 40 on pvc300-12e at 32x32
   EXPECT_EQ(f.s.rim_attribution, "nearest");
   EXPECT_EQ(drop.rim_attribution, "drop");
 }

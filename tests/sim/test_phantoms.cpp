@@ -292,20 +292,34 @@ TEST(VerificationPhantoms, FdCapacitancesBatchAndReferences) {
   // The batch equals single solves.
   const Eigen::VectorXd single = fd_capacitances(solver, bubble, lo, hi);
   EXPECT_LT(((batch.col(2) - single).array() / single.array()).abs().maxCoeff(), 1e-10);
-  // A gas bubble lowers every pair's capacitance below the packed bed and keeps it above
-  // the empty sensor (C increases with permittivity everywhere).
-  for (int m = 0; m < batch.rows(); ++m) {
-    EXPECT_LT(batch(m, 2), ref.c_high[m]) << m;
-    EXPECT_GT(batch(m, 2), ref.c_low[m]) << m;
-  }
-  // Mixing matters for the intermediate core value: series < parallel on every pair.
+  // A capacitance is not monotone in the local permittivity (field-product sensitivity
+  // is negative in places), so only the plane means are ordered: the central bubble
+  // lies strictly between the empty and the full sensor.
+  const Eigen::MatrixXd cn = normalised_capacitance(batch, ref.c_low, ref.c_high);
+  EXPECT_GT(cn.col(2).mean(), 0.3);
+  EXPECT_LT(cn.col(2).mean(), 0.99);
+  // Mixing matters for the intermediate core value: series mixing (lower eps in the
+  // core) gives a lower plane mean than parallel.
   const Eigen::VectorXd series = fd_capacitances(solver, core, lo, hi, MixingRule::kSeries);
-  for (int m = 0; m < batch.rows(); ++m) EXPECT_LT(series[m], batch(m, 3)) << m;
-  // Capacitances are not the linear model: the normalised central bubble is not the
-  // area fraction (the centre is weakly sensed), it lies in (0, 1).
-  const Eigen::MatrixXd cn = normalised_capacitance(batch.col(2), ref.c_low, ref.c_high);
-  EXPECT_GT(cn.minCoeff(), 0.0);
-  EXPECT_LT(cn.maxCoeff(), 1.0);
+  const double cn_series = normalised_capacitance(series, ref.c_low, ref.c_high).mean();
+  EXPECT_LT(cn_series, cn.col(3).mean() - 0.01);
+  // Rotating a bubble by 180 deg (a symmetry of the 12-electrode sensor) maps pair
+  // (a, b) onto (a + 6, b + 6): the FD capacitances follow the permutation.
+  auto q = default_parameters(PhantomKind::kOffCentreBubble);
+  const Phantom right(PhantomKind::kOffCentreBubble, q);
+  q.centre_x = -q.centre_x;
+  q.centre_y = -q.centre_y;
+  const Phantom left(PhantomKind::kOffCentreBubble, q);
+  const Eigen::MatrixXd lr = normalised_capacitance(fd_capacitances_batch(solver, {right, left}, lo, hi), ref.c_low,
+                                                    ref.c_high);
+  const auto pairs = pvc().pairs();
+  double max_dev = 0.0;
+  for (int m = 0; m < static_cast<int>(pairs.size()); ++m) {
+    const int rotated = pvc().pair_index((pairs[m].first + 6) % 12, (pairs[m].second + 6) % 12);
+    max_dev = std::max(max_dev, std::abs(lr(m, 0) - lr(rotated, 1)));
+  }
+  EXPECT_LT(max_dev, 2e-3);
+  EXPECT_GT((lr.col(0) - lr.col(1)).cwiseAbs().maxCoeff(), 0.05);  // the pairs themselves differ
 }
 
 TEST(UnitPhantoms, CompareImagesMetrics) {

@@ -124,6 +124,7 @@ TEST(VerificationSyntheticRun, TwinPlaneDelayMatchesBubbleVelocity) {
     const double ccf = a.head(n - lag).dot(b.segment(lag, n - lag)) / (n - lag);
     if (ccf > best) best = ccf, best_lag = lag;
   }
+  RecordProperty("lag_frames", best_lag);
   EXPECT_LE(std::abs(best_lag - expected), 1.0) << "lag " << best_lag << " frames, expected " << expected;
 }
 
