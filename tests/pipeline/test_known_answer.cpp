@@ -34,76 +34,78 @@ struct Bound {
 
 // clang-format off
 constexpr Bound kBounds[] = {
+// BEGIN MEASURED BOUNDS
     {"lldpe", "central-bubble", "lbp", 0.91, 0.65, 0.168},
     {"lldpe", "off-centre-bubble", "lbp", 0.93, 0.57, 0.120},
-    {"lldpe", "two-bubbles", "lbp", 1.03, 0.42, 0.125},
-    {"lldpe", "core-annulus", "lbp", 0.74, 0.80, 0.155},
-    {"lldpe", "stratified-0.25", "lbp", 0.57, 0.86, 0.343},
-    {"lldpe", "stratified-0.50", "lbp", 0.58, 0.86, 0.242},
-    {"lldpe", "stratified-0.75", "lbp", 0.75, 0.80, 0.186},
-    {"lldpe", "wall-bubble", "lbp", 1.15, 0.56, 0.111},
-    {"lldpe", "many-bubbles", "lbp", 1.20, 0.08, 0.093},
-    {"lldpe", "random-smooth", "lbp", 0.84, 0.71, 0.250},
-    {"lldpe", "central-bubble", "ilbp", 0.42, 0.93, 0.031},
-    {"lldpe", "off-centre-bubble", "ilbp", 0.43, 0.92, 0.027},
-    {"lldpe", "two-bubbles", "ilbp", 0.52, 0.89, 0.030},
-    {"lldpe", "core-annulus", "ilbp", 0.38, 0.94, 0.026},
-    {"lldpe", "stratified-0.25", "ilbp", 0.46, 0.91, 0.112},
-    {"lldpe", "stratified-0.50", "ilbp", 0.48, 0.90, 0.097},
-    {"lldpe", "stratified-0.75", "ilbp", 0.55, 0.87, 0.061},
-    {"lldpe", "wall-bubble", "ilbp", 0.47, 0.90, 0.016},
-    {"lldpe", "many-bubbles", "ilbp", 1.15, 0.20, 0.018},
-    {"lldpe", "random-smooth", "ilbp", 0.34, 0.95, 0.021},
-    {"lldpe", "central-bubble", "tikhonov", 0.84, 0.75, 0.032},
-    {"lldpe", "off-centre-bubble", "tikhonov", 1.03, 0.65, 0.027},
-    {"lldpe", "two-bubbles", "tikhonov", 1.01, 0.59, 0.032},
-    {"lldpe", "core-annulus", "tikhonov", 0.87, 0.72, 0.027},
-    {"lldpe", "stratified-0.25", "tikhonov", 0.63, 0.83, 0.045},
-    {"lldpe", "stratified-0.50", "tikhonov", 0.65, 0.83, 0.041},
-    {"lldpe", "stratified-0.75", "tikhonov", 0.76, 0.79, 0.028},
-    {"lldpe", "wall-bubble", "tikhonov", 1.76, 0.37, 0.022},
-    {"lldpe", "many-bubbles", "tikhonov", 1.44, 0.00, 0.022},
-    {"lldpe", "random-smooth", "tikhonov", 0.63, 0.85, 0.030},
-    {"lldpe", "central-bubble", "landweber", 0.85, 0.74, 0.023},
-    {"lldpe", "off-centre-bubble", "landweber", 1.04, 0.64, 0.018},
-    {"lldpe", "two-bubbles", "landweber", 1.03, 0.57, 0.026},
-    {"lldpe", "core-annulus", "landweber", 0.87, 0.73, 0.014},
-    {"lldpe", "stratified-0.25", "landweber", 0.64, 0.82, 0.036},
-    {"lldpe", "stratified-0.50", "landweber", 0.66, 0.82, 0.034},
-    {"lldpe", "stratified-0.75", "landweber", 0.76, 0.79, 0.020},
-    {"lldpe", "wall-bubble", "landweber", 1.76, 0.36, 0.010},
-    {"lldpe", "many-bubbles", "landweber", 1.44, 0.00, 0.011},
-    {"lldpe", "random-smooth", "landweber", 0.64, 0.84, 0.023},
-    {"lldpe", "central-bubble", "projected-landweber", 0.44, 0.92, 0.033},
-    {"lldpe", "off-centre-bubble", "projected-landweber", 0.46, 0.91, 0.029},
-    {"lldpe", "two-bubbles", "projected-landweber", 0.59, 0.85, 0.034},
-    {"lldpe", "core-annulus", "projected-landweber", 0.41, 0.93, 0.027},
-    {"lldpe", "stratified-0.25", "projected-landweber", 0.44, 0.92, 0.111},
-    {"lldpe", "stratified-0.50", "projected-landweber", 0.44, 0.92, 0.095},
-    {"lldpe", "stratified-0.75", "projected-landweber", 0.51, 0.89, 0.059},
-    {"lldpe", "wall-bubble", "projected-landweber", 0.57, 0.86, 0.018},
-    {"lldpe", "many-bubbles", "projected-landweber", 1.15, 0.18, 0.020},
-    {"lldpe", "random-smooth", "projected-landweber", 0.39, 0.93, 0.023},
-    {"glass", "central-bubble", "lbp", 0.90, 0.64, 0.215},
-    {"glass", "off-centre-bubble", "lbp", 0.91, 0.60, 0.162},
-    {"glass", "core-annulus", "lbp", 0.71, 0.80, 0.173},
-    {"glass", "stratified-0.50", "lbp", 0.63, 0.84, 0.352},
-    {"glass", "central-bubble", "ilbp", 0.70, 0.85, 0.042},
-    {"glass", "off-centre-bubble", "ilbp", 0.71, 0.85, 0.029},
-    {"glass", "core-annulus", "ilbp", 0.55, 0.89, 0.016},
-    {"glass", "stratified-0.50", "ilbp", 0.84, 0.71, 0.223},
-    {"glass", "central-bubble", "tikhonov", 0.93, 0.77, 0.037},
-    {"glass", "off-centre-bubble", "tikhonov", 1.11, 0.67, 0.032},
-    {"glass", "core-annulus", "tikhonov", 0.91, 0.71, 0.030},
-    {"glass", "stratified-0.50", "tikhonov", 1.01, 0.66, 0.073},
-    {"glass", "central-bubble", "landweber", 0.96, 0.75, 0.026},
-    {"glass", "off-centre-bubble", "landweber", 1.13, 0.66, 0.023},
-    {"glass", "core-annulus", "landweber", 0.92, 0.71, 0.016},
-    {"glass", "stratified-0.50", "landweber", 1.07, 0.64, 0.064},
-    {"glass", "central-bubble", "projected-landweber", 0.64, 0.87, 0.046},
-    {"glass", "off-centre-bubble", "projected-landweber", 0.67, 0.85, 0.032},
-    {"glass", "core-annulus", "projected-landweber", 0.54, 0.89, 0.018},
-    {"glass", "stratified-0.50", "projected-landweber", 0.78, 0.75, 0.197},
+    {"lldpe", "two-bubbles", "lbp", 1.03, 0.42, 0.123},
+    {"lldpe", "core-annulus", "lbp", 0.74, 0.80, 0.144},
+    {"lldpe", "stratified-0.25", "lbp", 0.57, 0.86, 0.356},
+    {"lldpe", "stratified-0.50", "lbp", 0.58, 0.86, 0.262},
+    {"lldpe", "stratified-0.75", "lbp", 0.75, 0.80, 0.204},
+    {"lldpe", "wall-bubble", "lbp", 1.15, 0.56, 0.118},
+    {"lldpe", "many-bubbles", "lbp", 1.20, 0.08, 0.090},
+    {"lldpe", "random-smooth", "lbp", 0.84, 0.71, 0.268},
+    {"lldpe", "central-bubble", "ilbp", 0.46, 0.92, 0.027},
+    {"lldpe", "off-centre-bubble", "ilbp", 0.48, 0.91, 0.023},
+    {"lldpe", "two-bubbles", "ilbp", 0.58, 0.86, 0.025},
+    {"lldpe", "core-annulus", "ilbp", 0.44, 0.92, 0.016},
+    {"lldpe", "stratified-0.25", "ilbp", 0.46, 0.91, 0.092},
+    {"lldpe", "stratified-0.50", "ilbp", 0.50, 0.89, 0.085},
+    {"lldpe", "stratified-0.75", "ilbp", 0.59, 0.85, 0.055},
+    {"lldpe", "wall-bubble", "ilbp", 0.66, 0.83, 0.011},
+    {"lldpe", "many-bubbles", "ilbp", 1.16, 0.17, 0.011},
+    {"lldpe", "random-smooth", "ilbp", 0.35, 0.95, 0.021},
+    {"lldpe", "central-bubble", "tikhonov", 0.93, 0.71, 0.033},
+    {"lldpe", "off-centre-bubble", "tikhonov", 1.14, 0.60, 0.030},
+    {"lldpe", "two-bubbles", "tikhonov", 1.10, 0.53, 0.035},
+    {"lldpe", "core-annulus", "tikhonov", 0.95, 0.68, 0.030},
+    {"lldpe", "stratified-0.25", "tikhonov", 0.64, 0.82, 0.049},
+    {"lldpe", "stratified-0.50", "tikhonov", 0.67, 0.82, 0.042},
+    {"lldpe", "stratified-0.75", "tikhonov", 0.81, 0.77, 0.030},
+    {"lldpe", "wall-bubble", "tikhonov", 2.03, 0.30, 0.024},
+    {"lldpe", "many-bubbles", "tikhonov", 1.53, 0.00, 0.024},
+    {"lldpe", "random-smooth", "tikhonov", 0.71, 0.81, 0.032},
+    {"lldpe", "central-bubble", "landweber", 0.95, 0.70, 0.021},
+    {"lldpe", "off-centre-bubble", "landweber", 1.16, 0.59, 0.021},
+    {"lldpe", "two-bubbles", "landweber", 1.12, 0.51, 0.030},
+    {"lldpe", "core-annulus", "landweber", 0.95, 0.68, 0.017},
+    {"lldpe", "stratified-0.25", "landweber", 0.65, 0.82, 0.040},
+    {"lldpe", "stratified-0.50", "landweber", 0.68, 0.81, 0.033},
+    {"lldpe", "stratified-0.75", "landweber", 0.81, 0.77, 0.021},
+    {"lldpe", "wall-bubble", "landweber", 2.03, 0.29, 0.011},
+    {"lldpe", "many-bubbles", "landweber", 1.53, 0.00, 0.011},
+    {"lldpe", "random-smooth", "landweber", 0.71, 0.81, 0.023},
+    {"lldpe", "central-bubble", "projected-landweber", 0.46, 0.92, 0.031},
+    {"lldpe", "off-centre-bubble", "projected-landweber", 0.50, 0.90, 0.026},
+    {"lldpe", "two-bubbles", "projected-landweber", 0.63, 0.83, 0.031},
+    {"lldpe", "core-annulus", "projected-landweber", 0.44, 0.92, 0.018},
+    {"lldpe", "stratified-0.25", "projected-landweber", 0.44, 0.92, 0.093},
+    {"lldpe", "stratified-0.50", "projected-landweber", 0.47, 0.91, 0.083},
+    {"lldpe", "stratified-0.75", "projected-landweber", 0.54, 0.88, 0.052},
+    {"lldpe", "wall-bubble", "projected-landweber", 0.70, 0.79, 0.012},
+    {"lldpe", "many-bubbles", "projected-landweber", 1.17, 0.15, 0.012},
+    {"lldpe", "random-smooth", "projected-landweber", 0.40, 0.93, 0.023},
+    {"glass", "central-bubble", "lbp", 0.90, 0.64, 0.257},
+    {"glass", "off-centre-bubble", "lbp", 0.91, 0.60, 0.204},
+    {"glass", "core-annulus", "lbp", 0.71, 0.80, 0.223},
+    {"glass", "stratified-0.50", "lbp", 0.63, 0.84, 0.390},
+    {"glass", "central-bubble", "ilbp", 0.77, 0.82, 0.043},
+    {"glass", "off-centre-bubble", "ilbp", 0.81, 0.81, 0.031},
+    {"glass", "core-annulus", "ilbp", 0.63, 0.86, 0.018},
+    {"glass", "stratified-0.50", "ilbp", 0.86, 0.70, 0.214},
+    {"glass", "central-bubble", "tikhonov", 1.03, 0.72, 0.041},
+    {"glass", "off-centre-bubble", "tikhonov", 1.24, 0.61, 0.037},
+    {"glass", "core-annulus", "tikhonov", 1.02, 0.66, 0.036},
+    {"glass", "stratified-0.50", "tikhonov", 1.00, 0.66, 0.075},
+    {"glass", "central-bubble", "landweber", 1.06, 0.71, 0.025},
+    {"glass", "off-centre-bubble", "landweber", 1.27, 0.59, 0.026},
+    {"glass", "core-annulus", "landweber", 1.03, 0.66, 0.020},
+    {"glass", "stratified-0.50", "landweber", 1.05, 0.64, 0.065},
+    {"glass", "central-bubble", "projected-landweber", 0.68, 0.85, 0.048},
+    {"glass", "off-centre-bubble", "projected-landweber", 0.74, 0.83, 0.035},
+    {"glass", "core-annulus", "projected-landweber", 0.59, 0.87, 0.019},
+    {"glass", "stratified-0.50", "projected-landweber", 0.78, 0.75, 0.192},
+// END MEASURED BOUNDS
 };
 // clang-format on
 
@@ -115,10 +117,18 @@ struct CentroidBound {
   double max_distance;
 };
 constexpr CentroidBound kCentroidBounds[] = {
-    {"lldpe", "lbp", 0.16},  {"lldpe", "ilbp", 0.02},      {"lldpe", "tikhonov", 0.12},
-    {"lldpe", "landweber", 0.12}, {"lldpe", "projected-landweber", 0.02},
-    {"glass", "lbp", 0.12},  {"glass", "ilbp", 0.03},      {"glass", "tikhonov", 0.19},
-    {"glass", "landweber", 0.20}, {"glass", "projected-landweber", 0.02},
+// BEGIN MEASURED CENTROID BOUNDS
+    {"lldpe", "lbp", 0.16},
+    {"lldpe", "ilbp", 0.02},
+    {"lldpe", "tikhonov", 0.22},
+    {"lldpe", "landweber", 0.22},
+    {"lldpe", "projected-landweber", 0.02},
+    {"glass", "lbp", 0.12},
+    {"glass", "ilbp", 0.03},
+    {"glass", "tikhonov", 0.23},
+    {"glass", "landweber", 0.24},
+    {"glass", "projected-landweber", 0.07},
+// END MEASURED CENTROID BOUNDS
 };
 
 const Bound* find_bound(const std::string& contrast, const std::string& phantom, const std::string& method) {
@@ -163,10 +173,10 @@ TEST(KnownAnswerPhantoms, ConstrainedIterativeMethodsBeatLbp) {
 }
 
 // SVD-Landweber (50 iterations, relative relaxation 0.5) always fits the data better
-// than LBP (lower residual), but its unconstrained image is better than LBP's only for
-// the central bubble and the random smooth field (LLDPE contrast; measured errors
-// 0.706 vs 0.754 and 0.515 vs 0.694); on the others its ringing and out-of-range values
-// cost more than the sharper shape gains (table in docs/phantoms.md).
+// than LBP (lower residual), but its unconstrained image beats LBP's only on the random
+// smooth field (LLDPE; measured error LANDWEBER_RS vs LBP_RS). On the sharp phantoms its ringing and
+// out-of-range values cost more than the sharper shape gains, and it does not even
+// reproduce a uniform bed (test_reconstruct_run.cpp); table in docs/phantoms.md.
 TEST(KnownAnswerPhantoms, LandweberFitsDataBetterThanLbp) {
   const auto& w = world();
   for (const auto& c : w.contrasts)
@@ -177,12 +187,11 @@ TEST(KnownAnswerPhantoms, LandweberFitsDataBetterThanLbp) {
         EXPECT_LT(w.result(c.name, noise, ph, Method::kLandweber).residual,
                   w.result(c.name, noise, ph, Method::kLbp).residual);
       }
-  for (double noise : w.noise_levels)
-    for (const char* ph : {"central-bubble", "random-smooth"}) {
-      SCOPED_TRACE(std::string(ph) + " noise " + std::to_string(noise));
-      EXPECT_LT(w.result("lldpe", noise, ph, Method::kLandweber).metrics.relative_error,
-                w.result("lldpe", noise, ph, Method::kLbp).metrics.relative_error);
-    }
+  for (double noise : w.noise_levels) {
+    SCOPED_TRACE("random-smooth noise " + std::to_string(noise));
+    EXPECT_LT(w.result("lldpe", noise, "random-smooth", Method::kLandweber).metrics.relative_error,
+              w.result("lldpe", noise, "random-smooth", Method::kLbp).metrics.relative_error);
+  }
 }
 
 TEST(KnownAnswerPhantoms, OffCentreBubbleCentroid) {

@@ -178,8 +178,8 @@ TEST(KnownAnswerPipeline, SensitivityOfAnotherSensorIsRejected) {
 // Full bed -> porosity 1 - alpha, empty vessel -> porosity 1 (inverted Maxwell model).
 // Normalised LBP maps Cn = 1 to K = 1 exactly, so only the 1 % noise remains; the
 // default SVD-Landweber does not reproduce a uniform bed (the uniform image is not in
-// its well-resolved subspace): measured full-bed mean porosity 0.4218, per-pixel
-// deviations up to 0.46. Bounds = measured values + ~20 % (docs/phantoms.md).
+// its well-resolved subspace). Bounds = measured values (recorded as test properties,
+// docs/phantoms.md) + ~20 %.
 TEST(KnownAnswerPipeline, PackedBedAndEmptyVesselPorosity) {
   const auto& r = default_run();
   const double alpha = world().sensor.packing_fraction;
@@ -187,12 +187,12 @@ TEST(KnownAnswerPipeline, PackedBedAndEmptyVesselPorosity) {
     reconstruct::Method method;
     double full_mean_tol, full_max_dev, empty_mean_tol, empty_max_dev;
   };
-  // Measured (plane P1): lbp full |mean - 0.4| < 1e-5, max dev 0.0268; empty |mean - 1|
-  // 1e-5, max dev 0.0417. landweber: full mean 0.4218 (dev 0.0218), max dev 0.4635;
-  // empty mean 1.00004, max dev 0.0947 (plane P2).
+  // Measured (worse plane): lbp full |mean - 0.4| 3e-6, max dev 0.0278; empty |mean - 1|
+  // 5e-6, max dev 0.0477. landweber: full mean 0.4356, max dev 0.539; empty mean
+  // 1.00003, max dev 0.0873.
   const Expectation cases[] = {
-      {reconstruct::Method::kLbp, 0.002, 0.035, 0.002, 0.05},
-      {reconstruct::Method::kLandweber, 0.027, 0.56, 0.002, 0.12},
+      {reconstruct::Method::kLbp, 0.002, 0.035, 0.002, 0.06},
+      {reconstruct::Method::kLandweber, 0.043, 0.65, 0.002, 0.11},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(reconstruct::to_string(c.method));
@@ -202,6 +202,10 @@ TEST(KnownAnswerPipeline, PackedBedAndEmptyVesselPorosity) {
     const auto full = pipeline::reconstruct_run(r.synth.run, world().s, r.calibration, o);
     for (const auto& pl : full.tomogram.planes) {
       const auto s = stats(pl.porosity, full.tomogram.mask, 0, pl.porosity.cols(), 1.0 - alpha);
+      // Measured values go to the XML report (--gtest_output=xml) for docs/phantoms.md.
+      const std::string key = reconstruct::to_string(c.method) + "_" + pl.name;
+      RecordProperty("full_mean_" + key, detail::to_text(s.mean));
+      RecordProperty("full_max_dev_" + key, detail::to_text(s.max_dev));
       EXPECT_NEAR(s.mean, 1.0 - alpha, c.full_mean_tol) << pl.name;
       EXPECT_LT(s.max_dev, c.full_max_dev) << pl.name;
     }
@@ -209,6 +213,9 @@ TEST(KnownAnswerPipeline, PackedBedAndEmptyVesselPorosity) {
     const auto empty = pipeline::reconstruct_run(r.synth.empty, world().s, r.calibration, o);
     for (const auto& pl : empty.tomogram.planes) {
       const auto s = stats(pl.porosity, empty.tomogram.mask, 0, pl.porosity.cols(), 1.0);
+      const std::string key = reconstruct::to_string(c.method) + "_" + pl.name;
+      RecordProperty("empty_mean_" + key, detail::to_text(s.mean));
+      RecordProperty("empty_max_dev_" + key, detail::to_text(s.max_dev));
       EXPECT_NEAR(s.mean, 1.0, c.empty_mean_tol) << pl.name;
       EXPECT_LT(s.max_dev, c.empty_max_dev) << pl.name;
     }

@@ -14,7 +14,7 @@ namespace ect::io::detail {
 // default 1 MB chunk cache, so sequential reads decompress each chunk once).
 inline constexpr hsize_t kRecordingChunkFrames = 256;
 inline constexpr hsize_t kTomogramChunkFrames = 64;
-inline constexpr int kDeflateLevel = 4;
+inline constexpr int kDeflateLevel = 1;  // shuffle + gzip 1: ~same ratio on float noise as 4, 2x faster
 
 // "66x2" for messages.
 std::string shape_text(const std::vector<hsize_t>& dims);
