@@ -53,6 +53,9 @@ void write_table(const World& w, const std::string& path) {
 reconstruct::ReconstructionOptions known_answer_options(reconstruct::Method method) {
   reconstruct::ReconstructionOptions o;
   o.method = method;
+  // The default absolute ilbp gain 1 is at or above the stability limit
+  // 2/lambda_max(D^-1 S^T S) of these matrices (measured 0.994 for the LLDPE S), which
+  // the Reconstructor refuses; 0.9 of the limit is used instead (docs/phantoms.md).
   if (method == reconstruct::Method::kIlbp) {
     o.ilbp_gain_mode = reconstruct::ParameterMode::kRelative;
     o.ilbp_gain = 0.9;
@@ -103,7 +106,6 @@ World::World()
     }
     for (auto method : methods) {
       const reconstruct::Reconstructor rec(c.s, known_answer_options(method));
-      if (method == reconstruct::Method::kIlbp) std::printf("MEASURE %s ilbp limit %.4f\n", c.name.c_str(), rec.ilbp_gain_limit());
       for (std::size_t n = 0; n < noise_levels.size(); ++n) {
         const Eigen::MatrixXd& cn_block = per_noise[n];
         Eigen::MatrixXd k;
