@@ -14,3 +14,6 @@ $ect calibrate --empty "$out/sample/empty.h5" --full "$out/sample/full.h5" -o "$
 $ect validate "$out/sample/run.h5" --calibration "$out/calibration.h5"
 $ect reconstruct "$out/sample/run.h5" --sensitivity "$out/pvc300-12e.h5" --calibration "$out/calibration.h5" \
   -o "$out/tomograms.h5"
+# Rig analysis of the one-minute analysis window (thesis section 6.3): PDFs, radial profile,
+# fluctuations, twin-plane bubble velocity (truth: 0.8 m/s, out/demo/sample/truth.json), spectra, pictures.
+$ect analyze all "$out/tomograms.h5" --sensor sensors/pvc300-12e.toml --window 30:90 -o "$out/analysis"

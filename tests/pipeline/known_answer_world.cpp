@@ -33,13 +33,35 @@ Eigen::MatrixXd normalised_for(const sensitivity::SensitivityMatrix& s, double e
   return out;
 }
 
-// Markdown table of every case, written when ECT_PHANTOM_TABLE names a file.
+// Markdown tables of every case, written when ECT_PHANTOM_TABLE names a file: one
+// compact table (phantom x method, "error / correlation") per contrast and noise level,
+// then the full list with residual and centroid distance.
 void write_table(const World& w, const std::string& path) {
   std::ofstream os(path);
   if (!os) throw Error("cannot write " + path);
+  char buf[256];
+  for (const auto& c : w.contrasts)
+    for (double noise : w.noise_levels) {
+      std::snprintf(buf, sizeof buf, "%s contrast (eps %.2f -> %.2f), noise %.0f %%: relative error / correlation\n\n",
+                    c.name.c_str(), c.eps_low, c.eps_high, 100 * noise);
+      os << buf << "| phantom |";
+      for (auto m : w.methods) os << " " << reconstruct::to_string(m) << " |";
+      os << "\n|---|";
+      for (std::size_t k = 0; k < w.methods.size(); ++k) os << "---|";
+      os << "\n";
+      for (int j : c.phantoms) {
+        os << "| " << w.suite[j].name() << " |";
+        for (auto m : w.methods) {
+          const auto& r = w.result(c.name, noise, w.suite[j].name(), m);
+          std::snprintf(buf, sizeof buf, " %.3f / %.3f |", r.metrics.relative_error, r.metrics.correlation);
+          os << buf;
+        }
+        os << "\n";
+      }
+      os << "\n";
+    }
   os << "| contrast | noise | phantom | method | error | correlation | residual | centroid dist. [R] |\n";
   os << "|---|---|---|---|---|---|---|---|\n";
-  char buf[256];
   for (const auto& r : w.results) {
     std::snprintf(buf, sizeof buf, "| %s | %.2f | %s | %s | %.4f | %.4f | %.4f | %.4f |\n", r.contrast.c_str(),
                   r.noise, r.phantom.c_str(), reconstruct::to_string(r.method).c_str(), r.metrics.relative_error,

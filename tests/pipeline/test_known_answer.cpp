@@ -8,6 +8,9 @@
 //   max_error       = 1.2 x measured relative error ||K - T|| / ||T - mean T||, rounded up,
 //   min_correlation = measured - 0.2 x (1 - measured), rounded down, at least 0,
 //   max_residual    = 1.2 x measured ||S K - Cn|| / ||Cn||, rounded up.
+// Options: ReconstructionOptions defaults except the method, and for ilbp a relative gain
+// 0.9 (the default absolute gain 1 exceeds this S's stability limit; known_answer_world.cpp).
+// The bounds depend on S and the reconstructors: regenerate them when those change.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -157,7 +160,7 @@ TEST(KnownAnswerPhantoms, EveryCaseWithinRecordedBounds) {
 // ilbp and projected Landweber fit the data under the [0, 1] constraint and beat the
 // normalised LBP on every LLDPE phantom. With glass contrast the linear model is worse;
 // they still win on the bubbles and the core-annulus but NOT on stratified-0.50
-// (measured 0.696 / 0.640 against LBP 0.518), which is excluded and documented.
+// (measured 0.709 / 0.646 against LBP 0.518 without noise), which is excluded and documented.
 TEST(KnownAnswerPhantoms, ConstrainedIterativeMethodsBeatLbp) {
   const auto& w = world();
   for (const auto& c : w.contrasts)
@@ -174,7 +177,7 @@ TEST(KnownAnswerPhantoms, ConstrainedIterativeMethodsBeatLbp) {
 
 // SVD-Landweber (50 iterations, relative relaxation 0.5) always fits the data better
 // than LBP (lower residual), but its unconstrained image beats LBP's only on the random
-// smooth field (LLDPE; measured error LANDWEBER_RS vs LBP_RS). On the sharp phantoms its ringing and
+// smooth field (LLDPE; measured error 0.580 vs 0.693 without noise). On the sharp phantoms its ringing and
 // out-of-range values cost more than the sharper shape gains, and it does not even
 // reproduce a uniform bed (test_reconstruct_run.cpp); table in docs/phantoms.md.
 TEST(KnownAnswerPhantoms, LandweberFitsDataBetterThanLbp) {
