@@ -14,3 +14,5 @@ target_compile_definitions(bench_sensitivity PRIVATE ECT_SOURCE_DIR="${ECT_SOURC
 if(TARGET bench_reconstruct)
   target_compile_definitions(bench_reconstruct PRIVATE ECT_SOURCE_DIR="${ECT_SOURCE_DIR}")
 endif()
+add_executable(bench_analysis bench_analysis.cpp)
+target_link_libraries(bench_analysis PRIVATE ect::ect benchmark::benchmark)

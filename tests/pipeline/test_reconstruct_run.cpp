@@ -84,7 +84,9 @@ TEST(KnownAnswerPipeline, DefaultDriftPassesValidationAndImagesEveryFrame) {
     for (long f = 0; f < pl.permittivity.cols(); ++f) {
       EXPECT_EQ(pl.frame_flags[f], 0) << pl.name << " frame " << f;
       for (int p = 0; p < pl.permittivity.rows(); ++p)
-        if (res.tomogram.mask[p]) ASSERT_TRUE(std::isfinite(pl.porosity(p, f))) << pl.name << " " << f << " " << p;
+        if (res.tomogram.mask[p]) {
+          ASSERT_TRUE(std::isfinite(pl.porosity(p, f))) << pl.name << " " << f << " " << p;
+        }
     }
   }
 }
@@ -131,7 +133,9 @@ TEST(KnownAnswerPipeline, InjectedNaNFramesAreFlaggedAndNaN) {
   for (long f : {bad0 - 1, bad1 + 1}) {
     EXPECT_EQ(p1.frame_flags[f], 0);
     for (int p = 0; p < p1.permittivity.rows(); ++p)
-      if (res.tomogram.mask[p]) EXPECT_TRUE(std::isfinite(p1.permittivity(p, f)));
+      if (res.tomogram.mask[p]) {
+        EXPECT_TRUE(std::isfinite(p1.permittivity(p, f)));
+      }
   }
 }
 

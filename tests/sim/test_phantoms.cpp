@@ -159,7 +159,9 @@ TEST(VerificationPhantoms, StratifiedFillLevelMatchesParameter) {
     for (int row = 0; row < n; ++row)
       for (int col = 1; col < n; ++col) {
         const int a = grid.index(row, col - 1), b = grid.index(row, col);
-        if (grid.in_mask(a) && grid.in_mask(b)) EXPECT_NEAR(t[a], t[b], 1e-12) << row << "," << col;
+        if (grid.in_mask(a) && grid.in_mask(b)) {
+          EXPECT_NEAR(t[a], t[b], 1e-12) << row << "," << col;
+        }
       }
   }
 }
