@@ -23,6 +23,7 @@ struct ReconstructArgs {
   std::string method = "landweber", model = "inverted-maxwell", relaxation_mode = "relative";
   std::string range_policy = "extrapolate";
   std::string precision = "float32";
+  std::string prior = "lbp", row_scaling = "secant";
   std::string criterion = "plane-mean", median_mode = "decimate", stopping = "fixed";
   int iterations = 50;
   double relaxation = reconstruct::ReconstructionOptions{}.relaxation;
@@ -57,6 +58,8 @@ int run(const ReconstructArgs& a) {
   r.noise_level = a.noise_level;
   r.threads = a.threads;
   r.precision = reconstruct::precision_from_string(a.precision);
+  r.prior = reconstruct::start_image_from_string(a.prior);
+  opt.row_scaling = pipeline::row_scaling_from_string(a.row_scaling);
   opt.model = concentration::concentration_model_from_string(a.model);
   opt.packing_fraction = a.packing;
   opt.range_policy = concentration::range_policy_from_string(a.range_policy);
@@ -155,6 +158,12 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--segment", a->segment, "Reconstruct only this segment (e.g. analysis)");
   sub->add_option("--plane", a->planes, "Reconstruct only these planes");
+  sub->add_option("--prior", a->prior,
+                  "tikhonov/landweber reference image: lbp (default: uniform beds exact) | zero (textbook)")
+      ->capture_default_str();
+  sub->add_option("--row-scaling", a->row_scaling,
+                  "secant (rows of S sum to 1: exact at both calibration points) | tangent (as stored)")
+      ->capture_default_str();
   sub->add_option("--precision", a->precision,
                   "float32 (default: tomograms are stored as float32; 2x faster) | float64")
       ->capture_default_str();

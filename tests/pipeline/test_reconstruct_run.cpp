@@ -191,12 +191,13 @@ TEST(KnownAnswerPipeline, PackedBedAndEmptyVesselPorosity) {
     reconstruct::Method method;
     double full_mean_tol, full_max_dev, empty_mean_tol, empty_max_dev;
   };
-  // Measured (worse plane): lbp full |mean - 0.4| 3e-6, max dev 0.0278; empty |mean - 1|
-  // 5e-6, max dev 0.0477. landweber: full mean 0.4356, max dev 0.539; empty mean
-  // 1.00003, max dev 0.0873.
+  // Measured (worse plane): lbp full |mean - 0.4| 3e-6, max dev 0.0292; empty |mean - 1|
+  // 5e-6, max dev 0.0502. landweber with the pipeline defaults (prior lbp, secant rows):
+  // full mean 0.40002, max dev 0.0593; empty mean 1.00004, max dev 0.0865. (The textbook
+  // form, prior zero and tangent rows, gave full mean 0.4356 and max dev 0.539.)
   const Expectation cases[] = {
       {reconstruct::Method::kLbp, 0.002, 0.035, 0.002, 0.06},
-      {reconstruct::Method::kLandweber, 0.043, 0.65, 0.002, 0.11},
+      {reconstruct::Method::kLandweber, 0.002, 0.075, 0.002, 0.11},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(reconstruct::to_string(c.method));

@@ -76,6 +76,19 @@ Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s) {
   return out;
 }
 
+Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s, RowScaling scaling) {
+  Eigen::MatrixXd out = masked_sensitivity(s);
+  if (scaling == RowScaling::kSecant)
+    for (Eigen::Index m = 0; m < out.rows(); ++m) {
+      const double sum = out.row(m).sum();
+      if (!(sum > 0))
+        throw DataError("sensitivity: pair row " + std::to_string(m) + " sums to " + detail::to_text(sum) +
+                        " <= 0; secant row scaling needs a positive full-bed response");
+      out.row(m) /= sum;
+    }
+  return out;
+}
+
 void check_same_sensor(const data::Recording& rec, const data::Calibration& cal,
                        const sensitivity::SensitivityMatrix& s) {
   const auto& sh = s.sensor.source_sha256;
@@ -170,7 +183,7 @@ ReconstructRunResult reconstruct_run(const data::Recording& input, const sensiti
 
   // 6. Operator, built once for all planes.
   auto t0 = Clock::now();
-  const Eigen::MatrixXd sm = masked_sensitivity(s);
+  const Eigen::MatrixXd sm = masked_sensitivity(s, options.row_scaling);
   const reconstruct::Reconstructor recon(sm, options.reconstruction);
   sum.seconds_setup = seconds_since(t0);
   sum.method = reconstruct::to_string(options.reconstruction.method);
@@ -207,6 +220,8 @@ ReconstructRunResult reconstruct_run(const data::Recording& input, const sensiti
                            {"relaxation_limit", sum.relaxation_limit},
                            {"tikhonov_t", recon.tikhonov_t()},
                            {"model", sum.model},
+                           {"row_scaling", to_string(options.row_scaling)},
+                           {"prior", reconstruct::to_string(options.reconstruction.prior)},
                            {"range_policy", concentration::to_string(options.range_policy)},
                            {"k_high", copt.k_high},
                            {"k_low", copt.k_low},

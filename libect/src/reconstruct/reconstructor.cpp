@@ -118,7 +118,9 @@ Reconstructor::Reconstructor(const Eigen::MatrixXd& s, ReconstructionOptions opt
   d.relaxation_limit = 2.0 / (d.sigma_max * d.sigma_max);
 
   detail::Operators<double>& ops = d.ops64;
-  const bool uses_lbp = o.method == Method::kLbp || o.method == Method::kIlbp ||
+  const bool linear_prior = (o.method == Method::kTikhonov || o.method == Method::kLandweber) &&
+                            o.prior == StartImage::kLbp;
+  const bool uses_lbp = o.method == Method::kLbp || o.method == Method::kIlbp || linear_prior ||
                         (o.method == Method::kProjectedLandweber && o.start == StartImage::kLbp);
   Eigen::MatrixXd lbp;
   Eigen::VectorXd col_sum;
@@ -173,6 +175,7 @@ Reconstructor::Reconstructor(const Eigen::MatrixXd& s, ReconstructionOptions opt
       if (d.explicit_iteration) {
         ops.s = s;
         ops.back = s.transpose();
+        if (linear_prior) ops.start = lbp;
         d.alpha = -d.relaxation;
         d.project = false;
       } else {
@@ -194,6 +197,11 @@ Reconstructor::Reconstructor(const Eigen::MatrixXd& s, ReconstructionOptions opt
       break;
   }
 
+  if (d.is_linear && linear_prior) {
+    // K = K0 + R (Cn - S K0) with K0 = R_lbp Cn:  R' = R + R_lbp - R (S R_lbp).
+    const Eigen::MatrixXd s_lbp = s * lbp;
+    ops.linear = ops.linear + lbp - ops.linear * s_lbp;
+  }
   if (d.is_linear) {
     d.noise_gain = spectral_norm(ops.linear);
     if (o.compute_residual) ops.s = s;

@@ -55,7 +55,9 @@ struct Recording {
   bool has_segment(const std::string& name) const;
   // Plane by name; throws ect::DataError naming the missing plane.
   const PlaneRecording& plane(const std::string& name) const;
-  // Throws ect::DataError on inconsistent shapes, NaN/inf, segments out of range.
+  // Throws ect::DataError on inconsistent shapes or segments out of range. Non-finite
+  // capacitances are not an error here: they are flagged per frame downstream
+  // (calibration::assess_quality) and imaged as NaN, never silently.
   void validate(const std::string& where) const;
 };
 

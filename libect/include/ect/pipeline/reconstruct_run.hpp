@@ -44,8 +44,34 @@ class ValidationFailed : public DataError {
   calibration::ValidationReport report_;
 };
 
+// How the stored normalised sensitivity is scaled before reconstruction.
+enum class RowScaling {
+  kSecant,   // each pair's row scaled to sum to 1: the linear model is exact at both
+             // calibration points (empty, packed bed); default
+  kTangent,  // as stored: S = s * (eps_f - eps_e) / (C_f - C_e) (linearised at empty)
+};
+inline constexpr std::array<std::pair<RowScaling, std::string_view>, 2> kRowScalingNames{{
+    {RowScaling::kSecant, "secant"},
+    {RowScaling::kTangent, "tangent"},
+}};
+inline std::string to_string(RowScaling r) { return enum_to_string(kRowScalingNames, r); }
+inline RowScaling row_scaling_from_string(std::string_view s) {
+  return enum_from_string(kRowScalingNames, s, "row_scaling");
+}
+
+// Product defaults for the reconstruction: the thesis method (SVD-Landweber, 50 steps)
+// regularised towards the normalised LBP image (prior = lbp), with secant row scaling.
+// Together they reconstruct uniform beds exactly and cut the image error on FD phantoms
+// by 30-60% against the textbook form (docs/reconstruction.md, "Reference image").
+inline reconstruct::ReconstructionOptions default_run_reconstruction() {
+  reconstruct::ReconstructionOptions o;
+  o.prior = reconstruct::StartImage::kLbp;
+  return o;
+}
+
 struct ReconstructRunOptions {
-  reconstruct::ReconstructionOptions reconstruction;  // defaults: thesis Landweber, 50 iterations
+  reconstruct::ReconstructionOptions reconstruction = default_run_reconstruction();
+  RowScaling row_scaling = RowScaling::kSecant;
   concentration::ConcentrationModel model = concentration::ConcentrationModel::kInvertedMaxwell;
   double packing_fraction = 0.0;  // alpha; 0 = from the sensor file
   // K_EN outside [0,1]: extrapolate the model (thesis-comparable PDFs, porosity may
@@ -105,6 +131,8 @@ ReconstructRunResult reconstruct_run(const data::Recording& recording, const sen
 // Masked columns of the normalised sensitivity matrix (M x mask count): what the
 // reconstructors take. Pixel order: ascending flat index of the masked pixels.
 Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s);
+// The same with the given row scaling (kSecant: every row divided by its sum).
+Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s, RowScaling scaling);
 
 // Throws DataError unless recording/calibration/sensitivity name the same sensor file hash.
 void check_same_sensor(const data::Recording& recording, const data::Calibration& calibration,

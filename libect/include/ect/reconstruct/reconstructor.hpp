@@ -155,6 +155,11 @@ struct ReconstructionOptions {
   ParameterMode ilbp_gain_mode = ParameterMode::kRelative;
   double ilbp_clip = kThesisIlbpClip;    // c > 0, +inf disables the clipping
   StartImage start = StartImage::kLbp;   // projected-landweber only
+  // tikhonov, landweber: reference image K0 the regularisation pulls towards,
+  //   K = K0 + R (Cn - S K0),  K0 = normalised LBP (lbp) or 0 (zero, the textbook form).
+  // Still one compiled matrix: R' = R + (I - R S) R_lbp. With lbp, a uniform bed whose
+  // data S*1 reproduces is reconstructed exactly (docs/reconstruction.md, "Reference image").
+  StartImage prior = StartImage::kZero;
   // Accept L >= 2/sigma_max^2 (or g >= ilbp_gain_limit()). landweber then runs the
   // explicit unprojected iteration instead of the compiled filter, and the Summary
   // reports divergence.
