@@ -93,7 +93,7 @@ void check_same_sensor(const data::Recording& rec, const data::Calibration& cal,
                        const sensitivity::SensitivityMatrix& s) {
   const auto& sh = s.sensor.source_sha256;
   if (rec.electrode_count != s.sensor.electrode_count)
-    throw DataError("recording has " + std::to_string(rec.electrode_count) + " electrodes, the sensitivity matrix (" +
+    throw DataError("sensor mismatch: the recording has " + std::to_string(rec.electrode_count) + " electrodes, the sensitivity matrix (" +
                     s.sensor.name + ") " + std::to_string(s.sensor.electrode_count));
   if (!rec.sensor_sha256.empty() && !sh.empty() && rec.sensor_sha256 != sh)
     throw DataError("sensor mismatch: the recording was made with sensor '" + rec.sensor_name + "' (file sha256 " +
