@@ -68,7 +68,7 @@ const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
       "bench",
       "Reconstruction method study: accuracy vs frames/s of every method over its parameter on FD phantoms, "
       "semiconvergence, concentration models, linear model vs FD; CSV tables, charts and a markdown report");
-  sub->add_flag("--quick", a->quick, "Quick form (coarse meshes, few phantoms and parameters, ~2 min on one core)");
+  sub->add_flag("--quick", a->quick, "Quick form (coarse meshes, few phantoms and parameters; about a minute on one core)");
   sub->add_option("-o,--output-dir", a->out_dir, "Output directory (tables; charts in <dir>/figures)")
       ->capture_default_str();
   sub->add_option("--report", a->report, "Markdown report path (default <output-dir>/reconstruction.md)");

@@ -46,7 +46,8 @@ forward::MeshOptions mesh_for(const geometry::Sensor& s, double spacing_pixels) 
 
 // Frame-level measures of one reconstruction against its truth.
 struct FrameMeasures {
-  double relative_error = kNaN, correlation = kNaN, mean_porosity_error = kNaN, pdf_l1 = kNaN;
+  double relative_error = kNaN, truncated_error = kNaN, correlation = kNaN, mean_porosity_error = kNaN,
+         pdf_l1 = kNaN;
 };
 
 FrameMeasures measure_frame(const Eigen::VectorXd& k, const Eigen::VectorXd& truth, const geometry::PixelGrid& grid,
@@ -56,6 +57,7 @@ FrameMeasures measure_frame(const Eigen::VectorXd& k, const Eigen::VectorXd& tru
   const auto m = compare_images(k, truth, grid);
   out.relative_error = m.relative_error;
   out.correlation = m.correlation;
+  out.truncated_error = compare_images(k.cwiseMax(0.0).cwiseMin(1.0), truth, grid).relative_error;
   // Parallel model (X = K_EN), values outside [0, 1] kept: the porosity the image implies.
   const Eigen::VectorXd por_k = (1.0 - alpha * k.array()).matrix();
   const Eigen::VectorXd por_t = (1.0 - alpha * truth.array()).matrix();
@@ -124,20 +126,58 @@ std::vector<MethodSetting> build_settings(const StudyOptions& o) {
   return out;
 }
 
-std::string read_cpu_model() {
+// First value of a "key : value" line of /proc/cpuinfo ("" if absent).
+std::string cpuinfo_value(const std::string& key) {
   std::ifstream in("/proc/cpuinfo");
   std::string line;
   while (std::getline(in, line))
-    if (line.rfind("model name", 0) == 0) {
+    if (line.rfind(key, 0) == 0) {
       const auto pos = line.find(':');
-      if (pos != std::string::npos) return line.substr(line.find_first_not_of(" \t", pos + 1));
+      if (pos == std::string::npos) continue;
+      const auto start = line.find_first_not_of(" \t", pos + 1);
+      return start == std::string::npos ? "" : line.substr(start);
     }
-  return "unknown";
+  return "";
+}
+
+std::string simd_flags() {
+  const std::string flags = " " + cpuinfo_value("flags") + " ";
+  std::string out;
+  for (const char* f : {"sse4_2", "avx", "avx2", "fma", "avx512f"})
+    if (flags.find(std::string(" ") + f + " ") != std::string::npos) out += (out.empty() ? "" : " ") + std::string(f);
+  return out.empty() ? "unknown" : out;
+}
+
+std::string compiler_description() {
+  std::string s;
+#if defined(__clang__)
+  s = "clang " __clang_version__;
+#elif defined(__GNUC__)
+  s = "gcc " __VERSION__;
+#else
+  s = "unknown compiler";
+#endif
+#if defined(__AVX512F__)
+  s += ", build targets AVX-512";
+#elif defined(__AVX2__)
+  s += ", build targets AVX2";
+#elif defined(__AVX__)
+  s += ", build targets AVX";
+#else
+  s += ", build targets SSE2 only (no -march)";
+#endif
+#if defined(NDEBUG)
+  s += ", NDEBUG";
+#endif
+  return s;
 }
 
 StudyEnvironment collect_environment() {
   StudyEnvironment e;
-  e.cpu_model = read_cpu_model();
+  e.cpu_model = cpuinfo_value("model name");
+  if (e.cpu_model.empty()) e.cpu_model = "unknown";
+  e.simd_flags = simd_flags();
+  e.compiler = compiler_description();
   e.hardware_threads = static_cast<int>(std::thread::hardware_concurrency());
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
@@ -239,13 +279,23 @@ StudyOptions full_study_options(const std::string& sensor_dir) {
   StudyOptions o;
   const std::string pvc = sensor_dir + "/pvc300-12e.toml", lab = sensor_dir + "/lab100-8e-guarded.toml";
   o.cases = {{"pvc300-lldpe", pvc, 0.0}, {"pvc300-glass", pvc, 6.0}, {"lab100-glass", lab, 0.0}};
+  o.noise_realisations = 8;
+  // More than one realisation of the seeded families.
+  for (std::uint64_t seed : {2, 3}) {
+    auto p = default_parameters(PhantomKind::kRandomSmooth);
+    p.seed = seed;
+    o.phantoms.emplace_back(PhantomKind::kRandomSmooth, p);
+  }
+  auto many = default_parameters(PhantomKind::kManyBubbles);
+  many.seed = 2;
+  o.phantoms.emplace_back(PhantomKind::kManyBubbles, many);
   return o;
 }
 
 StudyOptions quick_study_options(const std::string& sensor_dir) {
   StudyOptions o;
-  const std::string pvc = sensor_dir + "/pvc300-12e.toml";
-  o.cases = {{"pvc300-lldpe", pvc, 0.0}, {"pvc300-glass", pvc, 6.0}};
+  const std::string pvc = sensor_dir + "/pvc300-12e.toml", lab = sensor_dir + "/lab100-8e-guarded.toml";
+  o.cases = {{"pvc300-lldpe", pvc, 0.0}, {"pvc300-glass", pvc, 6.0}, {"lab100-glass", lab, 0.0}};
   const auto suite = standard_suite();
   o.phantoms.clear();
   for (const auto& p : suite)
@@ -253,6 +303,7 @@ StudyOptions quick_study_options(const std::string& sensor_dir) {
         p.name() == "core-annulus")
       o.phantoms.push_back(p);
   o.noise_realisations = 2;
+  o.timing_frames = 128;
   o.data_spacing_pixels = 0.55;         // ~5.2 mm on pvc300-12e
   o.sensitivity_spacing_pixels = 0.65;  // ~6.1 mm
   o.linear_spacing_pixels = 0.65;
@@ -260,20 +311,30 @@ StudyOptions quick_study_options(const std::string& sensor_dir) {
   o.relaxations = {0.5};
   o.tikhonov_t = {1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0};
   o.timing_seconds = 0.05;
-  o.timing_frames = 128;
   o.linear_contrasts = {1.25, 1.75, 4.0, 10.0};
   return o;
 }
 
-long StudyResult::best_point(const std::string& case_name, double noise, const rc::Method* method) const {
+std::vector<std::string> phantom_labels(const std::vector<Phantom>& phantoms) {
+  std::vector<std::string> out;
+  std::map<std::string, int> seen;
+  for (const auto& p : phantoms) {
+    const int k = ++seen[p.name()];
+    out.push_back(k == 1 ? p.name() : p.name() + "#" + std::to_string(k));
+  }
+  return out;
+}
+
+long StudyResult::best_point(const std::string& case_name, double noise, const rc::Method* method,
+                             bool truncated) const {
   long best = -1;
+  auto error = [&](const MethodPoint& p) { return truncated ? p.truncated_error : p.relative_error; };
   for (std::size_t i = 0; i < points.size(); ++i) {
     const auto& p = points[i];
     if (p.case_name != case_name || p.noise != noise) continue;
     if (method && p.setting.method != *method) continue;
-    if (!std::isfinite(p.relative_error)) continue;
-    if (best < 0 || p.relative_error < points[static_cast<std::size_t>(best)].relative_error)
-      best = static_cast<long>(i);
+    if (!std::isfinite(error(p))) continue;
+    if (best < 0 || error(p) < error(points[static_cast<std::size_t>(best)])) best = static_cast<long>(i);
   }
   return best;
 }
@@ -323,6 +384,7 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
   result.options = options;
   result.environment = collect_environment();
   const auto settings = build_settings(options);
+  const auto labels = phantom_labels(options.phantoms);
   const int np = static_cast<int>(options.phantoms.size());
   const std::size_t nc = options.cases.size();
   // Progress: the cases share 85%, the linear sweep the rest.
@@ -410,7 +472,10 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
       const std::string key = rc::to_string(st.method) + (iterative(st.method) ? "/" + std::to_string(st.iterations) : "");
       auto it = fps_cache.find(key);
       if (it == fps_cache.end()) {
-        const int frames = iterative(st.method) ? std::max(64, options.timing_frames / 2) : options.timing_frames;
+        // At least one 64-frame block per thread, so that every thread count has work.
+        const int max_threads = *std::max_element(options.thread_counts.begin(), options.thread_counts.end());
+        const int wanted = iterative(st.method) ? options.timing_frames / 2 : options.timing_frames;
+        const int frames = std::max(wanted, 64 * max_threads);
         const Eigen::MatrixXd block = tile_columns(timing_source, frames);
         std::vector<double> fps;
         for (int threads : options.thread_counts) {
@@ -437,22 +502,24 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
         p.iterations_mean = sum.iterations_mean;
         p.diverged = sum.diverged;
         p.out_of_range_pixels = (k.array() < 0.0).count() + (k.array() > 1.0).count();
-        double se = 0, sc_ = 0, sp = 0, sh = 0, emax = 0;
+        double se = 0, st_ = 0, sc_ = 0, sp = 0, sh = 0, emax = 0;
         int finite = 0;
         std::vector<PhantomPoint> per(static_cast<std::size_t>(np));
         for (int j = 0; j < np; ++j) {
           auto& pp = per[static_cast<std::size_t>(j)];
           pp.point = result.points.size();
-          pp.phantom = options.phantoms[static_cast<std::size_t>(j)].name();
+          pp.phantom = labels[static_cast<std::size_t>(j)];
           for (int q = 0; q < r; ++q) {
             const auto m = measure_frame(k.col(j * r + q), cd.truth[static_cast<std::size_t>(j)], grid,
                                          info.packing_fraction, options.pdf_bin_width);
             pp.relative_error += m.relative_error / r;
+            pp.truncated_error += m.truncated_error / r;
             pp.correlation += m.correlation / r;
             pp.mean_porosity_error += m.mean_porosity_error / r;
             pp.pdf_l1 += m.pdf_l1 / r;
             if (std::isfinite(m.relative_error)) {
               se += m.relative_error;
+              st_ += m.truncated_error;
               sc_ += m.correlation;
               sp += m.mean_porosity_error;
               sh += m.pdf_l1;
@@ -464,6 +531,7 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
         const bool all_finite = finite == p.frames;
         p.relative_error = all_finite ? se / finite : kNaN;
         p.relative_error_max = all_finite ? emax : kNaN;
+        p.truncated_error = all_finite ? st_ / finite : kNaN;
         p.correlation = all_finite ? sc_ / finite : kNaN;
         p.mean_porosity_error = all_finite ? sp / finite : kNaN;
         p.pdf_l1 = all_finite ? sh / finite : kNaN;
@@ -474,14 +542,16 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
     // Pareto fronts per noise level (1-thread frames/s).
     for (double level : options.noise_levels) {
       std::vector<std::size_t> idx;
-      std::vector<double> speed, error;
+      std::vector<double> speed, error, truncated;
       for (std::size_t i = first_point; i < result.points.size(); ++i)
         if (result.points[i].noise == level) {
           idx.push_back(i);
           speed.push_back(result.points[i].frames_per_second.front());
           error.push_back(result.points[i].relative_error);
+          truncated.push_back(result.points[i].truncated_error);
         }
       for (std::size_t f : pareto_front(speed, error)) result.points[idx[f]].pareto = true;
+      for (std::size_t f : pareto_front(speed, truncated)) result.points[idx[f]].pareto_truncated = true;
     }
 
     // Discrepancy principle against the best fixed count (noise > 0, iterative methods).
@@ -553,7 +623,7 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
         g.noise = level;
         g.row = "truth";
         g.truth = true;
-        g.phantom = options.phantoms[static_cast<std::size_t>(j)].name();
+        g.phantom = labels[static_cast<std::size_t>(j)];
         g.image = truth_on_grid(options.phantoms[static_cast<std::size_t>(j)], grid);
         g.relative_error = 0;
         g.correlation = 1;
@@ -572,17 +642,15 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
           g.noise = level;
           g.row = st.label();
           g.method = method;
-          g.phantom = options.phantoms[static_cast<std::size_t>(j)].name();
+          g.phantom = labels[static_cast<std::size_t>(j)];
           g.image = Eigen::VectorXd::Constant(grid.pixel_count(), kNaN);
           const auto& px = grid.masked_pixels();
           for (int q = 0; q < grid.mask_count(); ++q) g.image[px[static_cast<std::size_t>(q)]] = k(q, j);
-          if (k.col(j).allFinite()) {
-            const auto m = compare_images(k.col(j), cd.truth[static_cast<std::size_t>(j)], grid);
-            g.relative_error = m.relative_error;
-            g.correlation = m.correlation;
-          } else {
-            g.relative_error = g.correlation = kNaN;
-          }
+          const auto m = measure_frame(k.col(j), cd.truth[static_cast<std::size_t>(j)], grid, info.packing_fraction,
+                                       options.pdf_bin_width);
+          g.relative_error = m.relative_error;
+          g.truncated_error = m.truncated_error;
+          g.correlation = m.correlation;
           result.grid.push_back(g);
         }
       }
@@ -648,7 +716,7 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
             const Eigen::ArrayXd truth = 1.0 - info.packing_fraction * cd.truth[static_cast<std::size_t>(items[q].phantom)].array();
             ConcentrationPoint cp;
             cp.case_name = sc.name;
-            cp.phantom = options.phantoms[static_cast<std::size_t>(items[q].phantom)].name();
+            cp.phantom = labels[static_cast<std::size_t>(items[q].phantom)];
             cp.data_rule = items[q].rule;
             cp.model = model;
             cp.mean_porosity_error = por.mean() - truth.mean();
@@ -695,7 +763,7 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
         LinearityPoint lp;
         lp.sensor_name = sensor.name;
         lp.contrast = contrast;
-        lp.phantom = options.phantoms[static_cast<std::size_t>(j)].name();
+        lp.phantom = labels[static_cast<std::size_t>(j)];
         const Eigen::VectorXd d = cn_lin.col(j) - cn_fd.col(j);
         lp.rms_error = std::sqrt(d.squaredNorm() / static_cast<double>(d.size()));
         lp.max_error = d.cwiseAbs().maxCoeff();

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -66,18 +67,18 @@ std::string points_csv(const StudyResult& r) {
   std::ostringstream os;
   os.precision(8);
   os << "case,noise,method,label,iterations,relaxation,tikhonov_t,ilbp_gain,frames,relative_error,relative_error_max,"
-        "correlation,mean_porosity_error,pdf_l1";
+        "truncated_error,correlation,mean_porosity_error,pdf_l1";
   for (int t : r.options.thread_counts) os << ",fps_" << t << "thread" << (t > 1 ? "s" : "");
-  os << ",setup_s,noise_gain,iterations_mean,diverged,out_of_range_pixels,pareto\n";
+  os << ",setup_s,noise_gain,iterations_mean,diverged,out_of_range_pixels,pareto,pareto_truncated\n";
   for (const auto& p : r.points) {
     const auto& s = p.setting;
     os << p.case_name << ',' << p.noise << ',' << rc::to_string(s.method) << ',' << csv_field(s.label()) << ','
        << s.iterations << ',' << s.relaxation << ',' << s.tikhonov_t << ',' << s.ilbp_gain << ',' << p.frames << ','
-       << p.relative_error << ',' << p.relative_error_max << ',' << p.correlation << ',' << p.mean_porosity_error << ','
-       << p.pdf_l1;
+       << p.relative_error << ',' << p.relative_error_max << ',' << p.truncated_error << ',' << p.correlation << ','
+       << p.mean_porosity_error << ',' << p.pdf_l1;
     for (double f : p.frames_per_second) os << ',' << f;
     os << ',' << p.setup_seconds << ',' << p.noise_gain << ',' << p.iterations_mean << ',' << (p.diverged ? 1 : 0)
-       << ',' << p.out_of_range_pixels << ',' << (p.pareto ? 1 : 0) << '\n';
+       << ',' << p.out_of_range_pixels << ',' << (p.pareto ? 1 : 0) << ',' << (p.pareto_truncated ? 1 : 0) << '\n';
   }
   return os.str();
 }
@@ -85,11 +86,12 @@ std::string points_csv(const StudyResult& r) {
 std::string phantoms_csv(const StudyResult& r) {
   std::ostringstream os;
   os.precision(8);
-  os << "case,noise,label,phantom,relative_error,correlation,mean_porosity_error,pdf_l1\n";
+  os << "case,noise,label,phantom,relative_error,truncated_error,correlation,mean_porosity_error,pdf_l1\n";
   for (const auto& q : r.phantom_points) {
     const auto& p = r.points[q.point];
     os << p.case_name << ',' << p.noise << ',' << csv_field(p.setting.label()) << ',' << q.phantom << ','
-       << q.relative_error << ',' << q.correlation << ',' << q.mean_porosity_error << ',' << q.pdf_l1 << '\n';
+       << q.relative_error << ',' << q.truncated_error << ',' << q.correlation << ',' << q.mean_porosity_error << ','
+       << q.pdf_l1 << '\n';
   }
   return os.str();
 }
@@ -150,11 +152,26 @@ void write_chart(const plot::LineChart& chart, const std::string& stem, std::vec
   for (const char* ext : {".png", ".svg", ".csv"}) written.push_back(stem + ext);
 }
 
-plot::LineChart pareto_chart(const StudyResult& r, const std::string& case_name, double level) {
+plot::LineChart pareto_chart(const StudyResult& r, const std::string& case_name, double level, bool truncated) {
   plot::LineChart c;
-  c.title = case_name + ", noise " + percent(level) + ": mean relative image error vs frames/s (1 thread)";
+  auto error = [&](const MethodPoint& p) { return truncated ? p.truncated_error : p.relative_error; };
+  c.title = case_name + ", noise " + percent(level) + ": " + (truncated ? "error of K truncated to [0,1]" : "relative image error") +
+            " vs frames/s";
   c.x = {"reconstruction speed [frames/s, 1 thread]", true, {}, {}};
-  c.y = {"mean relative image error [-]", false, {}, {}};
+  c.y = {truncated ? "mean relative error of P(K) [-]" : "mean relative image error [-]", false, {}, {}};
+  // The axis shows up to 2.5x the best error: the worst (noise-dominated) settings would
+  // otherwise squeeze the interesting part; they are still in the CSV.
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (const auto& p : r.points)
+    if (p.case_name == case_name && p.noise == level && std::isfinite(error(p))) {
+      lo = std::min(lo, error(p));
+      hi = std::max(hi, error(p));
+    }
+  if (std::isfinite(lo) && hi > lo) {
+    c.y.min = 0.0;
+    // 40% headroom: the legend sits in the top right corner, above the data.
+    c.y.max = 1.4 * std::min(hi * 1.05, 2.5 * lo);
+  }
   int colour = 0;
   for (const auto& [method, name] : rc::kMethodNames) {
     plot::Series s;
@@ -162,10 +179,9 @@ plot::LineChart pareto_chart(const StudyResult& r, const std::string& case_name,
     s.style = plot::SeriesStyle::kMarkers;
     s.colour = plot::palette(colour++);
     for (const auto& p : r.points)
-      if (p.case_name == case_name && p.noise == level && p.setting.method == method &&
-          std::isfinite(p.relative_error)) {
+      if (p.case_name == case_name && p.noise == level && p.setting.method == method && std::isfinite(error(p))) {
         s.x.push_back(p.frames_per_second.front());
-        s.y.push_back(p.relative_error);
+        s.y.push_back(error(p));
       }
     if (!s.x.empty()) c.series.push_back(s);
   }
@@ -176,8 +192,8 @@ plot::LineChart pareto_chart(const StudyResult& r, const std::string& case_name,
   front.marker_size = 3;
   std::vector<std::pair<double, double>> pts;
   for (const auto& p : r.points)
-    if (p.case_name == case_name && p.noise == level && p.pareto)
-      pts.emplace_back(p.frames_per_second.front(), p.relative_error);
+    if (p.case_name == case_name && p.noise == level && (truncated ? p.pareto_truncated : p.pareto))
+      pts.emplace_back(p.frames_per_second.front(), error(p));
   std::sort(pts.begin(), pts.end());
   for (const auto& [x, y] : pts) {
     front.x.push_back(x);
@@ -335,14 +351,14 @@ plot::LineChart linearity_image_chart(const StudyResult& r) {
 
 struct GridLayout {
   int columns = 0, rows = 0;
-  double panel = 96, column_width = 118, header = 34, row_label = 15, caption = 26, margin = 10;
+  double panel = 96, column_width = 132, header = 48, row_label = 15, caption = 26, margin = 10;
   double width() const { return 2 * margin + columns * column_width; }
   double height() const { return 2 * margin + header + rows * (row_label + panel + caption); }
 };
 
 void draw_grid(cairo_t* cr, const StudyResult& r, const std::vector<const GridPanel*>& panels,
                const std::vector<std::string>& phantoms, const std::vector<std::string>& rows, const GridLayout& L,
-               const std::string& title) {
+               const std::string& title, const std::string& subtitle) {
   cairo_set_source_rgb(cr, 1, 1, 1);
   cairo_paint(cr);
   cairo_select_font_face(cr, "sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
@@ -350,6 +366,10 @@ void draw_grid(cairo_t* cr, const StudyResult& r, const std::vector<const GridPa
   cairo_set_source_rgb(cr, 0, 0, 0);
   cairo_move_to(cr, L.margin, L.margin + 12);
   cairo_show_text(cr, title.c_str());
+  cairo_select_font_face(cr, "sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 9);
+  cairo_move_to(cr, L.margin, L.margin + 25);
+  cairo_show_text(cr, subtitle.c_str());
   cairo_select_font_face(cr, "sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   cairo_set_font_size(cr, 10);
   for (std::size_t j = 0; j < phantoms.size(); ++j) {
@@ -371,17 +391,34 @@ void draw_grid(cairo_t* cr, const StudyResult& r, const std::vector<const GridPa
       const GridPanel* g = panels[i * phantoms.size() + j];
       if (!g) continue;
       const double x0 = L.margin + j * L.column_width, py = y0 + L.row_label;
+      // One n x n image surface per panel, scaled up without interpolation: compact in SVG
+      // (one embedded PNG instead of n*n rectangles) and pixel-exact in PNG.
+      cairo_surface_t* img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, n, n);
+      cairo_surface_flush(img);
+      unsigned char* data = cairo_image_surface_get_data(img);
+      const int stride = cairo_image_surface_get_stride(img);
       for (int p = 0; p < n * n; ++p) {
         const double v = g->image[p];
         const plot::Colour c = std::isfinite(v) ? plot::map_colour(plot::ColourMap::kGrey, v) : bg;
-        cairo_set_source_rgb(cr, c.r, c.g, c.b);
-        // Overlap by a hair so that no seams show between cells.
-        cairo_rectangle(cr, x0 + (p % n) * cell, py + (p / n) * cell, cell + 0.3, cell + 0.3);
-        cairo_fill(cr);
+        auto byte = [](double x) { return static_cast<std::uint32_t>(std::lround(std::clamp(x, 0.0, 1.0) * 255.0)); };
+        auto* px = reinterpret_cast<std::uint32_t*>(data + (p / n) * stride) + (p % n);
+        *px = (0xFFu << 24) | (byte(c.r) << 16) | (byte(c.g) << 8) | byte(c.b);
       }
+      cairo_surface_mark_dirty(img);
+      cairo_save(cr);
+      cairo_translate(cr, x0, py);
+      cairo_scale(cr, cell, cell);
+      cairo_set_source_surface(cr, img, 0, 0);
+      cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_NEAREST);
+      cairo_rectangle(cr, 0, 0, n, n);
+      cairo_fill(cr);
+      cairo_restore(cr);
+      cairo_surface_destroy(img);
       cairo_set_source_rgb(cr, 0, 0, 0);
       cairo_set_font_size(cr, 9);
-      const std::string caption = g->truth ? "truth (X)" : "e=" + fmt(g->relative_error, "%.2f") + "  r=" + fmt(g->correlation, "%.2f");
+      const std::string caption = g->truth ? "truth (X)"
+                                           : "e=" + fmt(g->relative_error, "%.2f") + " eP=" + fmt(g->truncated_error, "%.2f") +
+                                                 " r=" + fmt(g->correlation, "%.2f");
       cairo_move_to(cr, x0, py + L.panel + 12);
       cairo_show_text(cr, caption.c_str());
     }
@@ -407,14 +444,15 @@ void write_grid(const StudyResult& r, const std::string& case_name, double level
   GridLayout L;
   L.columns = static_cast<int>(phantoms.size());
   L.rows = static_cast<int>(rows.size());
-  const std::string title = case_name + ", noise " + percent(level) +
-                            ": K_EN truncated to [0, 1] (black 0 = gas, white 1 = packed bed); "
-                            "e = relative error, r = correlation";
-  const int w = static_cast<int>(std::ceil(std::max(L.width(), 620.0))), h = static_cast<int>(std::ceil(L.height()));
+  const std::string title = case_name + ", noise " + percent(level);
+  const std::string subtitle =
+      "K_EN shown truncated to [0,1]: black 0 = gas, white 1 = packed bed. e = relative error of K, "
+      "eP = of the truncated K, r = correlation";
+  const int w = static_cast<int>(std::ceil(std::max(L.width(), 720.0))), h = static_cast<int>(std::ceil(L.height()));
   {
     cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w, h);
     cairo_t* cr = cairo_create(s);
-    draw_grid(cr, r, panels, phantoms, rows, L, title);
+    draw_grid(cr, r, panels, phantoms, rows, L, title, subtitle);
     cairo_destroy(cr);
     const auto st = cairo_surface_write_to_png(s, (stem + ".png").c_str());
     cairo_surface_destroy(s);
@@ -423,7 +461,7 @@ void write_grid(const StudyResult& r, const std::string& case_name, double level
   {
     cairo_surface_t* s = cairo_svg_surface_create((stem + ".svg").c_str(), w, h);
     cairo_t* cr = cairo_create(s);
-    draw_grid(cr, r, panels, phantoms, rows, L, title);
+    draw_grid(cr, r, panels, phantoms, rows, L, title, subtitle);
     cairo_destroy(cr);
     cairo_surface_finish(s);
     const auto st = cairo_surface_status(s);
@@ -511,8 +549,11 @@ std::vector<std::string> write_study(const StudyResult& r, const StudyWriteOptio
   table("cases.csv", cases_csv(r));
   for (const auto& c : r.cases) {
     for (double level : r.options.noise_levels) {
-      const auto chart = pareto_chart(r, c.name, level);
-      if (!chart.series.empty()) write_chart(chart, (figs / ("pareto-" + c.name + "-" + noise_tag(level))).string(), written);
+      for (bool truncated : {false, true}) {
+        const auto chart = pareto_chart(r, c.name, level, truncated);
+        const std::string stem = std::string(truncated ? "pareto-truncated-" : "pareto-") + c.name + "-" + noise_tag(level);
+        if (!chart.series.empty()) write_chart(chart, (figs / stem).string(), written);
+      }
       write_grid(r, c.name, level, (figs / ("grid-" + c.name + "-" + noise_tag(level))).string(), written);
     }
     for (auto m : iterative_methods()) {
@@ -545,7 +586,9 @@ std::string study_report(const StudyResult& r, const std::string& command, const
   md << "* Command: `" << (command.empty() ? "(library call)" : command) << "`\n";
   md << "* Date (UTC): " << r.environment.date_utc << ", libect " << r.environment.toolkit_version << "\n";
   md << "* Machine: " << r.environment.cpu_model << ", " << r.environment.hardware_threads
-     << " hardware threads (shared with other jobs, so speeds are indicative; best of repeated calls)\n";
+     << " hardware threads (`nproc`), vector extensions " << r.environment.simd_flags
+     << "; shared with other jobs, so speeds are indicative (best of repeated calls)\n";
+  md << "* Build: " << r.environment.compiler << "\n";
   md << "* Wall time of the whole study: " << fmt(r.total_seconds, "%.0f") << " s\n";
   md << "* Data: capacitances from the full finite-volume solver on a mesh finer than the pixels "
         "(never from S K), calibrated with FD solves of the empty and packed sensor; noise "
@@ -570,11 +613,14 @@ std::string study_report(const StudyResult& r, const std::string& command, const
   for (std::size_t i = 0; i < r.cases.size(); ++i)
     md << (i ? ", " : "") << r.cases[i].name << " " << fmt(r.cases[i].pixel_size_m * 1e3, "%.2f") << " mm";
   md << ". Phantoms (`sim/include/ect/sim/phantoms.hpp`): ";
+  const auto labels = phantom_labels(o.phantoms);
   for (std::size_t i = 0; i < o.phantoms.size(); ++i)
-    md << (i ? ", " : "") << "`" << o.phantoms[i].name() << "` (" << o.phantoms[i].description() << ")";
+    md << (i ? ", " : "") << "`" << labels[i] << "` (" << o.phantoms[i].description() << ")";
   md << ".\n\n";
   md << "Measures (mean over phantoms and noise realisations): **e** = relative image error "
-        "||K - X||/||X - mean X|| on the masked pixels (1 = as bad as the flat mean image), **r** = correlation "
+        "||K - X||/||X - mean X|| on the masked pixels (1 = as bad as the flat mean image), **eP** = the same for "
+        "P(K) = K truncated to [0, 1] (as the thesis images are shown; equal to e for ilbp and projected-landweber), "
+        "**r** = correlation "
         "coefficient, **dP** = error of the plane-mean porosity (porosity 1 - alpha K, parallel model, alpha = "
      << fmt(r.cases.empty() ? 0.6 : r.cases.front().packing_fraction, "%g")
      << "), **PDF** = L1 distance of the porosity histograms (bin " << fmt(o.pdf_bin_width, "%g")
@@ -584,27 +630,144 @@ std::string study_report(const StudyResult& r, const std::string& command, const
      << " s. Parameters are relative: L as a fraction of 2/sigma_max^2, t as a multiple of sigma_max^2, ilbp gain "
      << fmt(o.ilbp_gain, "%g") << " of its stability limit.\n\n";
 
+  // How the study is built.
+  md << "## How the study is built\n\n";
+  md << "1. **Data.** Each phantom X(x, y) (packed-bed fraction, 1 = packed bed) is solved with the finite-volume "
+        "forward solver (`forward::ForwardSolver`, polar mesh, each cell averaging the permittivity of its "
+        "sub-samples) on the data mesh ("
+     << fmt(o.data_spacing_pixels, "%g")
+     << " pixel sizes): C [F] per pair. C_L and C_H come from FD solves of the uniform gas and packed bed on the "
+        "same mesh; Cn = (C - C_L)/(C_H - C_L) (thesis eq. 3.3). Noise: Cn + level z, z ~ N(0, 1) per pair and frame "
+        "(`sim::add_noise`, seeded).\n";
+  md << "2. **Reconstruction.** The masked normalised sensitivity matrix is built on a different mesh ("
+     << fmt(o.sensitivity_spacing_pixels, "%g")
+     << " pixel sizes), so the data are never S K and never share the model's discretisation: the reconstruction "
+        "sees the full nonlinear response plus a small mesh difference, as with a real sensor.\n";
+  md << "3. **Truth.** The area fraction of packed bed over the in-pipe part of each masked pixel "
+        "(`sim::truth_masked`, 16 x 16 samples per pixel); porosity 1 - alpha X.\n";
+  md << "4. **Sweeps.** lbp; tikhonov t/sigma_max^2 in {";
+  for (std::size_t i = 0; i < o.tikhonov_t.size(); ++i) md << (i ? ", " : "") << fmt(o.tikhonov_t[i], "%g");
+  md << "}; landweber and projected-landweber N in {";
+  for (std::size_t i = 0; i < o.iterations.size(); ++i) md << (i ? ", " : "") << o.iterations[i];
+  md << "} x L/(2/sigma_max^2) in {";
+  for (std::size_t i = 0; i < o.relaxations.size(); ++i) md << (i ? ", " : "") << fmt(o.relaxations[i], "%g");
+  md << "}; ilbp the same N at gain " << fmt(o.ilbp_gain, "%g")
+     << " of its stability limit (clip 0.05). Projected Landweber starts from P(LBP).\n";
+  md << "5. **Pareto front.** Per case and noise level, the settings that no other setting beats in both mean "
+        "error and 1-thread frames/s.\n";
+  md << "6. **Concentration models.** See that section; the extrapolation limit of the converter is "
+        "min(0.5, 0.5/g) for a model with Moebius parameter g, which keeps the pole of series/maxwell at high K "
+        "out of range.\n";
+  md << "7. **Linear model.** The normalisation of pair m is a row scale of the raw field-product sensitivity, "
+        "(eps_f - eps_e)/(C_f,m - C_e,m), and the raw sensitivity (empty-sensor fields) does not depend on the "
+        "contrast, so S for contrast K is S of the sensor file with row m rescaled by "
+        "[(K - 1) eps_e / (C_H,m(K) - C_L,m)] / [(eps_f - eps_e) / (C_f,m - C_e,m)] (C_H,m(K) from an FD solve).\n";
+  md << "\n**Reading the results.** Wherever the RMS error of S K (last section) exceeds the noise level, the "
+        "reconstruction is limited by the linear model rather than by the noise: weaker regularisation or more "
+        "iterations then fit the model error and put it into the image, and the discrepancy principle, which "
+        "knows only the noise level, cannot see a residual floor set by the model. Compare the error at 0% noise "
+        "with the errors at 1% and 5% to see which limit applies.\n";
+  md << "\nLimits: 2D cross-sections (no fringe field), static phantoms, white Gaussian noise, one seed per "
+        "case and level; speeds measured on a shared 2-core machine (indicative, best of repeated calls).\n\n";
+
+  // Conclusions computed from the numbers.
+  const rc::Method lbp = rc::Method::kLbp;
+  md << "## Conclusions (computed from the tables below)\n\n";
+  for (const auto& c : r.cases)
+    for (double level : o.noise_levels) {
+      const MethodPoint* b = point_at(r, r.best_point(c.name, level));
+      const MethodPoint* bt = point_at(r, r.best_point(c.name, level, nullptr, true));
+      const MethodPoint* f = fastest_within(r, c.name, level, 1.1);
+      const MethodPoint* l = point_at(r, r.best_point(c.name, level, &lbp));
+      if (!b) continue;
+      md << "* **" << c.name << ", noise " << percent(level) << "**: most accurate `" << b->setting.label()
+         << "` (e = " << fmt(b->relative_error, "%.3f") << ", " << fps_text(b->frames_per_second.front())
+         << " frames/s on 1 thread)";
+      if (l) md << ", " << fmt(100.0 * (1.0 - b->relative_error / l->relative_error), "%.0f") << "% below LBP (e = "
+                << fmt(l->relative_error, "%.3f") << ")";
+      if (f && f != b)
+        md << "; within 10% of it and fastest: `" << f->setting.label() << "` (e = " << fmt(f->relative_error, "%.3f")
+           << ", " << fps_text(f->frames_per_second.front()) << " frames/s)";
+      if (bt && bt->setting.method != b->setting.method)
+        md << "; if the image is truncated to [0, 1] afterwards: `" << bt->setting.label() << "` (e of P(K) = "
+           << fmt(bt->truncated_error, "%.3f") << ")";
+      md << ".\n";
+    }
+  // Linear (compiled) methods against LBP on the raw image.
+  for (const auto& c : r.cases) {
+    const double level = o.noise_levels.front();
+    const MethodPoint* l = point_at(r, r.best_point(c.name, level, &lbp));
+    for (auto m : {rc::Method::kTikhonov, rc::Method::kLandweber}) {
+      const MethodPoint* b = point_at(r, r.best_point(c.name, level, &m));
+      const MethodPoint* bt = point_at(r, r.best_point(c.name, level, &m, true));
+      if (!b || !l || !bt) continue;
+      md << "* " << c.name << ", noise " << percent(level) << ": best " << rc::to_string(m) << " e = "
+         << fmt(b->relative_error, "%.3f") << " raw, " << fmt(bt->truncated_error, "%.3f")
+         << " truncated to [0, 1], against LBP " << fmt(l->relative_error, "%.3f") << ".\n";
+    }
+  }
+  for (const auto& d : r.discrepancy)
+    if (d.method == rc::Method::kProjectedLandweber || d.method == rc::Method::kLandweber)
+      md << "* Semiconvergence, " << d.case_name << " " << rc::to_string(d.method) << " noise " << percent(d.noise)
+         << ": minimum at N = " << d.optimal_iterations << " (e = " << fmt(d.minimum_error, "%.3f") << "), "
+         << fmt(d.final_error / d.minimum_error, "%.2f") << "x at N = " << o.iterations.back()
+         << "; the discrepancy principle stopped at N = " << fmt(d.iterations_mean, "%.0f") << " on average with e = "
+         << fmt(d.error, "%.3f") << ".\n";
+  // Concentration: the model with the lowest RMS porosity error, per case and data rule.
+  for (const auto& c : r.cases) {
+    std::map<std::string, std::map<std::string, int>> wins;  // data rule -> model -> rows won
+    std::map<std::pair<std::string, std::string>, const ConcentrationPoint*> best;
+    for (const auto& p : r.concentration) {
+      if (p.case_name != c.name) continue;
+      auto& b = best[{p.phantom, p.data_rule}];
+      if (!b || p.rms_porosity_error < b->rms_porosity_error) b = &p;
+    }
+    for (const auto& [key, p] : best) wins[key.second][concentration::to_string(p->model)]++;
+    for (const auto& [rule, models] : wins) {
+      md << "* Concentration, " << c.name << ", data `" << rule << "`: lowest RMS porosity error with ";
+      bool first = true;
+      for (const auto& [model, n] : models) {
+        md << (first ? "" : ", ") << model << " (" << n << " phantom" << (n > 1 ? "s" : "") << ")";
+        first = false;
+      }
+      md << ".\n";
+    }
+  }
+  for (const auto& sensor : linearity_sensors(r))
+    for (double level : o.noise_levels)
+      if (level > 0) {
+        const double k = largest_contrast_below(r, sensor, level);
+        md << "* Linear model, " << sensor << ": the RMS error of S K against the FD capacitances is below the "
+           << percent(level) << " noise level up to K = "
+           << (std::isfinite(k) ? fmt(k, "%g") : std::string("(none of the swept contrasts)")) << ".\n";
+      }
+  md << "\n";
+
   // Recommendations.
   md << "## Which method to choose\n\n";
-  md << "Most accurate setting per case and noise level, the fastest setting within 10% of that error (the practical "
-        "choice on the Pareto front), and LBP for reference.\n\n";
-  md << "| case | noise | most accurate | e | r | dP | PDF | " << thread_header(r)
-     << " | fastest within 10% | e | frames/s | LBP e |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  const rc::Method lbp = rc::Method::kLbp;
+  md << "Most accurate setting per case and noise level (by e), the fastest setting within 10% of that error (the "
+        "practical choice on the Pareto front), the most accurate setting if the image is truncated to [0, 1] "
+        "afterwards (by eP), and LBP for reference.\n\n";
+  md << "| case | noise | most accurate | e | eP | r | dP | PDF | " << thread_header(r)
+     << " | fastest within 10% | e | frames/s | best truncated | eP | LBP e |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& c : r.cases)
     for (double level : o.noise_levels) {
       const MethodPoint* b = point_at(r, r.best_point(c.name, level));
       if (!b) continue;
       const MethodPoint* f = fastest_within(r, c.name, level, 1.1);
+      const MethodPoint* bt = point_at(r, r.best_point(c.name, level, nullptr, true));
       const MethodPoint* l = point_at(r, r.best_point(c.name, level, &lbp));
       md << "| " << c.name << " | " << percent(level) << " | " << b->setting.label() << " | "
-         << fmt(b->relative_error, "%.3f") << " | " << fmt(b->correlation, "%.3f") << " | "
-         << fmt(b->mean_porosity_error, "%.4f") << " | " << fmt(b->pdf_l1, "%.2f") << " | " << fps_cells(*b) << " | "
-         << (f ? f->setting.label() : "-") << " | " << (f ? fmt(f->relative_error, "%.3f") : "-") << " | "
-         << (f ? fps_text(f->frames_per_second.front()) : "-") << " | " << (l ? fmt(l->relative_error, "%.3f") : "-")
-         << " |\n";
+         << fmt(b->relative_error, "%.3f") << " | " << fmt(b->truncated_error, "%.3f") << " | "
+         << fmt(b->correlation, "%.3f") << " | " << fmt(b->mean_porosity_error, "%.4f") << " | "
+         << fmt(b->pdf_l1, "%.2f") << " | " << fps_cells(*b) << " | " << (f ? f->setting.label() : "-") << " | "
+         << (f ? fmt(f->relative_error, "%.3f") : "-") << " | " << (f ? fps_text(f->frames_per_second.front()) : "-")
+         << " | " << (bt ? bt->setting.label() : "-") << " | " << (bt ? fmt(bt->truncated_error, "%.3f") : "-")
+         << " | " << (l ? fmt(l->relative_error, "%.3f") : "-") << " |\n";
     }
-  md << "\nBest setting of every method (e, and in brackets the 1-thread frames/s):\n\n| case | noise |";
+  md << "\nBest setting of every method: e / eP (1-thread frames/s), setting by e. For lbp, tikhonov and "
+        "landweber, eP is the error after truncating their output to [0, 1]:\n\n| case | noise |";
   for (auto m : o.methods) md << " " << rc::to_string(m) << " |";
   md << "\n|---|---|";
   for (std::size_t i = 0; i < o.methods.size(); ++i) md << "---|";
@@ -614,9 +777,11 @@ std::string study_report(const StudyResult& r, const std::string& command, const
       md << "| " << c.name << " | " << percent(level) << " |";
       for (auto m : o.methods) {
         const MethodPoint* b = point_at(r, r.best_point(c.name, level, &m));
-        md << " " << (b ? fmt(b->relative_error, "%.3f") + " (" + fps_text(b->frames_per_second.front()) + ")<br>" +
-                              b->setting.label()
-                        : "-")
+        const MethodPoint* bt = point_at(r, r.best_point(c.name, level, &m, true));
+        md << " "
+           << (b && bt ? fmt(b->relative_error, "%.3f") + " / " + fmt(bt->truncated_error, "%.3f") + " (" +
+                             fps_text(b->frames_per_second.front()) + ")<br>" + b->setting.label()
+                       : "-")
            << " |";
       }
       md << "\n";
@@ -631,15 +796,15 @@ std::string study_report(const StudyResult& r, const std::string& command, const
     md << "\n|---|";
     for (std::size_t i = 0; i < o.noise_levels.size(); ++i) md << "---|";
     md << "\n";
-    for (const auto& ph : o.phantoms) {
-      md << "| " << ph.name() << " |";
+    for (const auto& label : phantom_labels(o.phantoms)) {
+      md << "| " << label << " |";
       for (double level : o.noise_levels) {
         const PhantomPoint* best = nullptr;
         const PhantomPoint* overall = nullptr;
         const long ob = r.best_point(c.name, level);
         for (const auto& q : r.phantom_points) {
           const auto& p = r.points[q.point];
-          if (p.case_name != c.name || p.noise != level || q.phantom != ph.name()) continue;
+          if (p.case_name != c.name || p.noise != level || q.phantom != label) continue;
           if (std::isfinite(q.relative_error) && (!best || q.relative_error < best->relative_error)) best = &q;
           if (static_cast<long>(q.point) == ob) overall = &q;
         }
@@ -683,6 +848,11 @@ std::string study_report(const StudyResult& r, const std::string& command, const
     for (double level : o.noise_levels)
       md << image_link(prefix, "pareto-" + c.name + "-" + noise_tag(level) + ".png",
                        c.name + " noise " + percent(level));
+  md << "\nThe same with the error of the image truncated to [0, 1] (`pareto-truncated-*`):\n\n";
+  for (const auto& c : r.cases)
+    for (double level : o.noise_levels)
+      md << image_link(prefix, "pareto-truncated-" + c.name + "-" + noise_tag(level) + ".png",
+                       c.name + " noise " + percent(level) + " truncated");
 
   // Semiconvergence.
   md << "\n## Semiconvergence and the discrepancy principle\n\n";

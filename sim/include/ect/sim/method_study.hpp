@@ -17,6 +17,8 @@
 // pixel. Porosity: eps = 1 - alpha X (alpha = packing fraction of the sensor file).
 // Measures of one frame (K reconstructed, T truth, both on the masked pixels):
 //   relative error     ||K - T||_2 / ||T - mean(T)||_2        (sim::compare_images)
+//   truncated error    the same for P(K) = K clamped to [0, 1] (what the thesis images
+//                      show; identical for the projected methods ilbp and projected-landweber)
 //   correlation        Pearson correlation of K and T
 //   porosity           eps_K = 1 - alpha X(K) with the parallel model X = K_EN
 //                      (extrapolated, so values outside [0, 1] are kept, not clipped)
@@ -98,24 +100,29 @@ struct StudyOptions {
 
   // Concentration-model study: noise-free reconstructions with the most accurate setting of
   // this method, converted with every model; partial-fraction phantoms are solved with every
-  // mixing rule (two-phase ones need none: X is 0 or 1).
+  // mixing rule (two-phase ones need none: X is 0 or 1). Default: the method that is most
+  // accurate in the sweeps (projected Landweber), so that the models are compared on the
+  // best images available rather than on reconstruction artefacts.
   bool concentration_study = true;
-  reconstruct::Method concentration_method = reconstruct::Method::kLandweber;
+  reconstruct::Method concentration_method = reconstruct::Method::kProjectedLandweber;
 
   // Linear model against the full solver: contrast ratios eps_high / eps_low swept for the
   // sensor of every case (one sweep per distinct sensor file).
   std::vector<double> linear_contrasts{1.05, 1.25, 1.5, 1.75, 2.5, 4.0, 6.0, 10.0};
   double linear_spacing_pixels = 0.25;
-  MethodSetting linear_setting{};  // reconstruction used for the image part of the sweep
+  // Reconstruction used for the image part of the sweep (default projected Landweber,
+  // N = 100, L = 0.5: the most accurate family of the sweeps).
+  MethodSetting linear_setting{reconstruct::Method::kProjectedLandweber, 100, 0.5, 0.01, 0.9};
 
   // Throws OptionError naming the field, value and constraint.
   void validate() const;
 };
 
-// The quick form (`ect bench --quick`, ~2 minutes on one core: coarse 0.6-pixel FD meshes,
-// 4 phantoms, a short parameter grid) and the full form used for the documentation
-// (3 cases, the 10-phantom standard suite). `sensor_dir` holds pvc300-12e.toml and
-// lab100-8e-guarded.toml.
+// The quick form (`ect bench --quick`, well under 2 minutes on one core: coarse 0.55-0.65-pixel
+// FD meshes, 4 phantoms, a short parameter grid) and the full form used for the documentation
+// (3 cases: pvc300-12e with LLDPE and with glass, lab100-8e-guarded with glass; the
+// 10-phantom standard suite plus two more random-smooth seeds and one more many-bubbles seed).
+// `sensor_dir` holds pvc300-12e.toml and lab100-8e-guarded.toml.
 StudyOptions quick_study_options(const std::string& sensor_dir);
 StudyOptions full_study_options(const std::string& sensor_dir);
 
@@ -141,6 +148,7 @@ struct MethodPoint {
   MethodSetting setting;
   int frames = 0;
   double relative_error = 0, relative_error_max = 0;
+  double truncated_error = 0;  // relative error of P(K), K clamped to [0, 1]
   double correlation = 0;
   double mean_porosity_error = 0;
   double pdf_l1 = 0;
@@ -151,13 +159,14 @@ struct MethodPoint {
   bool diverged = false;
   long out_of_range_pixels = 0;  // K_EN outside [0, 1] over all frames
   bool pareto = false;           // on the accuracy / frames-per-second front (1 thread)
+  bool pareto_truncated = false; // the same front for truncated_error
 };
 
 // Per-phantom means (over the noise realisations) of one MethodPoint.
 struct PhantomPoint {
   std::size_t point = 0;  // index into StudyResult::points
   std::string phantom;
-  double relative_error = 0, correlation = 0, mean_porosity_error = 0, pdf_l1 = 0;
+  double relative_error = 0, truncated_error = 0, correlation = 0, mean_porosity_error = 0, pdf_l1 = 0;
 };
 
 // Discrepancy principle against the best fixed iteration count of the sweep.
@@ -204,12 +213,14 @@ struct GridPanel {
   bool truth = false;
   std::string phantom;
   Eigen::VectorXd image;  // n*n, NaN outside the mask
-  double relative_error = 0, correlation = 0;
+  double relative_error = 0, truncated_error = 0, correlation = 0;
 };
 
 struct StudyEnvironment {
   std::string cpu_model;
   int hardware_threads = 0;
+  std::string simd_flags;  // the CPU's vector extensions among sse4_2 avx avx2 fma avx512f (/proc/cpuinfo)
+  std::string compiler;    // compiler and the vector extensions the build targets
   std::string date_utc;  // ISO 8601
   std::string toolkit_version;
 };
@@ -227,10 +238,15 @@ struct StudyResult {
   int grid_n = 32;
   double total_seconds = 0;
 
-  // Index of the most accurate (lowest mean relative error) point of a case and noise
-  // level, optionally restricted to one method; -1 if none.
-  long best_point(const std::string& case_name, double noise, const reconstruct::Method* method = nullptr) const;
+  // Index of the most accurate point (lowest mean relative error, or truncated error if
+  // `truncated`) of a case and noise level, optionally restricted to one method; -1 if none.
+  long best_point(const std::string& case_name, double noise, const reconstruct::Method* method = nullptr,
+                  bool truncated = false) const;
 };
+
+// Unique labels of the phantoms of a study, in order: Phantom::name(), with "#2", "#3", ...
+// appended to repeated names (e.g. several seeds of random-smooth). Used in every table.
+std::vector<std::string> phantom_labels(const std::vector<Phantom>& phantoms);
 
 using StudyProgress = std::function<void(double fraction, const std::string& stage)>;
 
@@ -249,6 +265,7 @@ struct StudyWriteOptions {
 // Writes, under output_dir:
 //   points.csv, phantoms.csv, discrepancy.csv, concentration.csv, linearity.csv, cases.csv
 //   figures/pareto-<case>-noise<level>.{png,svg,csv}   accuracy vs frames/s, Pareto front
+//   figures/pareto-truncated-<case>-noise<level>.*     the same for the truncated error
 //   figures/semiconvergence-<case>.{png,svg,csv}       error vs iterations per noise level
 //   figures/grid-<case>-noise<level>.{png,svg}         methods x phantoms (thesis Fig. 3.10)
 //   figures/linearity.{png,svg,csv}                    S*K error vs contrast
