@@ -108,3 +108,18 @@ TEST(BadInputCli, InvalidSensorGivesOneLineAndExitCode1) {
 TEST(BadInputCli, UnknownOptionIsAUsageError) {
   EXPECT_EQ(run("reconstruct --no-such-option").code, 2);
 }
+
+TEST(InvariantCli, QuickBenchRunsAndWritesChartsAndTables) {
+  // `ect bench --quick` is the CI form of the method study (issue 5): it must finish and
+  // write CSV tables and PNG charts (the full form writes docs/benchmarks/).
+  const fs::path out = scratch() / "bench";
+  const auto r = run("bench --quick --no-report -o " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  int csv = 0, png = 0;
+  for (const auto& e : fs::recursive_directory_iterator(out)) {
+    if (e.path().extension() == ".csv" && fs::file_size(e.path()) > 0) ++csv;
+    if (e.path().extension() == ".png" && fs::file_size(e.path()) > 0) ++png;
+  }
+  EXPECT_GE(csv, 3);
+  EXPECT_GE(png, 3);
+}
