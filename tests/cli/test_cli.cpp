@@ -113,7 +113,7 @@ TEST(InvariantCli, QuickBenchRunsAndWritesChartsAndTables) {
   // `ect bench --quick` is the CI form of the method study (issue 5): it must finish and
   // write CSV tables and PNG charts (the full form writes docs/benchmarks/).
   const fs::path out = scratch() / "bench";
-  const auto r = run("bench --quick --no-report -o " + out.string());
+  const auto r = run("bench --quick --no-report --sensor-dir " + kSrc + "/sensors -o " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
   int csv = 0, png = 0;
   for (const auto& e : fs::recursive_directory_iterator(out)) {
