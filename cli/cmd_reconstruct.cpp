@@ -23,6 +23,8 @@ struct ReconstructArgs {
   std::string method = "landweber", model = "inverted-maxwell", relaxation_mode = "relative";
   std::string range_policy = "extrapolate";
   std::string precision = "float32";
+  std::string compression = "fast";
+  int write_threads = 0;
   std::string prior = "lbp", row_scaling = "secant";
   std::string criterion = "plane-mean", median_mode = "decimate", stopping = "fixed";
   int iterations = 50;
@@ -71,7 +73,14 @@ int run(const ReconstructArgs& a) {
   opt.median_mode = calibration::median_mode_from_string(a.median_mode);
   opt.segment = a.segment;
   opt.planes = a.planes;
+  opt.recording_source = file_source(a.recording);
+  opt.sensitivity_source = file_source(a.sensitivity);
+  opt.calibration_source = file_source(a.calibration);
   opt.validate();
+  io::TomogramWriteOptions wopt;
+  wopt.compression = io::compression_from_string(a.compression);
+  wopt.threads = a.write_threads;
+  wopt.validate();
 
   const auto rec = io::read_recording(a.recording);
   const auto s = io::read_sensitivity(a.sensitivity);
@@ -80,9 +89,11 @@ int run(const ReconstructArgs& a) {
   auto progress = [tty](double f) {
     if (tty) std::fprintf(stderr, "\r[%3.0f%%] reconstructing", 100 * f), std::fflush(stderr);
   };
-  pipeline::ReconstructRunResult res;
+  pipeline::ReconstructRunSummary sum;
   try {
-    res = pipeline::reconstruct_run(rec, s, cal, opt, progress);
+    // The writer streams into "<output>.tmp-<pid>" and renames only when complete.
+    io::TomogramWriter writer(a.output, wopt);
+    sum = pipeline::reconstruct_run(rec, s, cal, opt, writer, progress);
   } catch (const pipeline::ValidationFailed& e) {
     if (tty) std::fprintf(stderr, "\r%40s\r", "");
     if (a.json) std::cout << e.report().to_json() << "\n";
@@ -90,12 +101,7 @@ int run(const ReconstructArgs& a) {
     return kExitValidationFailed;
   }
   if (tty) std::fprintf(stderr, "\r%40s\r", "");
-  res.tomogram.recording_source = a.recording + " sha256:" + sha256_file_hex(a.recording);
-  res.tomogram.sensitivity_source = a.sensitivity + " sha256:" + sha256_file_hex(a.sensitivity);
-  res.tomogram.calibration_source = a.calibration + " sha256:" + sha256_file_hex(a.calibration);
-  io::write_tomogram(a.output, res.tomogram);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const auto& sum = res.summary;
   if (a.json) {
     auto j = nlohmann::json::parse(sum.to_json());
     j["output"] = a.output;
@@ -114,8 +120,8 @@ int run(const ReconstructArgs& a) {
     std::printf("  plane %s: %ld flagged frames, %ld pixel values outside [0,1] (K_EN), drift of packed bed %+.4f\n",
                 p.name.c_str(), p.flagged_frames, p.concentration.clamped(), p.drift_mean_normalised);
   for (const auto& n : sum.notes) std::printf("  note: %s\n", n.c_str());
-  std::printf("  time: %.3f s total (operator %.3f s, reconstruction %.3f s)\n", total, sum.seconds_setup,
-              sum.seconds_reconstruct);
+  std::printf("  time: %.3f s total (operator %.3f s, reconstruction %.3f s, writing %.3f s)\n", total,
+              sum.seconds_setup, sum.seconds_reconstruct, sum.seconds_output);
   return kExitOk;
 }
 
@@ -168,6 +174,11 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
                   "float32 (default: tomograms are stored as float32; 2x faster) | float64")
       ->capture_default_str();
   sub->add_option("--threads", a->threads, "Threads for iterative methods")->capture_default_str();
+  sub->add_option("--compression", a->compression,
+                  "Image datasets: fast (shuffle + deflate 1, RLE) | small (deflate 6) | none")
+      ->capture_default_str();
+  sub->add_option("--write-threads", a->write_threads, "Threads compressing the output (0 = all cores)")
+      ->capture_default_str();
   sub->add_flag("--json", a->json, "Print a machine-readable JSON summary");
   return std::function<int()>([a] { return run(*a); });
 });

@@ -4,7 +4,7 @@ set -euo pipefail
 packages=(
   g++ cmake make pkg-config
   libeigen3-dev libfftw3-dev libhdf5-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
-  libcairo2-dev libpng-dev libssl-dev
+  libcairo2-dev libpng-dev libssl-dev zlib1g-dev
   libgtest-dev libbenchmark-dev
 )
 missing=()

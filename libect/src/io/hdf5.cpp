@@ -383,6 +383,11 @@ Node Node::write_raw(const std::string& name, hid_t storage, hid_t memory, const
   return Node(std::move(ds), file_, path);
 }
 
+void Node::write_chunk(const std::vector<hsize_t>& offset, const void* bytes, std::size_t size) const {
+  if (H5Dwrite_chunk(id(), H5P_DEFAULT, 0u, offset.data(), size, bytes) < 0)
+    throw Error(where() + ": cannot write chunk at frame " + std::to_string(offset.empty() ? 0 : offset[0]));
+}
+
 std::vector<hsize_t> Node::shape() const {
   Id space(H5Dget_space(id()));
   const int rank = H5Sget_simple_extent_ndims(space.get());

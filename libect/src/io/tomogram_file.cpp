@@ -1,10 +1,17 @@
 #include "ect/io/tomogram_file.hpp"
 
+#include <omp.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdint>
+#include <exception>
+#include <filesystem>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 
+#include "chunk_codec.hpp"
 #include "common.hpp"
 #include "ect/core/error.hpp"
 #include "ect/io/formats.hpp"
@@ -14,7 +21,8 @@ namespace {
 
 constexpr hsize_t kFlagChunkFrames = 4096;
 
-void validate_tomogram(const data::Tomogram& t, const std::string& where) {
+// Header checks (everything but the image blocks); with images = true also the blocks.
+void validate_tomogram(const data::Tomogram& t, const std::string& where, bool images) {
   const int n = t.grid_size;
   if (n < 4 || n > 256) throw DataError(where + ": grid_size = " + std::to_string(n) + " violates 4 <= n <= 256");
   const long np = static_cast<long>(n) * n;
@@ -29,6 +37,7 @@ void validate_tomogram(const data::Tomogram& t, const std::string& where) {
   std::vector<std::string> names;
   for (const auto& p : t.planes) {
     names.push_back(p.name);
+    if (!images) continue;
     for (const auto* m : {&p.permittivity, &p.porosity})
       if (m->rows() != np || m->cols() != frames)
         throw DataError(where + ": plane " + p.name + " has a " + std::to_string(m->rows()) + "x" +
@@ -50,28 +59,6 @@ void validate_tomogram(const data::Tomogram& t, const std::string& where) {
       throw DataError(where + ": parameters_json is not valid JSON: " + e.what());
     }
   }
-}
-
-// Writes an image block frame-chunk by frame-chunk, putting NaN outside the mask.
-void write_images(const h5::Node& g, const std::string& name, const Eigen::MatrixXf& images,
-                  const std::vector<unsigned char>& mask, int n, const h5::Node& time) {
-  const hsize_t frames = static_cast<hsize_t>(images.cols());
-  const hsize_t un = static_cast<hsize_t>(n);
-  const h5::Node ds = g.write_dataset<float>(name, nullptr, {frames, un, un},
-                                             {{detail::kTomogramChunkFrames, un, un}, detail::kDeflateLevel});
-  const Eigen::Index np = images.rows();
-  Eigen::MatrixXf block(np, static_cast<Eigen::Index>(std::min<hsize_t>(frames, detail::kTomogramChunkFrames)));
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (hsize_t f0 = 0; f0 < frames; f0 += detail::kTomogramChunkFrames) {
-    const hsize_t count = std::min<hsize_t>(detail::kTomogramChunkFrames, frames - f0);
-    block.leftCols(static_cast<Eigen::Index>(count)) = images.middleCols(static_cast<Eigen::Index>(f0),
-                                                                         static_cast<Eigen::Index>(count));
-    for (Eigen::Index p = 0; p < np; ++p)
-      if (!mask[static_cast<std::size_t>(p)]) block.row(p).head(static_cast<Eigen::Index>(count)).setConstant(nan);
-    ds.write_rows(f0, count, block.data());
-  }
-  ds.set_attr("units", std::string("1"));
-  detail::attach_time(ds, time, {"time", "row", "col"});
 }
 
 data::Tomogram read_header(const h5::Node& root) {
@@ -129,47 +116,220 @@ PlaneDatasets open_plane(const h5::Node& root, const data::Tomogram& t, const st
 
 }  // namespace
 
-void write_tomogram(const std::string& path, const data::Tomogram& t) {
-  validate_tomogram(t, "file " + path);
+void TomogramWriteOptions::validate() const {
+  require(threads >= 0, "TomogramWriteOptions", "threads", threads, ">= 0 (0 = all cores)");
+}
+
+struct TomogramWriter::Impl {
+  // Frames staged per plane before their chunks are encoded together (16 chunks).
+  static constexpr hsize_t kBatchFrames = 16 * detail::kTomogramChunkFrames;
+
+  struct Plane {
+    Plane(h5::Node g, h5::Node perm, h5::Node por)
+        : group(std::move(g)), permittivity(std::move(perm)), porosity(std::move(por)) {}
+    h5::Node group, permittivity, porosity;
+    Eigen::MatrixXf stage[2];        // (n*n) x kBatchFrames: permittivity, porosity
+    long staged = 0;                 // frames in the stage
+    long stage_first = 0;            // frame index of the stage's first column
+    std::vector<std::uint8_t> flags; // all frames
+  };
+
+  std::string path, tmp;
+  TomogramWriteOptions options;
+  detail::ChunkCodec codec;
+  data::SinkOrder order;
+  std::optional<h5::Node> root, time;
+  std::vector<Plane> planes;
+  std::vector<Eigen::Index> outside;  // pixels outside the mask
+  Eigen::Index pixels = 0;
+  hsize_t n = 0;
+  std::vector<std::vector<unsigned char>> encoded, scratch;
+  bool done = false;
+
+  Impl(std::string p, TomogramWriteOptions o) : path(std::move(p)), options(o), order("file " + path) {}
+
+  // Encodes the staged chunks of one plane on all threads, then stores them in order.
+  void flush(Plane& pl) {
+    if (pl.staged == 0) return;
+    const hsize_t chunk = detail::kTomogramChunkFrames;
+    const long chunks = static_cast<long>((static_cast<hsize_t>(pl.staged) + chunk - 1) / chunk);
+    // The unused tail of a last, partial chunk lies beyond the dataset's extent;
+    // fill it so that the file's bytes are deterministic.
+    const long used = pl.staged, padded = chunks * static_cast<long>(chunk);
+    for (auto& m : pl.stage)
+      m.middleCols(used, padded - used).setConstant(std::numeric_limits<float>::quiet_NaN());
+    const long jobs = 2 * chunks;
+    if (static_cast<long>(encoded.size()) < jobs) encoded.resize(static_cast<std::size_t>(jobs));
+    const std::size_t bytes = static_cast<std::size_t>(chunk) * static_cast<std::size_t>(pixels) * sizeof(float);
+    const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+    if (static_cast<int>(scratch.size()) < threads) scratch.resize(static_cast<std::size_t>(threads));
+    std::exception_ptr failure;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+    for (long j = 0; j < jobs; ++j) {
+      try {
+        const float* src = pl.stage[j % 2].data() + (j / 2) * static_cast<long>(chunk) * pixels;
+        detail::encode_chunk(codec, src, bytes, sizeof(float), scratch[static_cast<std::size_t>(omp_get_thread_num())],
+                             encoded[static_cast<std::size_t>(j)]);
+      } catch (...) {
+#pragma omp critical(ect_tomogram_writer)
+        if (!failure) failure = std::current_exception();
+      }
+    }
+    if (failure) std::rethrow_exception(failure);
+    for (long j = 0; j < jobs; ++j) {
+      const hsize_t f0 = static_cast<hsize_t>(pl.stage_first) + static_cast<hsize_t>(j / 2) * chunk;
+      const auto& e = encoded[static_cast<std::size_t>(j)];
+      (j % 2 == 0 ? pl.permittivity : pl.porosity).write_chunk({f0, 0, 0}, e.data(), e.size());
+    }
+    pl.stage_first += pl.staged;
+    pl.staged = 0;
+  }
+
+  void discard() noexcept {
+    planes.clear();
+    time.reset();
+    root.reset();  // strong close: closes whatever is still open in the file
+    std::error_code ec;
+    if (!tmp.empty()) std::filesystem::remove(tmp, ec);
+  }
+};
+
+TomogramWriter::TomogramWriter(std::string path, TomogramWriteOptions options)
+    : impl_(std::make_unique<Impl>(std::move(path), options)) {
+  options.validate();
+  auto& m = *impl_;
+  m.codec.compress = options.compression != Compression::kNone;
+  m.codec.level = options.compression == Compression::kSmall ? 6 : 1;
+  m.codec.rle = options.compression == Compression::kFast;
+  h5::silence_error_stack();
+  m.tmp = m.path + ".tmp-" + std::to_string(::getpid());
+  h5::Id fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
+  h5::Id f(H5Fcreate(m.tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()));
+  if (!f.valid())
+    throw Error("file " + m.path + ": cannot create temporary file " + m.tmp + " (directory missing or not writable?)");
+  m.root.emplace(std::move(f), m.path, "/");
+}
+
+TomogramWriter::~TomogramWriter() {
+  if (impl_ && !impl_->done) impl_->discard();
+}
+
+void TomogramWriter::begin(const data::Tomogram& t) {
+  auto& m = *impl_;
+  validate_tomogram(t, "file " + m.path, false);
+  m.order.begin(t);
+  const h5::Node& root = *m.root;
+  m.n = static_cast<hsize_t>(t.grid_size);
+  m.pixels = static_cast<Eigen::Index>(t.grid_size) * t.grid_size;
   const hsize_t frames = static_cast<hsize_t>(t.time_s.size());
-  const hsize_t n = static_cast<hsize_t>(t.grid_size);
-  h5::write_file_atomic(path, [&](const h5::Node& root) {
-    h5::write_format_header(root, kTomogramFormat, kTomogramFormatVersion);
-    root.set_attr("sensor_name", t.sensor_name);
-    root.set_attr("sensor_sha256", t.sensor_sha256);
-    root.set_attr_int32("grid_size", t.grid_size);
-    root.set_attr("frame_rate_hz", t.frame_rate_hz);
-    root.set_attr("method", t.method);
-    root.set_attr("parameters", t.parameters_json);
-    root.set_attr("model", t.model);
-    root.set_attr("packing_fraction", t.packing_fraction);
-    root.set_attr("calibration_source", t.calibration_source);
-    root.set_attr("sensitivity_source", t.sensitivity_source);
-    root.set_attr("recording_source", t.recording_source);
-    root.set_attr("pressure_pa", t.pressure_pa);
-    root.set_attr("provenance", t.provenance);
-    std::vector<std::uint8_t> mask(t.mask.begin(), t.mask.end());
-    const h5::Node mds = root.write_dataset("mask", mask.data(), {n, n});
-    mds.set_attr("units", std::string("1"));
-    mds.set_attr("pixel_order", std::string("p = row*n + col, row 0 at y = +R, col 0 at x = -R"));
-    const h5::Node time = detail::write_time(root, t.time_s);
-    const h5::Node planes = root.create_group("planes", true);
-    std::vector<std::string> names;
-    for (const auto& p : t.planes) names.push_back(p.name);
-    planes.set_attr("plane_names", names);
-    for (const auto& p : t.planes) {
-      const h5::Node g = planes.create_group(p.name);
-      g.set_attr_int64("clamped_pixels", p.clamped_pixels);
-      write_images(g, "permittivity", p.permittivity, t.mask, t.grid_size, time);
-      write_images(g, "porosity", p.porosity, t.mask, t.grid_size, time);
-      std::vector<std::uint8_t> flags(frames, 0);
-      std::copy(p.frame_flags.begin(), p.frame_flags.end(), flags.begin());
-      const h5::Node fds = g.write_dataset("frame_flags", flags.data(), {frames}, {{kFlagChunkFrames}, detail::kDeflateLevel});
+  h5::write_format_header(root, kTomogramFormat, kTomogramFormatVersion);
+  root.set_attr("sensor_name", t.sensor_name);
+  root.set_attr("sensor_sha256", t.sensor_sha256);
+  root.set_attr_int32("grid_size", t.grid_size);
+  root.set_attr("frame_rate_hz", t.frame_rate_hz);
+  root.set_attr("method", t.method);
+  root.set_attr("parameters", t.parameters_json);
+  root.set_attr("model", t.model);
+  root.set_attr("packing_fraction", t.packing_fraction);
+  root.set_attr("calibration_source", t.calibration_source);
+  root.set_attr("sensitivity_source", t.sensitivity_source);
+  root.set_attr("recording_source", t.recording_source);
+  root.set_attr("pressure_pa", t.pressure_pa);
+  root.set_attr("provenance", t.provenance);
+  std::vector<std::uint8_t> mask(t.mask.begin(), t.mask.end());
+  for (Eigen::Index p = 0; p < m.pixels; ++p)
+    if (!mask[static_cast<std::size_t>(p)]) m.outside.push_back(p);
+  const h5::Node mds = root.write_dataset("mask", mask.data(), {m.n, m.n});
+  mds.set_attr("units", std::string("1"));
+  mds.set_attr("pixel_order", std::string("p = row*n + col, row 0 at y = +R, col 0 at x = -R"));
+  m.time.emplace(detail::write_time(root, t.time_s));
+  const h5::Node planes = root.create_group("planes", true);
+  std::vector<std::string> names;
+  for (const auto& p : t.planes) names.push_back(p.name);
+  planes.set_attr("plane_names", names);
+  const int level = m.codec.compress ? m.codec.level : 0;
+  const h5::Layout layout{{detail::kTomogramChunkFrames, m.n, m.n}, level};
+  for (const auto& p : t.planes) {
+    h5::Node g = planes.create_group(p.name);
+    h5::Node perm = g.write_dataset<float>("permittivity", nullptr, {frames, m.n, m.n}, layout);
+    h5::Node por = g.write_dataset<float>("porosity", nullptr, {frames, m.n, m.n}, layout);
+    Impl::Plane pl(std::move(g), std::move(perm), std::move(por));
+    for (const h5::Node* ds : {&pl.permittivity, &pl.porosity}) {
+      ds->set_attr("units", std::string("1"));
+      detail::attach_time(*ds, *m.time, {"time", "row", "col"});
+    }
+    for (auto& s : pl.stage) s.resize(m.pixels, static_cast<Eigen::Index>(Impl::kBatchFrames));
+    pl.flags.assign(frames, 0);
+    m.planes.push_back(std::move(pl));
+  }
+}
+
+void TomogramWriter::write_block(std::size_t plane, long first_frame,
+                                 const Eigen::Ref<const Eigen::MatrixXf>& permittivity,
+                                 const Eigen::Ref<const Eigen::MatrixXf>& porosity, const unsigned char* frame_flags) {
+  auto& m = *impl_;
+  const long count = m.order.block(plane, first_frame, permittivity.rows(), permittivity.cols(), porosity.rows(),
+                                   porosity.cols());
+  Impl::Plane& pl = m.planes[plane];
+  std::copy(frame_flags, frame_flags + count, pl.flags.begin() + first_frame);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const long batch = static_cast<long>(Impl::kBatchFrames);
+  for (long done = 0; done < count;) {
+    const long take = std::min(count - done, batch - pl.staged);
+    pl.stage[0].middleCols(pl.staged, take) = permittivity.middleCols(done, take);
+    pl.stage[1].middleCols(pl.staged, take) = porosity.middleCols(done, take);
+    for (auto& s : pl.stage)
+      for (const Eigen::Index p : m.outside) s.row(p).segment(pl.staged, take).setConstant(nan);
+    pl.staged += take;
+    done += take;
+    if (pl.staged == batch) m.flush(pl);
+  }
+}
+
+void TomogramWriter::finish(const std::vector<long>& clamped_pixels) {
+  auto& m = *impl_;
+  m.order.finish(clamped_pixels.size());
+  try {
+    const hsize_t frames = m.planes.empty() ? 0 : static_cast<hsize_t>(m.planes.front().flags.size());
+    for (std::size_t p = 0; p < m.planes.size(); ++p) {
+      Impl::Plane& pl = m.planes[p];
+      m.flush(pl);
+      pl.group.set_attr_int64("clamped_pixels", clamped_pixels[p]);
+      const h5::Node fds = pl.group.write_dataset("frame_flags", pl.flags.data(), {frames},
+                                                  {{kFlagChunkFrames}, detail::kDeflateLevel});
       fds.set_attr("units", std::string("1"));
       fds.set_attr("bits", std::string("0 = ok; bit value 1: input had NaN/inf; bit value 2: saturated"));
-      detail::attach_time(fds, time, {"time"});
+      detail::attach_time(fds, *m.time, {"time"});
     }
-  });
+    if (H5Fflush(m.root->id(), H5F_SCOPE_GLOBAL) < 0) throw Error("file " + m.path + ": cannot flush to disk");
+    m.planes.clear();
+    m.time.reset();
+    m.root.reset();  // closes the file: its bytes are complete before the rename
+    std::error_code ec;
+    std::filesystem::rename(m.tmp, m.path, ec);
+    if (ec) throw Error("file " + m.path + ": cannot rename temporary " + m.tmp + " into place: " + ec.message());
+    m.done = true;
+  } catch (...) {
+    m.discard();
+    m.done = true;
+    throw;
+  }
+}
+
+void write_tomogram(const std::string& path, const data::Tomogram& t, const TomogramWriteOptions& options) {
+  validate_tomogram(t, "file " + path, true);
+  TomogramWriter w(path, options);
+  w.begin(t.header());
+  std::vector<long> clamped;
+  std::vector<unsigned char> zeros;
+  for (std::size_t p = 0; p < t.planes.size(); ++p) {
+    const auto& pt = t.planes[p];
+    if (pt.frame_flags.empty()) zeros.assign(static_cast<std::size_t>(t.time_s.size()), 0);
+    w.write_block(p, 0, pt.permittivity, pt.porosity, pt.frame_flags.empty() ? zeros.data() : pt.frame_flags.data());
+    clamped.push_back(pt.clamped_pixels);
+  }
+  w.finish(clamped);
 }
 
 data::Tomogram read_tomogram_header(const std::string& path) {

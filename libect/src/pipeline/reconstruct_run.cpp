@@ -25,6 +25,7 @@ void ReconstructRunOptions::validate() const {
   validation.validate();
   require(packing_fraction == 0.0 || (packing_fraction > 0.0 && packing_fraction < 1.0), "ReconstructRunOptions",
           "packing_fraction", packing_fraction, "0 (from the sensor file) or 0 < alpha < 1");
+  require(block_frames >= 1, "ReconstructRunOptions", "block_frames", block_frames, ">= 1");
   require(median_window >= 1 && median_window % 2 == 1, "ReconstructRunOptions", "median_window", median_window,
           "odd and >= 1 (1 = no median)");
 }
@@ -44,7 +45,7 @@ std::string ReconstructRunSummary::to_json() const {
   j["relaxation"] = std::isfinite(relaxation) ? nlohmann::json(relaxation) : nlohmann::json(nullptr);
   j["relaxation_limit"] = relaxation_limit;
   j["sigma_max"] = sigma_max;
-  j["seconds"] = {{"setup", seconds_setup}, {"reconstruct", seconds_reconstruct}};
+  j["seconds"] = {{"setup", seconds_setup}, {"reconstruct", seconds_reconstruct}, {"output", seconds_output}};
   j["forced"] = forced;
   j["validated"] = validated;
   if (validated) j["validation"] = nlohmann::json::parse(validation.to_json());
@@ -105,16 +106,23 @@ void check_same_sensor(const data::Recording& rec, const data::Calibration& cal,
                     short_hash(rec.sensor_sha256) + ")");
 }
 
-ReconstructRunResult reconstruct_run(const data::Recording& input, const sensitivity::SensitivityMatrix& s,
-                                     const data::Calibration& calibration_in, const ReconstructRunOptions& options,
-                                     const ProgressFn& progress) {
+ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensitivity::SensitivityMatrix& s,
+                                      const data::Calibration& calibration_in, const ReconstructRunOptions& options,
+                                      data::TomogramSink& sink, const ProgressFn& progress) {
   options.validate();
   input.validate("recording");
   calibration_in.validate("calibration");
   check_same_sensor(input, calibration_in, s);
   calibration::check_compatible(input, calibration_in, "reconstruct");
-  ReconstructRunResult result;
-  auto& sum = result.summary;
+  ReconstructRunSummary sum;
+
+  // Planes to image, in recording order.
+  std::vector<std::size_t> plane_index;
+  for (std::size_t pi = 0; pi < input.planes.size(); ++pi)
+    if (options.planes.empty() ||
+        std::find(options.planes.begin(), options.planes.end(), input.planes[pi].name) != options.planes.end())
+      plane_index.push_back(pi);
+  if (plane_index.empty()) throw OptionError("reconstruct: none of the requested planes is in the recording");
 
   // 2. Median filter (changes the time axis and the segments consistently).
   data::Recording filtered;
@@ -202,18 +210,18 @@ ReconstructRunResult reconstruct_run(const data::Recording& input, const sensiti
   const concentration::ConcentrationConverter converter(copt);
 
   const geometry::PixelGrid grid(s.sensor);
-  auto& tomo = result.tomogram;
-  tomo.sensor_name = s.sensor.name;
-  tomo.sensor_sha256 = s.sensor.source_sha256;
-  tomo.grid_size = grid.n();
-  tomo.mask.resize(grid.pixel_count());
-  for (int p = 0; p < grid.pixel_count(); ++p) tomo.mask[p] = grid.in_mask(p) ? 1 : 0;
-  tomo.time_s = rec->time_s.segment(f0, nf);
-  tomo.frame_rate_hz = rec->frame_rate_hz;
-  tomo.method = sum.method;
-  tomo.model = sum.model;
-  tomo.packing_fraction = alpha;
-  tomo.pressure_pa = p_run;
+  data::Tomogram header;
+  header.sensor_name = s.sensor.name;
+  header.sensor_sha256 = s.sensor.source_sha256;
+  header.grid_size = grid.n();
+  header.mask.resize(grid.pixel_count());
+  for (int p = 0; p < grid.pixel_count(); ++p) header.mask[p] = grid.in_mask(p) ? 1 : 0;
+  header.time_s = rec->time_s.segment(f0, nf);
+  header.frame_rate_hz = rec->frame_rate_hz;
+  header.method = sum.method;
+  header.model = sum.model;
+  header.packing_fraction = alpha;
+  header.pressure_pa = p_run;
   nlohmann::json params = {{"method", sum.method},
                            {"iterations", options.reconstruction.iterations},
                            {"relaxation_absolute", std::isfinite(sum.relaxation) ? nlohmann::json(sum.relaxation) : nlohmann::json(nullptr)},
@@ -229,59 +237,90 @@ ReconstructRunResult reconstruct_run(const data::Recording& input, const sensiti
                            {"drift_correction", options.drift_correction && have_segments},
                            {"segment", options.segment}};
   if (!std::isfinite(recon.tikhonov_t())) params["tikhonov_t"] = nullptr;
-  tomo.parameters_json = params.dump();
-  tomo.provenance = std::string("libect ") + kVersion + " pipeline::reconstruct_run";
+  header.parameters_json = params.dump();
+  header.provenance = std::string("libect ") + kVersion + " pipeline::reconstruct_run";
+  header.recording_source = options.recording_source;
+  header.sensitivity_source = options.sensitivity_source;
+  header.calibration_source = options.calibration_source;
+  for (const std::size_t pi : plane_index) {
+    data::PlaneTomogram pt;
+    pt.name = rec->planes[pi].name;
+    header.planes.push_back(std::move(pt));
+  }
 
   const auto& px = grid.masked_pixels();
   const int np = grid.pixel_count(), nm = grid.mask_count();
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  const long block = std::min<long>(options.block_frames, std::max<long>(nf, 1));
+  const Eigen::Index m = rec->planes.front().capacitance.rows();
+  // Block buffers, allocated once for the whole run. Pixels outside the mask stay NaN.
+  Eigen::MatrixXd cn(m, block), k(nm, block);
+  Eigen::MatrixXf perm = Eigen::MatrixXf::Constant(np, block, nan), por = Eigen::MatrixXf::Constant(np, block, nan);
+  Eigen::MatrixXf kin(nm, block), xout(nm, block);
+  std::vector<unsigned char> flags(static_cast<std::size_t>(block));
+  reconstruct::ReconstructionWorkspace workspace;
+  double seconds_output = 0.0;
+
   t0 = Clock::now();
-  std::size_t plane_done = 0;
-  for (std::size_t pi = 0; pi < rec->planes.size(); ++pi) {
-    const auto& plane = rec->planes[pi];
-    if (!options.planes.empty() &&
-        std::find(options.planes.begin(), options.planes.end(), plane.name) == options.planes.end())
-      continue;
+  const auto t_begin = Clock::now();
+  sink.begin(header);
+  seconds_output += seconds_since(t_begin);
+  std::vector<long> clamped;
+  for (std::size_t oi = 0; oi < plane_index.size(); ++oi) {
+    const auto& plane = rec->planes[plane_index[oi]];
     PlaneRunSummary ps;
     ps.name = plane.name;
-    ps.drift_mean_normalised = drift_mean[pi];
+    ps.drift_mean_normalised = drift_mean[plane_index[oi]];
     const auto raw = plane.capacitance.middleCols(f0, nf);
     const auto quality = calibration::assess_quality(raw);
-    Eigen::MatrixXd cn(raw.rows(), nf);
-    calibration::Normaliser(cal.plane(plane.name)).apply(raw, cn);
-    Eigen::MatrixXd k;
-    ps.reconstruction = recon.reconstruct(cn, k);
-    data::PlaneTomogram pt;
-    pt.name = plane.name;
-    pt.permittivity.setConstant(np, nf, nan);
-    for (long f = 0; f < nf; ++f)
-      for (int q = 0; q < nm; ++q) pt.permittivity(px[q], f) = static_cast<float>(k(q, f));
-    pt.frame_flags.assign(nf, 0);
-    for (long f = 0; f < nf; ++f) {
-      pt.frame_flags[f] = quality.frame_flags[f];
-      if (!std::isfinite(k.col(f).sum())) pt.frame_flags[f] |= calibration::kFrameNonFinite;
-      if (pt.frame_flags[f]) {
-        ++ps.flagged_frames;
-        for (int q = 0; q < nm; ++q) pt.permittivity(px[q], f) = nan;
+    const calibration::Normaliser normaliser(cal.plane(plane.name));
+    for (long b0 = 0; b0 < nf; b0 += block) {
+      const long cnt = std::min(block, nf - b0);
+      auto cnb = cn.leftCols(cnt);
+      normaliser.apply(raw.middleCols(b0, cnt), cnb);
+      if (k.cols() != cnt) k.resize(nm, cnt);  // only for a last, shorter block
+      ps.reconstruction = reconstruct::concatenate(ps.reconstruction, recon.reconstruct(cnb, k, workspace));
+      for (long f = 0; f < cnt; ++f) {
+        unsigned char fl = quality.frame_flags[static_cast<std::size_t>(b0 + f)];
+        if (!std::isfinite(k.col(f).sum())) fl |= calibration::kFrameNonFinite;
+        flags[static_cast<std::size_t>(f)] = fl;
+        if (fl) ++ps.flagged_frames;
+        for (int q = 0; q < nm; ++q) {
+          const float v = fl ? nan : static_cast<float>(k(q, f));
+          perm(px[q], f) = v;
+          kin(q, f) = v;
+        }
       }
+      // Concentration on the masked pixels only (outside the mask stays NaN, uncounted).
+      ps.concentration += converter.convert(kin.leftCols(cnt), xout.leftCols(cnt),
+                                            concentration::ConcentrationQuantity::kPorosity);
+      for (long f = 0; f < cnt; ++f)
+        for (int q = 0; q < nm; ++q) por(px[q], f) = xout(q, f);
+      const auto t_out = Clock::now();
+      sink.write_block(oi, b0, perm.leftCols(cnt), por.leftCols(cnt), flags.data());
+      seconds_output += seconds_since(t_out);
+      if (progress) progress((static_cast<double>(oi) + static_cast<double>(b0 + cnt) / nf) / plane_index.size());
     }
-    // Concentration on the masked pixels only (NaN outside the mask stays NaN, uncounted).
-    pt.porosity.setConstant(np, nf, nan);
-    Eigen::MatrixXf kin(nm, nf), por(nm, nf);
-    for (long f = 0; f < nf; ++f)
-      for (int q = 0; q < nm; ++q) kin(q, f) = pt.permittivity(px[q], f);
-    ps.concentration = converter.convert(kin, por, concentration::ConcentrationQuantity::kPorosity);
-    for (long f = 0; f < nf; ++f)
-      for (int q = 0; q < nm; ++q) pt.porosity(px[q], f) = por(q, f);
-    pt.clamped_pixels = ps.concentration.clamped();
-    tomo.planes.push_back(std::move(pt));
+    clamped.push_back(ps.concentration.clamped());
     sum.planes.push_back(std::move(ps));
-    if (progress) progress(static_cast<double>(++plane_done) / rec->planes.size());
   }
-  if (tomo.planes.empty()) throw OptionError("reconstruct: none of the requested planes is in the recording");
-  sum.seconds_reconstruct = seconds_since(t0);
+  const auto t_fin = Clock::now();
+  sink.finish(clamped);
+  seconds_output += seconds_since(t_fin);
+  sum.seconds_output = seconds_output;
+  sum.seconds_reconstruct = seconds_since(t0) - seconds_output;
   sum.frames = nf;
   sum.frame_rate_hz = rec->frame_rate_hz;
+  return sum;
+}
+
+ReconstructRunResult reconstruct_run(const data::Recording& recording, const sensitivity::SensitivityMatrix& s,
+                                     const data::Calibration& calibration, const ReconstructRunOptions& options,
+                                     const ProgressFn& progress) {
+  data::TomogramCollector collector;
+  ReconstructRunResult result;
+  result.summary = reconstruct_run(recording, s, calibration, options, collector, progress);
+  result.tomogram = std::move(collector.tomogram());
   return result;
 }
 

@@ -124,6 +124,15 @@ struct ConcentrationSummary {
   long limited = 0;       // kExtrapolate only: finite K_EN outside [-limit, 1 + limit], converted
                           // at the limit (also counted in clamped_low/high); 0 under kClamp
   long clamped() const { return clamped_low + clamped_high; }  // out-of-range values
+  // Counts of two blocks converted with the same options.
+  ConcentrationSummary& operator+=(const ConcentrationSummary& o) {
+    values += o.values;
+    clamped_low += o.clamped_low;
+    clamped_high += o.clamped_high;
+    non_finite += o.non_finite;
+    limited += o.limited;
+    return *this;
+  }
 };
 
 // K_EN -> X or porosity with the out-of-range policy of the options (RangePolicy above):

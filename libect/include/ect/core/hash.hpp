@@ -14,4 +14,7 @@ std::string sha256_hex(std::string_view bytes);
 // file cannot be read.
 std::string sha256_file_hex(const std::string& path);
 
+// "<path> sha256:<hex>": how outputs name the files they were made from.
+std::string file_source(const std::string& path);
+
 }  // namespace ect

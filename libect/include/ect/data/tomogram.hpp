@@ -5,6 +5,8 @@
 #include <Eigen/Core>
 #include <string>
 #include <vector>
+#include <utility>
+#include <cstddef>
 
 namespace ect::data {
 
@@ -35,6 +37,65 @@ struct Tomogram {
   std::string provenance;
 
   const PlaneTomogram& plane(const std::string& name) const;  // throws DataError
+  // The metadata with the planes' names and clamped counts only (no images, no
+  // flags): what TomogramSink::begin() takes.
+  Tomogram header() const;
+};
+
+// Receives a tomogram while it is computed, in blocks of consecutive frames, so
+// that a long run never has to be held in memory whole (pipeline::reconstruct_run
+// writes to io::TomogramWriter, or to TomogramCollector below).
+// Call order: begin() once; then write_block() for every plane, each plane's
+// blocks in frame order without gaps (planes may interleave); then finish() once.
+class TomogramSink {
+ public:
+  virtual ~TomogramSink() = default;
+  // Everything but the images: time_s for all frames, and one entry per plane that
+  // will follow with its name (images and frame_flags empty).
+  virtual void begin(const Tomogram& header) = 0;
+  // Frames [first_frame, first_frame + count) of header.planes[plane]:
+  // permittivity and porosity are (n*n) x count, frame_flags has count entries.
+  virtual void write_block(std::size_t plane, long first_frame, const Eigen::Ref<const Eigen::MatrixXf>& permittivity,
+                           const Eigen::Ref<const Eigen::MatrixXf>& porosity, const unsigned char* frame_flags) = 0;
+  // After the last block; clamped_pixels has one count per plane (PlaneTomogram::clamped_pixels).
+  virtual void finish(const std::vector<long>& clamped_pixels) = 0;
+};
+
+// Book-keeping every sink needs: checks the call order and the block shapes and
+// throws DataError naming `who` otherwise.
+class SinkOrder {
+ public:
+  explicit SinkOrder(std::string who) : who_(std::move(who)) {}
+  void begin(const Tomogram& header);
+  // Checks a block; returns its frame count.
+  long block(std::size_t plane, long first_frame, Eigen::Index perm_rows, Eigen::Index perm_cols,
+             Eigen::Index por_rows, Eigen::Index por_cols);
+  // Checks that every plane is complete and one clamped count per plane was given.
+  void finish(std::size_t clamped_counts);
+  bool finished() const { return finished_; }
+
+ private:
+  std::string who_;
+  long frames_ = 0;
+  Eigen::Index pixels_ = 0;
+  std::vector<long> next_frame_;
+  bool begun_ = false, finished_ = false;
+};
+
+// A sink that assembles the whole Tomogram in memory. Throws DataError on blocks
+// out of order, of the wrong shape, or on finish() before every frame arrived.
+class TomogramCollector final : public TomogramSink {
+ public:
+  void begin(const Tomogram& header) override;
+  void write_block(std::size_t plane, long first_frame, const Eigen::Ref<const Eigen::MatrixXf>& permittivity,
+                   const Eigen::Ref<const Eigen::MatrixXf>& porosity, const unsigned char* frame_flags) override;
+  void finish(const std::vector<long>& clamped_pixels) override;
+  // The assembled tomogram (valid after finish()); take it with std::move.
+  Tomogram& tomogram() { return tomogram_; }
+
+ private:
+  Tomogram tomogram_;
+  SinkOrder order_{"tomogram collector"};
 };
 
 }  // namespace ect::data

@@ -160,6 +160,11 @@ class Node {
   void write_rows(hsize_t begin, hsize_t count, const T* data) const {
     rows_io(begin, count, TypeOf<T>::memory(), const_cast<T*>(data), true);
   }
+  // Stores one chunk whose bytes were already passed through the dataset's whole
+  // filter pipeline by the caller (H5Dwrite_chunk, filter mask 0): lets chunks be
+  // compressed in parallel outside HDF5. `offset` = coordinates of the chunk's
+  // first element (a multiple of the chunk shape).
+  void write_chunk(const std::vector<hsize_t>& offset, const void* bytes, std::size_t size) const;
   // Dimensions of this dataset.
   std::vector<hsize_t> shape() const;
   H5T_class_t type_class() const;

@@ -13,20 +13,78 @@
 //   /planes/<name>/porosity       frames x n x n f32 [1], gas fraction eps
 //   /planes/<name>/frame_flags    frames uint8 (0 ok, bit 1 input NaN/inf, bit 2 saturated)
 // Image datasets are chunked 64 x n x n (one chunk = 64 consecutive frames),
-// shuffle + deflate 4, NaN outside the mask, /time attached to dimension 0.
+// shuffle + deflate (TomogramWriteOptions::compression), NaN outside the mask,
+// /time attached to dimension 0.
 // In memory (data::Tomogram) images are (n*n) x frames column-major: the same
 // element order as the row-major frames x n x n dataset.
+#include <array>
+#include <memory>
 #include <string>
+#include <string_view>
+#include <utility>
 
+#include "ect/core/enum_names.hpp"
 #include "ect/data/tomogram.hpp"
 
 namespace ect::io {
 
+// Compression of the image datasets. Every choice uses only HDF5's built-in
+// filters, so h5py and MATLAB read the files without plugins.
+//  none:  chunked, no filter (fastest to write, ~1.6x larger files);
+//  fast:  shuffle + deflate level 1 with zlib's run-length strategy (default:
+//         the ratio of level 1 at about twice its speed on float32 images);
+//  small: shuffle + deflate level 6 (standard strategy; a few % smaller, ~5x slower).
+enum class Compression { kNone, kFast, kSmall };
+inline constexpr std::array<std::pair<Compression, std::string_view>, 3> kCompressionNames{{
+    {Compression::kNone, "none"},
+    {Compression::kFast, "fast"},
+    {Compression::kSmall, "small"},
+}};
+inline std::string to_string(Compression c) { return enum_to_string(kCompressionNames, c); }
+inline Compression compression_from_string(std::string_view s) {
+  return enum_from_string(kCompressionNames, s, "compression");
+}
+
+struct TomogramWriteOptions {
+  Compression compression = Compression::kFast;
+  // Threads compressing chunks in parallel; 0 = OpenMP's default (all cores).
+  // The file's bytes do not depend on it.
+  int threads = 0;
+  void validate() const;  // throws OptionError naming the field
+};
+
+// Writes a tomogram file block by block while it is computed (a data::TomogramSink):
+// memory stays at one batch of 1024 frames per plane whatever the run's length.
+// Chunks are encoded in parallel (shuffle + zlib, exactly HDF5's filters) and stored
+// with H5Dwrite_chunk. The file is written as "<path>.tmp-<pid>" and renamed to
+// `path` by a successful finish(); if the writer is destroyed before that (an
+// exception, an interrupted run) the temporary is removed and `path` is untouched.
+// Blocks may have any number of frames. Pixels outside the mask are stored as NaN
+// whatever their value in the block. Throws ect::DataError / ect::Error.
+class TomogramWriter final : public data::TomogramSink {
+ public:
+  explicit TomogramWriter(std::string path, TomogramWriteOptions options = {});
+  ~TomogramWriter() override;
+  TomogramWriter(const TomogramWriter&) = delete;
+  TomogramWriter& operator=(const TomogramWriter&) = delete;
+
+  // Validates the header (as write_tomogram, without images), creates the file and datasets.
+  void begin(const data::Tomogram& header) override;
+  void write_block(std::size_t plane, long first_frame, const Eigen::Ref<const Eigen::MatrixXf>& permittivity,
+                   const Eigen::Ref<const Eigen::MatrixXf>& porosity, const unsigned char* frame_flags) override;
+  // Writes the remaining chunks, frame flags and clamped counts, closes and renames.
+  void finish(const std::vector<long>& clamped_pixels) override;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 // Validates shapes (mask n*n of 0/1, images n*n x frames, frame_flags of size
 // frames or 0 = all ok, unique plane names, parameters valid JSON if not empty)
-// and writes atomically. Pixels outside the mask are written as NaN whatever
-// their value in memory. Throws ect::DataError / ect::Error.
-void write_tomogram(const std::string& path, const data::Tomogram& tomogram);
+// and writes atomically through TomogramWriter. Throws ect::DataError / ect::Error.
+void write_tomogram(const std::string& path, const data::Tomogram& tomogram, const TomogramWriteOptions& options = {});
 
 // Reads everything. Pixels outside the mask are NaN. Throws ect::DataError.
 data::Tomogram read_tomogram(const std::string& path);

@@ -15,6 +15,7 @@
 //     C_H,1 from the packed-start frames;
 //  6. reconstruction with one precomputed operator for the whole block of frames;
 //  7. concentration model K_EN -> X -> porosity eps = 1 - alpha X.
+//  8. the images go to a TomogramSink block by block (a file writer, or memory).
 // Frames with non-finite or saturated inputs are flagged (Tomogram::frame_flags) and
 // imaged as NaN, never silently.
 #include <functional>
@@ -86,6 +87,11 @@ struct ReconstructRunOptions {
   calibration::MedianMode median_mode = calibration::MedianMode::kDecimate;
   std::string segment;    // "" = every frame; else only this segment
   std::vector<std::string> planes;  // "" = every plane of the recording
+  // Frames normalised, reconstructed, converted and handed to the sink at once
+  // (buffers of this size are allocated once per run). Results do not depend on it.
+  long block_frames = 1024;
+  // Provenance copied into the tomogram ("path sha256:...", ect::file_source()).
+  std::string recording_source, sensitivity_source, calibration_source;
   void validate() const;
 };
 
@@ -111,6 +117,7 @@ struct ReconstructRunSummary {
   double sigma_max = 0.0;
   double seconds_setup = 0.0;       // operator precomputation
   double seconds_reconstruct = 0.0; // normalisation + reconstruction + concentration
+  double seconds_output = 0.0;      // inside the sink (writing, compressing)
   std::vector<std::string> notes;   // what was corrected (pressure, drift, median)
   long clamped_pixels() const;
   std::string to_json() const;
@@ -123,7 +130,15 @@ struct ReconstructRunResult {
 
 using ProgressFn = std::function<void(double fraction)>;
 
-// Throws DataError for inconsistent inputs, ValidationFailed for a drifted run.
+// Streams the tomogram block by block into `sink` (e.g. io::TomogramWriter), so that
+// memory does not grow with the run's length. Nothing reaches the sink before the
+// checks and the drift verdict have passed. Throws DataError for inconsistent
+// inputs, ValidationFailed for a drifted run, and whatever the sink throws.
+ReconstructRunSummary reconstruct_run(const data::Recording& recording, const sensitivity::SensitivityMatrix& s,
+                                      const data::Calibration& calibration, const ReconstructRunOptions& options,
+                                      data::TomogramSink& sink, const ProgressFn& progress = {});
+
+// The same, collecting the tomogram in memory (data::TomogramCollector).
 ReconstructRunResult reconstruct_run(const data::Recording& recording, const sensitivity::SensitivityMatrix& s,
                                      const data::Calibration& calibration, const ReconstructRunOptions& options,
                                      const ProgressFn& progress = {});

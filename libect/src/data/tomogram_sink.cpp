@@ -1,0 +1,104 @@
+#include <string>
+
+#include "ect/core/error.hpp"
+#include "ect/data/tomogram.hpp"
+
+namespace ect::data {
+
+Tomogram Tomogram::header() const {
+  Tomogram h;
+  h.sensor_name = sensor_name;
+  h.sensor_sha256 = sensor_sha256;
+  h.grid_size = grid_size;
+  h.mask = mask;
+  h.time_s = time_s;
+  h.frame_rate_hz = frame_rate_hz;
+  h.method = method;
+  h.parameters_json = parameters_json;
+  h.model = model;
+  h.packing_fraction = packing_fraction;
+  h.calibration_source = calibration_source;
+  h.sensitivity_source = sensitivity_source;
+  h.recording_source = recording_source;
+  h.pressure_pa = pressure_pa;
+  h.provenance = provenance;
+  for (const auto& p : planes) {
+    PlaneTomogram q;
+    q.name = p.name;
+    q.clamped_pixels = p.clamped_pixels;
+    h.planes.push_back(std::move(q));
+  }
+  return h;
+}
+
+void SinkOrder::begin(const Tomogram& header) {
+  if (begun_) throw DataError(who_ + ": begin() called twice");
+  if (header.grid_size < 1) throw DataError(who_ + ": grid_size = " + std::to_string(header.grid_size) + " violates >= 1");
+  if (header.planes.empty()) throw DataError(who_ + ": the header lists no plane");
+  begun_ = true;
+  frames_ = header.time_s.size();
+  pixels_ = static_cast<Eigen::Index>(header.grid_size) * header.grid_size;
+  next_frame_.assign(header.planes.size(), 0);
+}
+
+long SinkOrder::block(std::size_t plane, long first_frame, Eigen::Index perm_rows, Eigen::Index perm_cols,
+                      Eigen::Index por_rows, Eigen::Index por_cols) {
+  if (!begun_ || finished_) throw DataError(who_ + ": write_block() outside begin() ... finish()");
+  if (plane >= next_frame_.size())
+    throw DataError(who_ + ": plane index " + std::to_string(plane) + " violates < " + std::to_string(next_frame_.size()));
+  if (first_frame != next_frame_[plane])
+    throw DataError(who_ + ": plane " + std::to_string(plane) + " block starts at frame " + std::to_string(first_frame) +
+                    ", expected " + std::to_string(next_frame_[plane]) + " (blocks in frame order, no gaps)");
+  if (perm_rows != pixels_ || por_rows != pixels_ || perm_cols != por_cols)
+    throw DataError(who_ + ": block shapes " + std::to_string(perm_rows) + "x" + std::to_string(perm_cols) + " and " +
+                    std::to_string(por_rows) + "x" + std::to_string(por_cols) + ", expected two equal " +
+                    std::to_string(pixels_) + " x count blocks (n*n pixels x frames)");
+  const long count = static_cast<long>(perm_cols);
+  if (first_frame + count > frames_)
+    throw DataError(who_ + ": block [" + std::to_string(first_frame) + ", " + std::to_string(first_frame + count) +
+                    ") runs past the " + std::to_string(frames_) + " frames of the header");
+  next_frame_[plane] += count;
+  return count;
+}
+
+void SinkOrder::finish(std::size_t clamped_counts) {
+  if (!begun_ || finished_) throw DataError(who_ + ": finish() without begin(), or twice");
+  if (clamped_counts != next_frame_.size())
+    throw DataError(who_ + ": " + std::to_string(clamped_counts) + " clamped-pixel counts for " +
+                    std::to_string(next_frame_.size()) + " planes");
+  for (std::size_t p = 0; p < next_frame_.size(); ++p)
+    if (next_frame_[p] != frames_)
+      throw DataError(who_ + ": plane " + std::to_string(p) + " received " + std::to_string(next_frame_[p]) + " of " +
+                      std::to_string(frames_) + " frames");
+  finished_ = true;
+}
+
+void TomogramCollector::begin(const Tomogram& header) {
+  order_.begin(header);
+  tomogram_ = header;
+  const Eigen::Index np = static_cast<Eigen::Index>(header.grid_size) * header.grid_size;
+  const Eigen::Index nf = header.time_s.size();
+  for (auto& p : tomogram_.planes) {
+    p.permittivity.resize(np, nf);
+    p.porosity.resize(np, nf);
+    p.frame_flags.assign(static_cast<std::size_t>(nf), 0);
+  }
+}
+
+void TomogramCollector::write_block(std::size_t plane, long first_frame,
+                                    const Eigen::Ref<const Eigen::MatrixXf>& permittivity,
+                                    const Eigen::Ref<const Eigen::MatrixXf>& porosity, const unsigned char* frame_flags) {
+  const long count = order_.block(plane, first_frame, permittivity.rows(), permittivity.cols(), porosity.rows(),
+                                  porosity.cols());
+  auto& p = tomogram_.planes[plane];
+  p.permittivity.middleCols(first_frame, count) = permittivity;
+  p.porosity.middleCols(first_frame, count) = porosity;
+  for (long f = 0; f < count; ++f) p.frame_flags[static_cast<std::size_t>(first_frame + f)] = frame_flags[f];
+}
+
+void TomogramCollector::finish(const std::vector<long>& clamped_pixels) {
+  order_.finish(clamped_pixels.size());
+  for (std::size_t p = 0; p < clamped_pixels.size(); ++p) tomogram_.planes[p].clamped_pixels = clamped_pixels[p];
+}
+
+}  // namespace ect::data

@@ -1,0 +1,47 @@
+#include "chunk_codec.hpp"
+
+#include <zlib.h>
+
+#include <cstring>
+#include <string>
+
+#include "ect/core/error.hpp"
+
+namespace ect::io::detail {
+
+void encode_chunk(const ChunkCodec& codec, const void* data, std::size_t bytes, std::size_t element_size,
+                  std::vector<unsigned char>& scratch, std::vector<unsigned char>& out) {
+  const auto* in = static_cast<const unsigned char*>(data);
+  if (!codec.compress) {
+    out.assign(in, in + bytes);
+    return;
+  }
+  // Shuffle. HDF5 leaves trailing bytes that do not form a whole element in place.
+  const std::size_t count = element_size > 0 ? bytes / element_size : 0;
+  scratch.resize(bytes);
+  if (element_size > 1 && count > 1) {
+    for (std::size_t j = 0; j < element_size; ++j) {
+      unsigned char* dst = scratch.data() + j * count;
+      const unsigned char* src = in + j;
+      for (std::size_t i = 0; i < count; ++i) dst[i] = src[i * element_size];
+    }
+    std::memcpy(scratch.data() + count * element_size, in + count * element_size, bytes - count * element_size);
+  } else {
+    std::memcpy(scratch.data(), in, bytes);
+  }
+  z_stream z{};
+  if (deflateInit2(&z, codec.level, Z_DEFLATED, 15, 8, codec.rle ? Z_RLE : Z_DEFAULT_STRATEGY) != Z_OK)
+    throw Error("deflate: cannot initialise zlib (level " + std::to_string(codec.level) + ")");
+  out.resize(deflateBound(&z, static_cast<uLong>(bytes)));
+  z.next_in = scratch.data();
+  z.avail_in = static_cast<uInt>(bytes);
+  z.next_out = out.data();
+  z.avail_out = static_cast<uInt>(out.size());
+  const int rc = deflate(&z, Z_FINISH);
+  const std::size_t written = out.size() - z.avail_out;
+  deflateEnd(&z);
+  if (rc != Z_STREAM_END) throw Error("deflate: zlib failed on a chunk of " + std::to_string(bytes) + " bytes");
+  out.resize(written);
+}
+
+}  // namespace ect::io::detail

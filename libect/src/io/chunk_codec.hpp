@@ -1,0 +1,27 @@
+#pragma once
+// Encoding of one HDF5 chunk outside HDF5, so that the chunks of a tomogram can be
+// compressed on several threads and stored with H5Dwrite_chunk (private to io).
+// The bytes are exactly what HDF5's own filters would store, so every HDF5
+// reader (h5py, MATLAB, h5dump) decodes them with its built-in filters:
+//   shuffle (H5Z_FILTER_SHUFFLE): byte j of element i moves to j * count + i;
+//   deflate (H5Z_FILTER_DEFLATE): one zlib stream (RFC 1950) of the shuffled bytes.
+// The zlib strategy only changes how the encoder searches for matches, never the
+// stream format: "fast" uses Z_RLE (matches at distance 1 only), which on shuffled
+// float32 noise keeps the ratio of level 1 (0.63 here) at about twice its speed.
+#include <cstddef>
+#include <vector>
+
+namespace ect::io::detail {
+
+struct ChunkCodec {
+  bool compress = true;  // false: bytes stored as given (dataset without filters)
+  int level = 1;         // zlib level 1..9
+  bool rle = true;       // zlib strategy Z_RLE instead of Z_DEFAULT_STRATEGY
+};
+
+// Encodes `bytes` bytes of elements of `element_size` bytes into `out` (resized to
+// the encoded size; `scratch` is reused between calls). Throws ect::Error if zlib fails.
+void encode_chunk(const ChunkCodec& codec, const void* data, std::size_t bytes, std::size_t element_size,
+                  std::vector<unsigned char>& scratch, std::vector<unsigned char>& out);
+
+}  // namespace ect::io::detail
