@@ -87,6 +87,7 @@ int run(const ReconstructArgs& a) {
   const auto cal = io::read_calibration(a.calibration);
   const bool tty = stderr_is_terminal();
   auto progress = [tty](double f) {
+    throw_if_interrupted();  // Ctrl-C: the writer's destructor removes its temporary
     if (tty) std::fprintf(stderr, "\r[%3.0f%%] reconstructing", 100 * f), std::fflush(stderr);
   };
   pipeline::ReconstructRunSummary sum;

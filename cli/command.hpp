@@ -6,6 +6,7 @@
 // stderr and returns a non-zero exit code (see cli/main.cpp).
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,16 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitError = 1;            // bad input, I/O error, invalid option
 inline constexpr int kExitUsage = 2;            // command-line parse error
 inline constexpr int kExitValidationFailed = 3; // calibration drift above threshold / check failed
+inline constexpr int kExitInterrupted = 130;    // SIGINT / SIGTERM (128 + 2), outputs removed
+
+// Thrown by throw_if_interrupted(); main() reports it and returns kExitInterrupted.
+struct Interrupted : std::runtime_error {
+  Interrupted() : std::runtime_error("interrupted; partial outputs removed") {}
+};
+// The first SIGINT/SIGTERM sets a flag (a second one kills the process at once).
+// Long commands call this from their progress callbacks, so that the exception
+// unwinds through the writers, which remove their temporary files.
+void throw_if_interrupted();
 
 // `setup` adds the subcommand to the app and returns the function that runs it
 // (called only if that subcommand was chosen); the function returns the exit code.

@@ -1,6 +1,8 @@
 // ect: command-line front end of libect. Thin by design: see cli/command.hpp.
 #include <unistd.h>
 
+#include <csignal>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +18,18 @@ namespace ect::cli {
 std::vector<CommandEntry>& command_registry() {
   static std::vector<CommandEntry> registry;
   return registry;
+}
+
+namespace {
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_signal(int sig) {
+  g_interrupted = 1;
+  std::signal(sig, SIG_DFL);  // a second signal terminates at once
+}
+}  // namespace
+
+void throw_if_interrupted() {
+  if (g_interrupted) throw Interrupted();
 }
 
 bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
@@ -52,9 +66,14 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kExitOk : kExitUsage;
   }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
   try {
     for (auto& [sub, run] : runners)
       if (sub->parsed()) return run();
+  } catch (const Interrupted& e) {
+    std::cerr << "ect " << (argc > 1 ? argv[1] : "") << ": " << e.what() << "\n";
+    return kExitInterrupted;
   } catch (const std::exception& e) {
     std::string msg = e.what();
     std::replace(msg.begin(), msg.end(), '\n', ' ');

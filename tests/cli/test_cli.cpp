@@ -7,8 +7,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "ect/io/calibration_file.hpp"
+#include "ect/io/recording_file.hpp"
 #include "ect/io/sensitivity_file.hpp"
 #include "ect/io/tomogram_file.hpp"
+#include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
 
 namespace fs = std::filesystem;
@@ -82,6 +85,30 @@ TEST(InvariantCli, MainJobPassesAndDriftedRunIsRefused) {
   const auto t = ect::io::read_tomogram(tomo);
   EXPECT_EQ(t.planes.size(), 2u);
   EXPECT_EQ(t.planes[0].porosity.cols(), 550);
+
+  // CLI = library (the CLI's defaults: float32 arithmetic), and the output's
+  // compression and thread count change the file size, never the images.
+  ect::pipeline::ReconstructRunOptions lib_opt;
+  lib_opt.reconstruction.precision = ect::reconstruct::Precision::kFloat32;
+  const auto lib = ect::pipeline::reconstruct_run(ect::io::read_recording((d / "ok/run.h5").string()),
+                                                  ect::io::read_sensitivity(s),
+                                                  ect::io::read_calibration((d / "cal.h5").string()), lib_opt);
+  const std::string raw = (d / "tomo-raw.h5").string();
+  ASSERT_EQ(run("reconstruct " + (d / "ok/run.h5").string() + " --sensitivity " + s + cal + " -o " + raw +
+                " --compression none --write-threads 1").code, 0);
+  const auto t_raw = ect::io::read_tomogram(raw);
+  EXPECT_GT(fs::file_size(raw), fs::file_size(tomo));
+  for (std::size_t p = 0; p < 2; ++p)
+    for (const auto* other : {&t_raw, &lib.tomogram}) {
+      const auto& a = t.planes[p].porosity;
+      const auto& b = other->planes[p].porosity;
+      ASSERT_EQ(a.cols(), b.cols());
+      long differ = 0;
+      for (Eigen::Index i = 0; i < a.size(); ++i)
+        if (t.mask[static_cast<std::size_t>(i % a.rows())] && a.data()[i] != b.data()[i]) ++differ;
+      EXPECT_EQ(differ, 0) << "plane " << p;
+      EXPECT_EQ(t.planes[p].clamped_pixels, other->planes[p].clamped_pixels);
+    }
 
   // A drifted run is refused, nothing is written; --force images it.
   const std::string tomo2 = (d / "tomo2.h5").string();

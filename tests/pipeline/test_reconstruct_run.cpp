@@ -3,12 +3,16 @@
 // pvc300-12e sensitivity of known_answer_world.hpp.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include "ect/calibration/build.hpp"
 #include "ect/calibration/quality.hpp"
 #include "ect/core/error.hpp"
+#include "ect/io/tomogram_file.hpp"
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #include "known_answer_world.hpp"
@@ -225,4 +229,127 @@ TEST(KnownAnswerPipeline, PackedBedAndEmptyVesselPorosity) {
       EXPECT_LT(s.max_dev, c.empty_max_dev) << pl.name;
     }
   }
+}
+
+namespace {
+// Largest |a - b| over values finite in both; -1 if the NaN patterns differ.
+double max_diff(const Eigen::MatrixXf& a, const Eigen::MatrixXf& b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) return -1;
+  double d = 0.0;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    const float x = a.data()[i], y = b.data()[i];
+    if (std::isnan(x) != std::isnan(y)) return -1;
+    if (!std::isnan(x)) d = std::max(d, static_cast<double>(std::abs(x - y)));
+  }
+  return d;
+}
+
+data::Recording recording_with_bad_frames() {
+  data::Recording rec = default_run().synth.run;
+  const auto& a = rec.segment(data::kSegmentAnalysis);  // the drift check rejects bad packed-bed frames
+  rec.planes[0].capacitance(5, a.begin + 3) = std::numeric_limits<double>::quiet_NaN();
+  rec.planes[1].capacitance(7, a.end - 2) = std::numeric_limits<double>::infinity();
+  return rec;
+}
+}  // namespace
+
+TEST(InvariantPipeline, BlockSizeDoesNotChangeTheTomogramOrTheSummary) {
+  // The run is streamed in blocks of block_frames; per frame the arithmetic is the
+  // same whatever the block (float32 GEMM widths may round differently: 1e-6).
+  const auto& r = default_run();
+  const data::Recording rec = recording_with_bad_frames();
+  pipeline::ReconstructRunOptions big;
+  big.block_frames = 100000;
+  const auto ref = pipeline::reconstruct_run(rec, world().s, r.calibration, big);
+  for (const long block : {1L, 7L, 64L, 1024L}) {
+    pipeline::ReconstructRunOptions o;
+    o.block_frames = block;
+    const auto res = pipeline::reconstruct_run(rec, world().s, r.calibration, o);
+    ASSERT_EQ(res.tomogram.planes.size(), 2u);
+    for (std::size_t p = 0; p < 2; ++p) {
+      const auto& a = res.tomogram.planes[p];
+      const auto& b = ref.tomogram.planes[p];
+      const double dk = max_diff(a.permittivity, b.permittivity), dx = max_diff(a.porosity, b.porosity);
+      EXPECT_GE(dk, 0.0) << "NaN pattern, block " << block;
+      EXPECT_LT(dk, 1e-5) << "block " << block;
+      EXPECT_GE(dx, 0.0) << "NaN pattern, block " << block;
+      EXPECT_LT(dx, 1e-5) << "block " << block;
+      EXPECT_EQ(a.frame_flags, b.frame_flags) << "block " << block;
+      const auto& sa = res.summary.planes[p];
+      const auto& sb = ref.summary.planes[p];
+      EXPECT_EQ(sa.flagged_frames, 1) << "block " << block;
+      EXPECT_EQ(sa.flagged_frames, sb.flagged_frames);
+      EXPECT_EQ(sa.reconstruction.frames, sb.reconstruction.frames);
+      EXPECT_EQ(sa.reconstruction.nonfinite_frame_indices, sb.reconstruction.nonfinite_frame_indices);
+      EXPECT_EQ(sa.concentration.values, sb.concentration.values);
+      EXPECT_NEAR(static_cast<double>(sa.concentration.clamped()), static_cast<double>(sb.concentration.clamped()),
+                  2.0)  // a value within 1e-6 of 0 or 1 may fall either side
+          << "block " << block;
+      EXPECT_EQ(sa.concentration.non_finite, sb.concentration.non_finite);
+    }
+  }
+}
+
+TEST(InvariantPipeline, StreamedFileEqualsTheInMemoryTomogram) {
+  const auto& r = default_run();
+  const data::Recording rec = recording_with_bad_frames();
+  const auto dir = std::filesystem::temp_directory_path() / ("ect-pipeline-stream-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "t.h5").string();
+  pipeline::ReconstructRunOptions o;
+  o.segment = data::kSegmentAnalysis;
+  o.recording_source = "rec.h5 sha256:00";
+  const auto mem = pipeline::reconstruct_run(rec, world().s, r.calibration, o);
+  pipeline::ReconstructRunSummary sum;
+  {
+    io::TomogramWriter w(path);
+    sum = pipeline::reconstruct_run(rec, world().s, r.calibration, o, w);
+  }
+  const auto file = io::read_tomogram(path);
+  std::filesystem::remove_all(dir);
+  EXPECT_EQ(file.recording_source, "rec.h5 sha256:00");
+  EXPECT_EQ(file.parameters_json, mem.tomogram.parameters_json);
+  EXPECT_EQ(file.time_s, mem.tomogram.time_s);
+  ASSERT_EQ(file.planes.size(), 2u);
+  for (std::size_t p = 0; p < 2; ++p) {
+    EXPECT_EQ(max_diff(file.planes[p].permittivity, mem.tomogram.planes[p].permittivity), 0.0);
+    EXPECT_EQ(max_diff(file.planes[p].porosity, mem.tomogram.planes[p].porosity), 0.0);
+    EXPECT_EQ(file.planes[p].frame_flags, mem.tomogram.planes[p].frame_flags);
+    EXPECT_EQ(file.planes[p].clamped_pixels, sum.planes[p].concentration.clamped());
+    EXPECT_EQ(sum.planes[p].concentration.clamped(), mem.summary.planes[p].concentration.clamped());
+  }
+}
+
+TEST(InvariantPipeline, FailedValidationWritesNothingToTheSink) {
+  const auto& r = drifted_run();
+  const auto dir = std::filesystem::temp_directory_path() / ("ect-pipeline-refuse-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  {
+    io::TomogramWriter w((dir / "t.h5").string());
+    EXPECT_THROW(pipeline::reconstruct_run(r.synth.run, world().s, r.calibration, {}, w), pipeline::ValidationFailed);
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(InvariantPipeline, RunStoppedMidwayLeavesNoOutput) {
+  // `ect reconstruct` stops on Ctrl-C by throwing from its progress callback; the
+  // exception unwinds through the writer, which removes its temporary file.
+  const auto& r = default_run();
+  const auto dir = std::filesystem::temp_directory_path() / ("ect-pipeline-stop-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  pipeline::ReconstructRunOptions o;
+  o.block_frames = 50;
+  int calls = 0;
+  const auto stop_after_two = [&calls](double) {
+    if (++calls == 2) throw std::runtime_error("stopped");
+  };
+  {
+    io::TomogramWriter w((dir / "t.h5").string());
+    EXPECT_THROW(pipeline::reconstruct_run(r.synth.run, world().s, r.calibration, o, w, stop_after_two),
+                 std::runtime_error);
+  }
+  EXPECT_EQ(calls, 2);
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  std::filesystem::remove_all(dir);
 }

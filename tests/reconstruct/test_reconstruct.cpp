@@ -282,6 +282,44 @@ TEST(InvariantBatching, BatchedEqualsFrameByFrame) {
   }
 }
 
+TEST(InvariantBatching, ConcatenatedBlockSummariesEqualTheWholeRun) {
+  // pipeline::reconstruct_run streams blocks and joins their summaries.
+  Eigen::MatrixXd c = phantom_frames(30, 0.01, 17);
+  c(3, 4) = std::numeric_limits<double>::quiet_NaN();
+  c(9, 21) = std::numeric_limits<double>::infinity();
+  for (Method m : kAllMethods) {
+    ReconstructionOptions o = options_for(m);
+    o.compute_residual = true;
+    o.block_frames = 1;  // whole-run reductions in frame order, like the joined blocks
+    if (m != Method::kLbp && m != Method::kTikhonov) {
+      o.stopping = StoppingRule::kDiscrepancy;
+      o.noise_level = 0.01;
+    }
+    const Reconstructor r(S(), o);
+    Eigen::MatrixXd k;
+    const ReconstructionSummary whole = r.reconstruct(c, k);
+    ReconstructionSummary joined;
+    for (Eigen::Index f0 : {0, 11, 25}) {
+      const Eigen::Index n = (f0 == 0 ? 11 : f0 == 11 ? 14 : 5);
+      joined = concatenate(joined, r.reconstruct(c.middleCols(f0, n), k));
+    }
+    EXPECT_EQ(joined.frames, 30) << to_string(m);
+    EXPECT_EQ(joined.nonfinite_frames, 2);
+    EXPECT_EQ(joined.nonfinite_frame_indices, (std::vector<long>{4, 21})) << to_string(m);
+    EXPECT_EQ(joined.nonfinite_frame_indices, whole.nonfinite_frame_indices);
+    EXPECT_EQ(joined.iterations_min, whole.iterations_min) << to_string(m);
+    EXPECT_EQ(joined.iterations_max, whole.iterations_max) << to_string(m);
+    EXPECT_NEAR(joined.iterations_mean, whole.iterations_mean, 1e-12) << to_string(m);
+    EXPECT_EQ(joined.stopped_early_frames, whole.stopped_early_frames);
+    EXPECT_NEAR(joined.final_residual_mean, whole.final_residual_mean, 1e-12) << to_string(m);
+    EXPECT_EQ(joined.final_residual_max, whole.final_residual_max) << to_string(m);
+    EXPECT_EQ(joined.max_residual_growth, whole.max_residual_growth);
+    EXPECT_EQ(joined.clamped_pixels, whole.clamped_pixels);
+    EXPECT_EQ(joined.out_of_range_pixels, whole.out_of_range_pixels);
+    EXPECT_EQ(joined.diverged, whole.diverged);
+  }
+}
+
 TEST(InvariantThreads, ThreadedEqualsSerialExactly) {
   const Eigen::MatrixXd c = phantom_frames(45, 0.01, 13);
   for (Method m : kAllMethods) {

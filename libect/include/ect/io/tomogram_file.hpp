@@ -30,10 +30,12 @@ namespace ect::io {
 
 // Compression of the image datasets. Every choice uses only HDF5's built-in
 // filters, so h5py and MATLAB read the files without plugins.
-//  none:  chunked, no filter (fastest to write, ~1.6x larger files);
+//  none:  chunked, no filter (fastest to write; 1.75x the size of "fast");
 //  fast:  shuffle + deflate level 1 with zlib's run-length strategy (default:
-//         the ratio of level 1 at about twice its speed on float32 images);
-//  small: shuffle + deflate level 6 (standard strategy; a few % smaller, ~5x slower).
+//         the ratio of standard level 1 at about twice its speed on float32 images);
+//  small: shuffle + deflate level 6, standard strategy (exactly HDF5's own filter).
+// Measured on the demo's one-minute two-plane tomograms (docs/benchmarks.md): none
+// 98.6 MB, fast 56.2 MB, small 53.9 MB; writing took 0.15 / 0.45 / 1.35 s on 2 cores.
 enum class Compression { kNone, kFast, kSmall };
 inline constexpr std::array<std::pair<Compression, std::string_view>, 3> kCompressionNames{{
     {Compression::kNone, "none"},

@@ -1,0 +1,242 @@
+// io::TomogramWriter: the streaming writer behind `ect reconstruct`. Its chunks are
+// encoded outside HDF5 (in parallel) and stored with H5Dwrite_chunk, so the tests
+// check that the stored bytes are what HDF5's own filters write, that block sizes
+// and thread counts do not change the file, and that an unfinished writer leaves
+// nothing behind.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "ect/core/error.hpp"
+#include "ect/io/tomogram_file.hpp"
+#include "io_test_util.hpp"
+
+using namespace ect;
+using namespace ect::io;
+using namespace ect::io::test;
+
+namespace {
+
+// Raw (still encoded) bytes of every chunk of a 3-D dataset, in chunk order.
+std::vector<std::vector<unsigned char>> raw_chunks(const std::string& path, const std::string& dataset) {
+  const h5::Node root = h5::open_file(path);
+  const h5::Node ds = root.open_dataset(dataset);
+  const auto dims = ds.shape();
+  h5::Id dcpl(H5Dget_create_plist(ds.id()));
+  hsize_t chunk[3] = {0, 0, 0};
+  EXPECT_EQ(H5Pget_chunk(dcpl.get(), 3, chunk), 3);
+  std::vector<std::vector<unsigned char>> out;
+  for (hsize_t f0 = 0; f0 < dims[0]; f0 += chunk[0]) {
+    const hsize_t offset[3] = {f0, 0, 0};
+    hsize_t size = 0;
+    EXPECT_GE(H5Dget_chunk_storage_size(ds.id(), offset, &size), 0);
+    std::vector<unsigned char> bytes(size);
+    uint32_t mask = 0;
+    EXPECT_GE(H5Dread_chunk(ds.id(), H5P_DEFAULT, offset, &mask, bytes.data()), 0);
+    EXPECT_EQ(mask, 0u) << "every filter applied";
+    out.push_back(std::move(bytes));
+  }
+  return out;
+}
+
+bool same_images(const Eigen::MatrixXf& a, const Eigen::MatrixXf& b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) return false;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    const float x = a.data()[i], y = b.data()[i];
+    if (std::isnan(x) != std::isnan(y) || (!std::isnan(x) && x != y)) return false;
+  }
+  return true;
+}
+
+// Writes `t` through a TomogramWriter in blocks of `block` frames, alternating planes.
+void write_in_blocks(const std::string& path, const data::Tomogram& t, long block, TomogramWriteOptions o) {
+  TomogramWriter w(path, o);
+  w.begin(t.header());
+  const long frames = t.time_s.size();
+  for (long f0 = 0; f0 < frames; f0 += block) {
+    const long n = std::min(block, frames - f0);
+    for (std::size_t p = 0; p < t.planes.size(); ++p)
+      w.write_block(p, f0, t.planes[p].permittivity.middleCols(f0, n), t.planes[p].porosity.middleCols(f0, n),
+                    t.planes[p].frame_flags.data() + f0);
+  }
+  std::vector<long> clamped;
+  for (const auto& p : t.planes) clamped.push_back(p.clamped_pixels);
+  w.finish(clamped);
+}
+
+// The images with NaN outside the mask, as a file stores them.
+Eigen::MatrixXf masked(const Eigen::MatrixXf& img, const std::vector<unsigned char>& mask) {
+  Eigen::MatrixXf out = img;
+  for (Eigen::Index p = 0; p < out.rows(); ++p)
+    if (!mask[static_cast<std::size_t>(p)]) out.row(p).setConstant(std::numeric_limits<float>::quiet_NaN());
+  return out;
+}
+
+}  // namespace
+
+TEST(InvariantTomogramWriter, ChunksAreByteIdenticalToHdf5sOwnFilters) {
+  // Compression "small" is shuffle + deflate 6 with zlib's standard strategy: exactly
+  // what HDF5's built-in filters do with H5Dwrite. Whole chunks only (HDF5 pads a
+  // partial edge chunk with its fill value, the writer with NaN).
+  ScratchDir dir;
+  const auto t = make_tomogram(thesis_sensor(), 128, 1);
+  TomogramWriteOptions o;
+  o.compression = Compression::kSmall;
+  write_tomogram(dir.path("ours.h5"), t, o);
+  const Eigen::MatrixXf img = masked(t.planes[0].permittivity, t.mask);
+  h5::write_file_atomic(dir.path("hdf5.h5"), [&](const h5::Node& root) {
+    root.write_dataset<float>("images", img.data(), {128, 32, 32}, {{64, 32, 32}, 6});
+  });
+  const auto ours = raw_chunks(dir.path("ours.h5"), "planes/P1/permittivity");
+  const auto theirs = raw_chunks(dir.path("hdf5.h5"), "images");
+  ASSERT_EQ(ours.size(), 2u);
+  ASSERT_EQ(theirs.size(), 2u);
+  for (std::size_t c = 0; c < 2; ++c) {
+    EXPECT_EQ(ours[c].size(), theirs[c].size()) << "chunk " << c;
+    EXPECT_TRUE(ours[c] == theirs[c]) << "chunk " << c;
+    EXPECT_LT(ours[c].size(), 64u * 1024u * 4u) << "compressed";
+  }
+}
+
+TEST(InvariantTomogramWriter, BlockSizesAndThreadCountsDoNotChangeTheStoredBytes) {
+  ScratchDir dir;
+  const auto t = make_tomogram(thesis_sensor(), 1100, 2);  // > one 1024-frame batch, partial last chunk
+  TomogramWriteOptions one;
+  one.threads = 1;
+  TomogramWriteOptions two;
+  two.threads = 2;
+  write_tomogram(dir.path("whole.h5"), t, one);
+  write_in_blocks(dir.path("b1.h5"), t, 1, two);
+  write_in_blocks(dir.path("b37.h5"), t, 37, two);
+  write_in_blocks(dir.path("b700.h5"), t, 700, one);
+  for (const char* ds : {"planes/P1/permittivity", "planes/P2/porosity"}) {
+    const auto ref = raw_chunks(dir.path("whole.h5"), ds);
+    EXPECT_EQ(ref.size(), 18u);
+    for (const char* f : {"b1.h5", "b37.h5", "b700.h5"}) EXPECT_TRUE(raw_chunks(dir.path(f), ds) == ref) << f << " " << ds;
+  }
+  const auto back = read_tomogram(dir.path("b37.h5"));
+  for (std::size_t p = 0; p < 2; ++p) {
+    EXPECT_TRUE(same_images(back.planes[p].permittivity, masked(t.planes[p].permittivity, t.mask)));
+    EXPECT_TRUE(same_images(back.planes[p].porosity, masked(t.planes[p].porosity, t.mask)));
+    EXPECT_EQ(back.planes[p].frame_flags, t.planes[p].frame_flags);
+    EXPECT_EQ(back.planes[p].clamped_pixels, t.planes[p].clamped_pixels);
+  }
+}
+
+TEST(UnitTomogramWriter, EveryCompressionRoundTripsExactly) {
+  ScratchDir dir;
+  const auto t = make_tomogram(thesis_sensor(), 200, 1);
+  std::vector<std::uintmax_t> sizes;
+  for (const Compression c : {Compression::kNone, Compression::kFast, Compression::kSmall}) {
+    const std::string path = dir.path(to_string(c) + ".h5");
+    TomogramWriteOptions o;
+    o.compression = c;
+    write_tomogram(path, t, o);
+    const auto back = read_tomogram(path);
+    EXPECT_TRUE(same_images(back.planes[0].permittivity, masked(t.planes[0].permittivity, t.mask))) << to_string(c);
+    EXPECT_TRUE(same_images(back.planes[0].porosity, masked(t.planes[0].porosity, t.mask))) << to_string(c);
+    const h5::Node root = h5::open_file(path);
+    h5::Id dcpl(H5Dget_create_plist(root.open_dataset("planes/P1/porosity").id()));
+    EXPECT_EQ(H5Pget_nfilters(dcpl.get()), c == Compression::kNone ? 0 : 2) << to_string(c);
+    sizes.push_back(std::filesystem::file_size(path));
+  }
+  EXPECT_LT(sizes[1], sizes[0]) << "fast compresses";
+  EXPECT_LT(sizes[2], sizes[0]) << "small compresses";
+  EXPECT_EQ(compression_from_string("fast"), Compression::kFast);
+  EXPECT_THROW(compression_from_string("zip"), OptionError);
+}
+
+TEST(InvariantTomogramWriter, UnfinishedWriterLeavesNoFileAndKeepsTheOldOutput) {
+  ScratchDir dir;
+  const auto t = make_tomogram(thesis_sensor(), 100, 1);
+  const std::string path = dir.path("out.h5");
+  write_text(path, "previous output");
+  {
+    TomogramWriter w(path);
+    w.begin(t.header());
+    w.write_block(0, 0, t.planes[0].permittivity.leftCols(50), t.planes[0].porosity.leftCols(50),
+                  t.planes[0].frame_flags.data());
+  }  // destroyed mid-run, as on an exception
+  EXPECT_EQ(dir.entries(), std::vector<std::string>{"out.h5"}) << "temporary removed";
+  std::ifstream in(path);
+  std::string text;
+  std::getline(in, text);
+  EXPECT_EQ(text, "previous output");
+}
+
+TEST(BadInputTomogramWriter, BlocksOutOfOrderWrongShapeOrMissingFramesAreRejected) {
+  ScratchDir dir;
+  const auto t = make_tomogram(thesis_sensor(), 100, 2);
+  const auto& p = t.planes[0];
+  const std::string path = dir.path("out.h5");
+  {
+    TomogramWriter w(path);
+    EXPECT_THROW(w.write_block(0, 0, p.permittivity, p.porosity, p.frame_flags.data()), DataError) << "before begin";
+    w.begin(t.header());
+    EXPECT_THROW(w.write_block(0, 10, p.permittivity.leftCols(5), p.porosity.leftCols(5), p.frame_flags.data()),
+                 DataError)
+        << "gap";
+    EXPECT_THROW(w.write_block(2, 0, p.permittivity.leftCols(5), p.porosity.leftCols(5), p.frame_flags.data()),
+                 DataError)
+        << "no third plane";
+    EXPECT_THROW(w.write_block(0, 0, p.permittivity.topRows(100), p.porosity.topRows(100), p.frame_flags.data()),
+                 DataError)
+        << "wrong pixel count";
+    EXPECT_THROW(w.write_block(0, 0, p.permittivity.leftCols(5), p.porosity.leftCols(6), p.frame_flags.data()),
+                 DataError)
+        << "unequal blocks";
+    w.write_block(0, 0, p.permittivity, p.porosity, p.frame_flags.data());
+    EXPECT_THROW(w.write_block(0, 100, p.permittivity.leftCols(1), p.porosity.leftCols(1), p.frame_flags.data()),
+                 DataError)
+        << "past the end";
+    try {
+      w.finish({1, 2});
+      FAIL() << "plane 2 has no frames";
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("received 0 of 100 frames"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_TRUE(dir.entries().empty()) << "nothing written";
+  TomogramWriteOptions bad;
+  bad.threads = -1;
+  try {
+    TomogramWriter w(dir.path("x.h5"), bad);
+    FAIL();
+  } catch (const OptionError& e) {
+    EXPECT_NE(std::string(e.what()).find("threads"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(TomogramWriter(dir.path("missing-dir/x.h5")), Error);
+}
+
+TEST(UnitTomogramCollector, AssemblesBlocksAndChecksOrder) {
+  const auto t = make_tomogram(thesis_sensor(), 90, 1);
+  data::TomogramCollector c;
+  c.begin(t.header());
+  const auto& p = t.planes[0];
+  c.write_block(0, 0, p.permittivity.leftCols(40), p.porosity.leftCols(40), p.frame_flags.data());
+  EXPECT_THROW(c.finish({p.clamped_pixels}), DataError) << "50 frames missing";
+}
+
+TEST(UnitTomogramCollector, CollectedTomogramEqualsTheInput) {
+  const auto t = make_tomogram(thesis_sensor(), 90, 2);
+  data::TomogramCollector c;
+  c.begin(t.header());
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto& p = t.planes[k];
+    c.write_block(k, 0, p.permittivity.leftCols(40), p.porosity.leftCols(40), p.frame_flags.data());
+    c.write_block(k, 40, p.permittivity.rightCols(50), p.porosity.rightCols(50), p.frame_flags.data() + 40);
+  }
+  c.finish({t.planes[0].clamped_pixels, t.planes[1].clamped_pixels});
+  const auto& out = c.tomogram();
+  EXPECT_EQ(out.provenance, t.provenance);
+  EXPECT_EQ(out.recording_source, t.recording_source);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_TRUE(same_images(out.planes[k].permittivity, t.planes[k].permittivity));
+    EXPECT_TRUE(same_images(out.planes[k].porosity, t.planes[k].porosity));
+    EXPECT_EQ(out.planes[k].frame_flags, t.planes[k].frame_flags);
+    EXPECT_EQ(out.planes[k].clamped_pixels, t.planes[k].clamped_pixels);
+  }
+}
