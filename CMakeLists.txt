@@ -12,6 +12,21 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(ECT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ECT_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(ECT_BUILD_PLOT "Build the cairo-based plot module" ON)
+# The dense products behind every reconstruction run 2.2-2.5x faster with the
+# build machine's vector units (AVX2/AVX-512 + FMA) than with the x86-64 baseline
+# (docs/benchmarks.md). The binaries then run only on CPUs like the build machine's:
+# configure with -DECT_NATIVE=OFF for portable packages.
+option(ECT_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+if(ECT_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native ECT_HAVE_MARCH_NATIVE)
+  if(ECT_HAVE_MARCH_NATIVE)
+    # No contraction of a*b+c into FMA in our own scalar code: results (and the exact
+    # floating-point guards, e.g. the concentration-model pole test) stay those of the
+    # baseline build. Eigen's kernels use FMA through intrinsics regardless.
+    add_compile_options(-march=native -ffp-contract=off)
+  endif()
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)

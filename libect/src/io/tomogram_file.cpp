@@ -279,8 +279,11 @@ void TomogramWriter::write_block(std::size_t plane, long first_frame,
     const long take = std::min(count - done, batch - pl.staged);
     pl.stage[0].middleCols(pl.staged, take) = permittivity.middleCols(done, take);
     pl.stage[1].middleCols(pl.staged, take) = porosity.middleCols(done, take);
-    for (auto& s : pl.stage)
-      for (const Eigen::Index p : m.outside) s.row(p).segment(pl.staged, take).setConstant(nan);
+    for (auto& s : pl.stage)  // column by column: contiguous in memory
+      for (long f = pl.staged; f < pl.staged + take; ++f) {
+        float* col = s.col(f).data();
+        for (const Eigen::Index p : m.outside) col[p] = nan;
+      }
     pl.staged += take;
     done += take;
     if (pl.staged == batch) m.flush(pl);
