@@ -42,6 +42,7 @@ struct ReconstructArgs {
 
 int run(const ReconstructArgs& a) {
   namespace fs = std::filesystem;
+  const InterruptScope interrupt_scope;  // Ctrl-C: stop at the next step, remove the partial output
   const auto t0 = std::chrono::steady_clock::now();
   for (const auto& in : {a.recording, a.sensitivity, a.calibration})
     if (fs::exists(a.output) && fs::equivalent(a.output, in))
@@ -82,9 +83,11 @@ int run(const ReconstructArgs& a) {
   wopt.threads = a.write_threads;
   wopt.validate();
 
+  throw_if_interrupted();
   const auto rec = io::read_recording(a.recording);
   const auto s = io::read_sensitivity(a.sensitivity);
   const auto cal = io::read_calibration(a.calibration);
+  throw_if_interrupted();
   const bool tty = stderr_is_terminal();
   auto progress = [tty](double f) {
     throw_if_interrupted();  // Ctrl-C: the writer's destructor removes its temporary

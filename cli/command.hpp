@@ -17,15 +17,25 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitError = 1;            // bad input, I/O error, invalid option
 inline constexpr int kExitUsage = 2;            // command-line parse error
 inline constexpr int kExitValidationFailed = 3; // calibration drift above threshold / check failed
-inline constexpr int kExitInterrupted = 130;    // SIGINT / SIGTERM (128 + 2), outputs removed
+// 128 + signal number (130 for SIGINT, 143 for SIGTERM): interrupted, outputs removed.
 
-// Thrown by throw_if_interrupted(); main() reports it and returns kExitInterrupted.
+// Thrown by throw_if_interrupted(); main() reports it and exits with 128 + signal.
 struct Interrupted : std::runtime_error {
-  Interrupted() : std::runtime_error("interrupted; partial outputs removed") {}
+  explicit Interrupted(int sig) : std::runtime_error("interrupted; partial outputs removed"), signal(sig) {}
+  int signal;
 };
-// The first SIGINT/SIGTERM sets a flag (a second one kills the process at once).
-// Long commands call this from their progress callbacks, so that the exception
-// unwinds through the writers, which remove their temporary files.
+// While an InterruptScope lives, the first SIGINT/SIGTERM only sets a flag (a second
+// one terminates at once: SA_RESETHAND). Commands that stream outputs open a scope and
+// call throw_if_interrupted() between steps and from their progress callbacks, so that
+// the exception unwinds through the writers, which remove their temporary files.
+// Commands without a scope keep the default behaviour (terminate at once).
+class InterruptScope {
+ public:
+  InterruptScope();
+  ~InterruptScope();
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+};
 void throw_if_interrupted();
 
 // `setup` adds the subcommand to the app and returns the function that runs it

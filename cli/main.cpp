@@ -1,6 +1,8 @@
 // ect: command-line front end of libect. Thin by design: see cli/command.hpp.
 #include <unistd.h>
 
+#include <signal.h>
+
 #include <csignal>
 
 #include <algorithm>
@@ -21,15 +23,27 @@ std::vector<CommandEntry>& command_registry() {
 }
 
 namespace {
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_signal(int sig) {
-  g_interrupted = 1;
-  std::signal(sig, SIG_DFL);  // a second signal terminates at once
-}
+volatile std::sig_atomic_t g_signal = 0;  // the signal received, 0 = none
+extern "C" void on_signal(int sig) { g_signal = sig; }
+struct sigaction g_old_int {}, g_old_term {};
 }  // namespace
 
+InterruptScope::InterruptScope() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;  // the second signal gets the default action
+  sigaction(SIGINT, &sa, &g_old_int);
+  sigaction(SIGTERM, &sa, &g_old_term);
+}
+
+InterruptScope::~InterruptScope() {
+  sigaction(SIGINT, &g_old_int, nullptr);
+  sigaction(SIGTERM, &g_old_term, nullptr);
+}
+
 void throw_if_interrupted() {
-  if (g_interrupted) throw Interrupted();
+  if (g_signal) throw Interrupted(g_signal);
 }
 
 bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
@@ -66,14 +80,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? kExitOk : kExitUsage;
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
   try {
     for (auto& [sub, run] : runners)
       if (sub->parsed()) return run();
   } catch (const Interrupted& e) {
     std::cerr << "ect " << (argc > 1 ? argv[1] : "") << ": " << e.what() << "\n";
-    return kExitInterrupted;
+    return 128 + e.signal;
   } catch (const std::exception& e) {
     std::string msg = e.what();
     std::replace(msg.begin(), msg.end(), '\n', ' ');

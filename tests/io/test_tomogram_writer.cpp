@@ -218,6 +218,10 @@ TEST(UnitTomogramCollector, AssemblesBlocksAndChecksOrder) {
   const auto& p = t.planes[0];
   c.write_block(0, 0, p.permittivity.leftCols(40), p.porosity.leftCols(40), p.frame_flags.data());
   EXPECT_THROW(c.finish({p.clamped_pixels}), DataError) << "50 frames missing";
+  c.write_block(0, 40, p.permittivity.rightCols(50), p.porosity.rightCols(50), p.frame_flags.data() + 40);
+  EXPECT_THROW(c.finish({-1}), DataError) << "negative count";
+  EXPECT_NO_THROW(c.finish({p.clamped_pixels}));
+  EXPECT_THROW(c.finish({p.clamped_pixels}), DataError) << "twice";
 }
 
 TEST(UnitTomogramCollector, CollectedTomogramEqualsTheInput) {
@@ -233,9 +237,9 @@ TEST(UnitTomogramCollector, CollectedTomogramEqualsTheInput) {
   const auto& out = c.tomogram();
   EXPECT_EQ(out.provenance, t.provenance);
   EXPECT_EQ(out.recording_source, t.recording_source);
-  for (std::size_t k = 0; k < 2; ++k) {
-    EXPECT_TRUE(same_images(out.planes[k].permittivity, t.planes[k].permittivity));
-    EXPECT_TRUE(same_images(out.planes[k].porosity, t.planes[k].porosity));
+  for (std::size_t k = 0; k < 2; ++k) {  // NaN outside the mask, as in a file
+    EXPECT_TRUE(same_images(out.planes[k].permittivity, masked(t.planes[k].permittivity, t.mask)));
+    EXPECT_TRUE(same_images(out.planes[k].porosity, masked(t.planes[k].porosity, t.mask)));
     EXPECT_EQ(out.planes[k].frame_flags, t.planes[k].frame_flags);
     EXPECT_EQ(out.planes[k].clamped_pixels, t.planes[k].clamped_pixels);
   }

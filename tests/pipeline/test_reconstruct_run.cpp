@@ -253,27 +253,24 @@ data::Recording recording_with_bad_frames() {
 }
 }  // namespace
 
-TEST(InvariantPipeline, BlockSizeDoesNotChangeTheTomogramOrTheSummary) {
-  // The run is streamed in blocks of block_frames; per frame the arithmetic is the
-  // same whatever the block (float32 GEMM widths may round differently: 1e-6).
+TEST(InvariantPipeline, StreamBlockSizeDoesNotChangeTheTomogramOrTheSummary) {
+  // The run is streamed in blocks of stream_frames (rounded up to whole GEMM blocks of
+  // the reconstructor): frames are grouped as in one call, so results are bit-identical.
   const auto& r = default_run();
   const data::Recording rec = recording_with_bad_frames();
   pipeline::ReconstructRunOptions big;
-  big.block_frames = 100000;
+  big.stream_frames = 100000;
   const auto ref = pipeline::reconstruct_run(rec, world().s, r.calibration, big);
-  for (const long block : {1L, 7L, 64L, 1024L}) {
+  for (const long block : {1L, 7L, 64L, 100L, 1024L}) {
     pipeline::ReconstructRunOptions o;
-    o.block_frames = block;
+    o.stream_frames = block;
     const auto res = pipeline::reconstruct_run(rec, world().s, r.calibration, o);
     ASSERT_EQ(res.tomogram.planes.size(), 2u);
     for (std::size_t p = 0; p < 2; ++p) {
       const auto& a = res.tomogram.planes[p];
       const auto& b = ref.tomogram.planes[p];
-      const double dk = max_diff(a.permittivity, b.permittivity), dx = max_diff(a.porosity, b.porosity);
-      EXPECT_GE(dk, 0.0) << "NaN pattern, block " << block;
-      EXPECT_LT(dk, 1e-5) << "block " << block;
-      EXPECT_GE(dx, 0.0) << "NaN pattern, block " << block;
-      EXPECT_LT(dx, 1e-5) << "block " << block;
+      EXPECT_EQ(max_diff(a.permittivity, b.permittivity), 0.0) << "block " << block;
+      EXPECT_EQ(max_diff(a.porosity, b.porosity), 0.0) << "block " << block;
       EXPECT_EQ(a.frame_flags, b.frame_flags) << "block " << block;
       const auto& sa = res.summary.planes[p];
       const auto& sb = ref.summary.planes[p];
@@ -281,12 +278,31 @@ TEST(InvariantPipeline, BlockSizeDoesNotChangeTheTomogramOrTheSummary) {
       EXPECT_EQ(sa.flagged_frames, sb.flagged_frames);
       EXPECT_EQ(sa.reconstruction.frames, sb.reconstruction.frames);
       EXPECT_EQ(sa.reconstruction.nonfinite_frame_indices, sb.reconstruction.nonfinite_frame_indices);
+      EXPECT_EQ(sa.reconstruction.out_of_range_pixels, sb.reconstruction.out_of_range_pixels);
       EXPECT_EQ(sa.concentration.values, sb.concentration.values);
-      EXPECT_NEAR(static_cast<double>(sa.concentration.clamped()), static_cast<double>(sb.concentration.clamped()),
-                  2.0)  // a value within 1e-6 of 0 or 1 may fall either side
-          << "block " << block;
+      EXPECT_EQ(sa.concentration.clamped(), sb.concentration.clamped()) << "block " << block;
       EXPECT_EQ(sa.concentration.non_finite, sb.concentration.non_finite);
     }
+  }
+}
+
+TEST(BadInputPipeline, RejectPolicyNamesTheRecordingFrameAndPair) {
+  // With nonfinite = reject the message gives the frame number in the recording,
+  // not in the current stream block.
+  const auto& r = default_run();
+  const data::Recording rec = recording_with_bad_frames();
+  const auto& a = rec.segment(data::kSegmentAnalysis);
+  pipeline::ReconstructRunOptions o;
+  o.stream_frames = 64;
+  o.reconstruction.nonfinite = reconstruct::NonFinitePolicy::kReject;
+  try {
+    pipeline::reconstruct_run(rec, world().s, r.calibration, o);
+    FAIL() << "expected DataError";
+  } catch (const DataError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("plane P1, frame " + std::to_string(a.begin + 3) + " of the recording, pair (1,7)"),
+              std::string::npos)
+        << msg;
   }
 }
 
@@ -320,16 +336,31 @@ TEST(InvariantPipeline, StreamedFileEqualsTheInMemoryTomogram) {
   }
 }
 
-TEST(InvariantPipeline, FailedValidationWritesNothingToTheSink) {
-  const auto& r = drifted_run();
-  const auto dir = std::filesystem::temp_directory_path() / ("ect-pipeline-refuse-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  {
-    io::TomogramWriter w((dir / "t.h5").string());
-    EXPECT_THROW(pipeline::reconstruct_run(r.synth.run, world().s, r.calibration, {}, w), pipeline::ValidationFailed);
+namespace {
+// A sink that only counts the calls it receives.
+struct CountingSink final : data::TomogramSink {
+  int begins = 0, blocks = 0, finishes = 0;
+  void begin(const data::Tomogram&) override { ++begins; }
+  void write_block(std::size_t, long, const Eigen::Ref<const Eigen::MatrixXf>&, const Eigen::Ref<const Eigen::MatrixXf>&,
+                   const unsigned char*) override {
+    ++blocks;
   }
-  EXPECT_TRUE(std::filesystem::is_empty(dir));
-  std::filesystem::remove_all(dir);
+  void finish(const std::vector<long>&) override { ++finishes; }
+};
+}  // namespace
+
+TEST(InvariantPipeline, FailedValidationSendsNothingToTheSink) {
+  CountingSink refused;
+  EXPECT_THROW(pipeline::reconstruct_run(drifted_run().synth.run, world().s, drifted_run().calibration, {}, refused),
+               pipeline::ValidationFailed);
+  EXPECT_EQ(refused.begins + refused.blocks + refused.finishes, 0);
+  CountingSink ok;  // the same sink type does see a passing run: the count can fail
+  pipeline::ReconstructRunOptions o;
+  o.stream_frames = 256;
+  pipeline::reconstruct_run(default_run().synth.run, world().s, default_run().calibration, o, ok);
+  EXPECT_EQ(ok.begins, 1);
+  EXPECT_EQ(ok.blocks, 2 * 3);  // 550 frames in blocks of 256, two planes
+  EXPECT_EQ(ok.finishes, 1);
 }
 
 TEST(InvariantPipeline, RunStoppedMidwayLeavesNoOutput) {
@@ -339,7 +370,7 @@ TEST(InvariantPipeline, RunStoppedMidwayLeavesNoOutput) {
   const auto dir = std::filesystem::temp_directory_path() / ("ect-pipeline-stop-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   pipeline::ReconstructRunOptions o;
-  o.block_frames = 50;
+  o.stream_frames = 64;
   int calls = 0;
   const auto stop_after_two = [&calls](double) {
     if (++calls == 2) throw std::runtime_error("stopped");

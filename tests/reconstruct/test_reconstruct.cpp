@@ -298,11 +298,10 @@ TEST(InvariantBatching, ConcatenatedBlockSummariesEqualTheWholeRun) {
     const Reconstructor r(S(), o);
     Eigen::MatrixXd k;
     const ReconstructionSummary whole = r.reconstruct(c, k);
+    // Blocks [0,4) [4,5) [5,21) [21,22) [22,30): two of them hold only a NaN frame.
     ReconstructionSummary joined;
-    for (Eigen::Index f0 : {0, 11, 25}) {
-      const Eigen::Index n = (f0 == 0 ? 11 : f0 == 11 ? 14 : 5);
-      joined = concatenate(joined, r.reconstruct(c.middleCols(f0, n), k));
-    }
+    const std::vector<std::pair<Eigen::Index, Eigen::Index>> blocks{{0, 4}, {4, 1}, {5, 16}, {21, 1}, {22, 8}};
+    for (const auto& [f0, n] : blocks) append(joined, r.reconstruct(c.middleCols(f0, n), k));
     EXPECT_EQ(joined.frames, 30) << to_string(m);
     EXPECT_EQ(joined.nonfinite_frames, 2);
     EXPECT_EQ(joined.nonfinite_frame_indices, (std::vector<long>{4, 21})) << to_string(m);

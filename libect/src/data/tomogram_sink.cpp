@@ -1,3 +1,4 @@
+#include <limits>
 #include <string>
 
 #include "ect/core/error.hpp"
@@ -7,21 +8,7 @@ namespace ect::data {
 
 Tomogram Tomogram::header() const {
   Tomogram h;
-  h.sensor_name = sensor_name;
-  h.sensor_sha256 = sensor_sha256;
-  h.grid_size = grid_size;
-  h.mask = mask;
-  h.time_s = time_s;
-  h.frame_rate_hz = frame_rate_hz;
-  h.method = method;
-  h.parameters_json = parameters_json;
-  h.model = model;
-  h.packing_fraction = packing_fraction;
-  h.calibration_source = calibration_source;
-  h.sensitivity_source = sensitivity_source;
-  h.recording_source = recording_source;
-  h.pressure_pa = pressure_pa;
-  h.provenance = provenance;
+  static_cast<TomogramInfo&>(h) = *this;
   for (const auto& p : planes) {
     PlaneTomogram q;
     q.name = p.name;
@@ -35,6 +22,10 @@ void SinkOrder::begin(const Tomogram& header) {
   if (begun_) throw DataError(who_ + ": begin() called twice");
   if (header.grid_size < 1) throw DataError(who_ + ": grid_size = " + std::to_string(header.grid_size) + " violates >= 1");
   if (header.planes.empty()) throw DataError(who_ + ": the header lists no plane");
+  const std::size_t np = static_cast<std::size_t>(header.grid_size) * static_cast<std::size_t>(header.grid_size);
+  if (header.mask.size() != np)
+    throw DataError(who_ + ": mask has " + std::to_string(header.mask.size()) + " pixels, expected n*n = " +
+                    std::to_string(np));
   begun_ = true;
   frames_ = header.time_s.size();
   pixels_ = static_cast<Eigen::Index>(header.grid_size) * header.grid_size;
@@ -61,11 +52,15 @@ long SinkOrder::block(std::size_t plane, long first_frame, Eigen::Index perm_row
   return count;
 }
 
-void SinkOrder::finish(std::size_t clamped_counts) {
+void SinkOrder::finish(const std::vector<long>& clamped_pixels) {
   if (!begun_ || finished_) throw DataError(who_ + ": finish() without begin(), or twice");
-  if (clamped_counts != next_frame_.size())
-    throw DataError(who_ + ": " + std::to_string(clamped_counts) + " clamped-pixel counts for " +
+  if (clamped_pixels.size() != next_frame_.size())
+    throw DataError(who_ + ": " + std::to_string(clamped_pixels.size()) + " clamped-pixel counts for " +
                     std::to_string(next_frame_.size()) + " planes");
+  for (std::size_t p = 0; p < clamped_pixels.size(); ++p)
+    if (clamped_pixels[p] < 0)
+      throw DataError(who_ + ": plane " + std::to_string(p) + " clamped_pixels = " + std::to_string(clamped_pixels[p]) +
+                      " violates >= 0");
   for (std::size_t p = 0; p < next_frame_.size(); ++p)
     if (next_frame_[p] != frames_)
       throw DataError(who_ + ": plane " + std::to_string(p) + " received " + std::to_string(next_frame_[p]) + " of " +
@@ -93,11 +88,18 @@ void TomogramCollector::write_block(std::size_t plane, long first_frame,
   auto& p = tomogram_.planes[plane];
   p.permittivity.middleCols(first_frame, count) = permittivity;
   p.porosity.middleCols(first_frame, count) = porosity;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (long f = first_frame; f < first_frame + count; ++f)  // column by column: contiguous
+    for (std::size_t q = 0; q < tomogram_.mask.size(); ++q)
+      if (!tomogram_.mask[q]) {
+        p.permittivity(static_cast<Eigen::Index>(q), f) = nan;
+        p.porosity(static_cast<Eigen::Index>(q), f) = nan;
+      }
   for (long f = 0; f < count; ++f) p.frame_flags[static_cast<std::size_t>(first_frame + f)] = frame_flags[f];
 }
 
 void TomogramCollector::finish(const std::vector<long>& clamped_pixels) {
-  order_.finish(clamped_pixels.size());
+  order_.finish(clamped_pixels);
   for (std::size_t p = 0; p < clamped_pixels.size(); ++p) tomogram_.planes[p].clamped_pixels = clamped_pixels[p];
 }
 

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <exception>
 #include <filesystem>
@@ -117,7 +118,8 @@ PlaneDatasets open_plane(const h5::Node& root, const data::Tomogram& t, const st
 }  // namespace
 
 void TomogramWriteOptions::validate() const {
-  require(threads >= 0, "TomogramWriteOptions", "threads", threads, ">= 0 (0 = all cores)");
+  require(threads >= 0 && threads <= 1024, "TomogramWriteOptions", "threads", threads,
+          "0 <= threads <= 1024 (0 = all cores)");
 }
 
 struct TomogramWriter::Impl {
@@ -202,7 +204,8 @@ TomogramWriter::TomogramWriter(std::string path, TomogramWriteOptions options)
   m.codec.level = options.compression == Compression::kSmall ? 6 : 1;
   m.codec.rle = options.compression == Compression::kFast;
   h5::silence_error_stack();
-  m.tmp = m.path + ".tmp-" + std::to_string(::getpid());
+  static std::atomic<int> serial{0};  // two writers of one process never share a temporary
+  m.tmp = m.path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
   h5::Id fapl(H5Pcreate(H5P_FILE_ACCESS));
   H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
   h5::Id f(H5Fcreate(m.tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()));
@@ -249,6 +252,10 @@ void TomogramWriter::begin(const data::Tomogram& t) {
   for (const auto& p : t.planes) names.push_back(p.name);
   planes.set_attr("plane_names", names);
   const int level = m.codec.compress ? m.codec.level : 0;
+  // The chunks are deflated here and stored as if HDF5 had done it: the datasets must
+  // declare exactly shuffle + deflate, or readers would take the bytes as raw floats.
+  if (m.codec.compress && (H5Zfilter_avail(H5Z_FILTER_DEFLATE) <= 0 || H5Zfilter_avail(H5Z_FILTER_SHUFFLE) <= 0))
+    throw Error("file " + m.path + ": this HDF5 library has no deflate/shuffle filter; use compression = none");
   const h5::Layout layout{{detail::kTomogramChunkFrames, m.n, m.n}, level};
   for (const auto& p : t.planes) {
     h5::Node g = planes.create_group(p.name);
@@ -256,6 +263,9 @@ void TomogramWriter::begin(const data::Tomogram& t) {
     h5::Node por = g.write_dataset<float>("porosity", nullptr, {frames, m.n, m.n}, layout);
     Impl::Plane pl(std::move(g), std::move(perm), std::move(por));
     for (const h5::Node* ds : {&pl.permittivity, &pl.porosity}) {
+      h5::Id dcpl(H5Dget_create_plist(ds->id()));
+      if (H5Pget_nfilters(dcpl.get()) != (m.codec.compress ? 2 : 0))
+        throw Error(ds->where() + ": the dataset's filter pipeline was not created as requested");
       ds->set_attr("units", std::string("1"));
       detail::attach_time(*ds, *m.time, {"time", "row", "col"});
     }
@@ -292,7 +302,7 @@ void TomogramWriter::write_block(std::size_t plane, long first_frame,
 
 void TomogramWriter::finish(const std::vector<long>& clamped_pixels) {
   auto& m = *impl_;
-  m.order.finish(clamped_pixels.size());
+  m.order.finish(clamped_pixels);
   try {
     const hsize_t frames = m.planes.empty() ? 0 : static_cast<hsize_t>(m.planes.front().flags.size());
     for (std::size_t p = 0; p < m.planes.size(); ++p) {
@@ -308,7 +318,9 @@ void TomogramWriter::finish(const std::vector<long>& clamped_pixels) {
     if (H5Fflush(m.root->id(), H5F_SCOPE_GLOBAL) < 0) throw Error("file " + m.path + ": cannot flush to disk");
     m.planes.clear();
     m.time.reset();
-    m.root.reset();  // closes the file: its bytes are complete before the rename
+    // Closing writes the file's last metadata; a failure must not be renamed into place.
+    if (!m.root->close()) throw Error("file " + m.path + ": cannot close the temporary " + m.tmp + " (disk full?)");
+    m.root.reset();
     std::error_code ec;
     std::filesystem::rename(m.tmp, m.path, ec);
     if (ec) throw Error("file " + m.path + ": cannot rename temporary " + m.tmp + " into place: " + ec.message());

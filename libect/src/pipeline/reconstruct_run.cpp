@@ -18,6 +18,21 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::string short_hash(const std::string& h) { return h.empty() ? "(none)" : h.substr(0, 12); }
+
+// NonFinitePolicy::kReject, checked here so that the message names the recording's frame
+// number (the reconstructor only sees the current block) and the pair.
+void reject_nonfinite(const Eigen::Ref<const Eigen::MatrixXd>& cn, const std::string& plane, long first_frame,
+                      const std::vector<std::pair<int, int>>& pairs) {
+  for (Eigen::Index f = 0; f < cn.cols(); ++f)
+    for (Eigen::Index m = 0; m < cn.rows(); ++m)
+      if (!std::isfinite(cn(m, f))) {
+        const auto [a0, b0] = pairs[static_cast<std::size_t>(m)];
+        const int a = a0 + 1, b = b0 + 1;  // 1-based, as in files and messages
+        throw DataError("reconstruct: plane " + plane + ", frame " + std::to_string(first_frame + f) +
+                        " of the recording, pair (" + std::to_string(a) + "," + std::to_string(b) +
+                        "): non-finite normalised capacitance " + detail::to_text(cn(m, f)) + " (nonfinite = reject)");
+      }
+}
 }  // namespace
 
 void ReconstructRunOptions::validate() const {
@@ -25,7 +40,7 @@ void ReconstructRunOptions::validate() const {
   validation.validate();
   require(packing_fraction == 0.0 || (packing_fraction > 0.0 && packing_fraction < 1.0), "ReconstructRunOptions",
           "packing_fraction", packing_fraction, "0 (from the sensor file) or 0 < alpha < 1");
-  require(block_frames >= 1, "ReconstructRunOptions", "block_frames", block_frames, ">= 1");
+  require(stream_frames >= 1, "ReconstructRunOptions", "stream_frames", stream_frames, ">= 1");
   require(median_window >= 1 && median_window % 2 == 1, "ReconstructRunOptions", "median_window", median_window,
           "odd and >= 1 (1 = no median)");
 }
@@ -251,7 +266,10 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensit
   const auto& px = grid.masked_pixels();
   const int np = grid.pixel_count(), nm = grid.mask_count();
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const long block = std::min<long>(options.block_frames, std::max<long>(nf, 1));
+  // Stream blocks hold whole GEMM blocks of the reconstructor, so that frames are grouped
+  // exactly as in one call over the whole run: results are bit-identical for any stream_frames.
+  const long gemm = options.reconstruction.block_frames;
+  const long block = std::min<long>((options.stream_frames + gemm - 1) / gemm * gemm, std::max<long>(nf, 1));
   const Eigen::Index m = rec->planes.front().capacitance.rows();
   // Block buffers, allocated once for the whole run. Pixels outside the mask stay NaN.
   Eigen::MatrixXd cn(m, block), k(nm, block);
@@ -259,6 +277,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensit
   Eigen::MatrixXf kin(nm, block), xout(nm, block);
   std::vector<unsigned char> flags(static_cast<std::size_t>(block));
   reconstruct::ReconstructionWorkspace workspace;
+  const auto pairs = s.sensor.pairs();
   double seconds_output = 0.0;
 
   t0 = Clock::now();
@@ -274,12 +293,15 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensit
     const auto raw = plane.capacitance.middleCols(f0, nf);
     const auto quality = calibration::assess_quality(raw);
     const calibration::Normaliser normaliser(cal.plane(plane.name));
+    ps.reconstruction.method = options.reconstruction.method;  // what an empty run reports
     for (long b0 = 0; b0 < nf; b0 += block) {
       const long cnt = std::min(block, nf - b0);
       auto cnb = cn.leftCols(cnt);
       normaliser.apply(raw.middleCols(b0, cnt), cnb);
+      if (options.reconstruction.nonfinite == reconstruct::NonFinitePolicy::kReject)
+        reject_nonfinite(cnb, plane.name, f0 + b0, pairs);
       if (k.cols() != cnt) k.resize(nm, cnt);  // only for a last, shorter block
-      ps.reconstruction = reconstruct::concatenate(ps.reconstruction, recon.reconstruct(cnb, k, workspace));
+      reconstruct::append(ps.reconstruction, recon.reconstruct(cnb, k, workspace));
       for (long f = 0; f < cnt; ++f) {
         unsigned char fl = quality.frame_flags[static_cast<std::size_t>(b0 + f)];
         if (!std::isfinite(k.col(f).sum())) fl |= calibration::kFrameNonFinite;

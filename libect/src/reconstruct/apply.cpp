@@ -336,40 +336,40 @@ ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::M
   return sum;
 }
 
-ReconstructionSummary concatenate(const ReconstructionSummary& a, const ReconstructionSummary& b) {
-  if (a.frames == 0) return b;
-  if (b.frames == 0) return a;
-  ReconstructionSummary s = a;
-  s.frames = a.frames + b.frames;
-  s.nonfinite_frames = a.nonfinite_frames + b.nonfinite_frames;
-  for (long f : b.nonfinite_frame_indices) s.nonfinite_frame_indices.push_back(f + a.frames);
-  const long fa = a.frames - a.nonfinite_frames, fb = b.frames - b.nonfinite_frames;
+void append(ReconstructionSummary& s, const ReconstructionSummary& b) {
+  if (s.frames == 0) {
+    s = b;
+    return;
+  }
+  if (b.frames == 0) return;
+  const long fa = s.frames - s.nonfinite_frames, fb = b.frames - b.nonfinite_frames;
   const auto mean = [&](double x, double y) {
     if (fa == 0) return y;
     if (fb == 0) return x;
     return (x * static_cast<double>(fa) + y * static_cast<double>(fb)) / static_cast<double>(fa + fb);
   };
   const auto nan_max = [](double x, double y) { return (std::isnan(x) || std::isnan(y)) ? kNaN : std::max(x, y); };
-  if (fa == 0 || fb == 0) {
-    const ReconstructionSummary& only = fa == 0 ? b : a;
-    s.iterations_min = only.iterations_min;
-    s.iterations_max = only.iterations_max;
-    s.final_residual_max = only.final_residual_max;
-  } else {
-    s.iterations_min = std::min(a.iterations_min, b.iterations_min);
-    s.iterations_max = std::max(a.iterations_max, b.iterations_max);
-    s.final_residual_max = nan_max(a.final_residual_max, b.final_residual_max);
+  s.iterations_mean = mean(s.iterations_mean, b.iterations_mean);
+  s.final_residual_mean = mean(s.final_residual_mean, b.final_residual_mean);
+  if (fa == 0) {  // min/max over finite frames only
+    s.iterations_min = b.iterations_min;
+    s.iterations_max = b.iterations_max;
+    s.final_residual_max = b.final_residual_max;
+  } else if (fb > 0) {
+    s.iterations_min = std::min(s.iterations_min, b.iterations_min);
+    s.iterations_max = std::max(s.iterations_max, b.iterations_max);
+    s.final_residual_max = nan_max(s.final_residual_max, b.final_residual_max);
   }
-  s.iterations_mean = mean(a.iterations_mean, b.iterations_mean);
-  s.final_residual_mean = mean(a.final_residual_mean, b.final_residual_mean);
-  s.residual_computed = a.residual_computed && b.residual_computed;
-  s.stopped_early_frames = a.stopped_early_frames + b.stopped_early_frames;
-  s.max_residual_growth = nan_max(a.max_residual_growth, b.max_residual_growth);
-  s.diverged_frames = a.diverged_frames + b.diverged_frames;
-  s.diverged = a.diverged || b.diverged;
-  s.clamped_pixels = a.clamped_pixels + b.clamped_pixels;
-  s.out_of_range_pixels = a.out_of_range_pixels + b.out_of_range_pixels;
-  return s;
+  for (long f : b.nonfinite_frame_indices) s.nonfinite_frame_indices.push_back(f + s.frames);
+  s.frames += b.frames;
+  s.nonfinite_frames += b.nonfinite_frames;
+  s.residual_computed = s.residual_computed && b.residual_computed;
+  s.stopped_early_frames += b.stopped_early_frames;
+  s.max_residual_growth = nan_max(s.max_residual_growth, b.max_residual_growth);
+  s.diverged_frames += b.diverged_frames;
+  s.diverged = s.diverged || b.diverged;
+  s.clamped_pixels += b.clamped_pixels;
+  s.out_of_range_pixels += b.out_of_range_pixels;
 }
 
 }  // namespace ect::reconstruct

@@ -18,14 +18,14 @@ struct PlaneTomogram {
   long clamped_pixels = 0;       // pixel values outside [0,1] handled by the concentration policy
 };
 
-struct Tomogram {
+// Everything about a tomogram but its planes' images.
+struct TomogramInfo {
   std::string sensor_name;
   std::string sensor_sha256;
   int grid_size = 32;
   std::vector<unsigned char> mask;  // n*n, 1 = imaged
   Eigen::VectorXd time_s;           // frame times [s]
   double frame_rate_hz = 100.0;
-  std::vector<PlaneTomogram> planes;
   std::string method;          // reconstruction method name (enum string)
   std::string parameters_json; // method and model parameters, as JSON text
   std::string model;           // concentration model name
@@ -35,6 +35,10 @@ struct Tomogram {
   std::string recording_source;     // file + hash
   double pressure_pa = 101325.0;
   std::string provenance;
+};
+
+struct Tomogram : TomogramInfo {
+  std::vector<PlaneTomogram> planes;
 
   const PlaneTomogram& plane(const std::string& name) const;  // throws DataError
   // The metadata with the planes' names and clamped counts only (no images, no
@@ -54,10 +58,12 @@ class TomogramSink {
   // will follow with its name (images and frame_flags empty).
   virtual void begin(const Tomogram& header) = 0;
   // Frames [first_frame, first_frame + count) of header.planes[plane]:
-  // permittivity and porosity are (n*n) x count, frame_flags has count entries.
+  // permittivity and porosity are (n*n) x count, one column per frame, rows in flat
+  // pixel order p = row*n + col; frame_flags points to count entries (never null).
+  // Values of pixels outside header.mask are ignored: sinks store NaN there.
   virtual void write_block(std::size_t plane, long first_frame, const Eigen::Ref<const Eigen::MatrixXf>& permittivity,
                            const Eigen::Ref<const Eigen::MatrixXf>& porosity, const unsigned char* frame_flags) = 0;
-  // After the last block; clamped_pixels has one count per plane (PlaneTomogram::clamped_pixels).
+  // After the last block; clamped_pixels has one count >= 0 per plane (PlaneTomogram::clamped_pixels).
   virtual void finish(const std::vector<long>& clamped_pixels) = 0;
 };
 
@@ -70,8 +76,8 @@ class SinkOrder {
   // Checks a block; returns its frame count.
   long block(std::size_t plane, long first_frame, Eigen::Index perm_rows, Eigen::Index perm_cols,
              Eigen::Index por_rows, Eigen::Index por_cols);
-  // Checks that every plane is complete and one clamped count per plane was given.
-  void finish(std::size_t clamped_counts);
+  // Checks that every plane is complete and one clamped count >= 0 per plane was given.
+  void finish(const std::vector<long>& clamped_pixels);
   bool finished() const { return finished_; }
 
  private:

@@ -112,6 +112,9 @@ class Node {
   std::string child_path(const std::string& rel) const;
   // Is this node a dataset (otherwise file or group)?
   bool is_dataset() const;
+  // Closes the identifier now (a file: writes its remaining metadata); false if
+  // HDF5 reported an error.
+  bool close() noexcept { return id_.reset(); }
 
   // ---- links -------------------------------------------------------------
   // True if the relative path `rel` ("a/b") exists (every component checked).

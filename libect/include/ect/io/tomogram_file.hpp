@@ -33,7 +33,8 @@ namespace ect::io {
 //  none:  chunked, no filter (fastest to write; 1.75x the size of "fast");
 //  fast:  shuffle + deflate level 1 with zlib's run-length strategy (default:
 //         the ratio of standard level 1 at about twice its speed on float32 images);
-//  small: shuffle + deflate level 6, standard strategy (exactly HDF5's own filter).
+//  small: shuffle + deflate level 6, standard strategy (byte for byte what HDF5's own
+//         filter writes when both use the same zlib, as Debian's HDF5 does).
 // Measured on the demo's one-minute two-plane tomograms (docs/benchmarks.md): none
 // 98.6 MB, fast 56.2 MB, small 53.9 MB; writing took 0.15 / 0.45 / 1.35 s on 2 cores.
 enum class Compression { kNone, kFast, kSmall };

@@ -88,8 +88,9 @@ struct ReconstructRunOptions {
   std::string segment;    // "" = every frame; else only this segment
   std::vector<std::string> planes;  // "" = every plane of the recording
   // Frames normalised, reconstructed, converted and handed to the sink at once
-  // (buffers of this size are allocated once per run). Results do not depend on it.
-  long block_frames = 1024;
+  // (buffers of this size are allocated once per run); rounded up to a multiple of
+  // reconstruction.block_frames, so that the results are bit-identical whatever its value.
+  long stream_frames = 1024;
   // Provenance copied into the tomogram ("path sha256:...", ect::file_source()).
   std::string recording_source, sensitivity_source, calibration_source;
   void validate() const;

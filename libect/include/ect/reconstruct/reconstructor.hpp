@@ -207,10 +207,11 @@ struct ReconstructionSummary {
   long out_of_range_pixels = 0;  // output values outside [0, 1] (linear/unprojected methods)
 };
 
-// Summary of two consecutive blocks of frames reconstructed with the same options,
-// as if they had been one call: `later` starts at frame earlier.frames (its
-// nonfinite_frame_indices are shifted by that), means are weighted by finite frames.
-ReconstructionSummary concatenate(const ReconstructionSummary& earlier, const ReconstructionSummary& later);
+// Extends `total` (the summary of frames [0, total.frames)) by the summary of the
+// next block of frames reconstructed with the same options, as if both had been one
+// call: next's nonfinite_frame_indices are shifted by total.frames, means are
+// weighted by finite frames. In place, so that streaming many blocks stays linear.
+void append(ReconstructionSummary& total, const ReconstructionSummary& next);
 
 // Reusable per-thread buffers, so that repeated calls (e.g. frame-by-frame
 // streaming) do not allocate. Not shareable between concurrent calls.
