@@ -36,7 +36,7 @@ namespace ect::io {
 //  small: shuffle + deflate level 6, standard strategy (byte for byte what HDF5's own
 //         filter writes when both use the same zlib, as Debian's HDF5 does).
 // Measured on the demo's one-minute two-plane tomograms (docs/benchmarks.md): none
-// 98.6 MB, fast 56.2 MB, small 53.9 MB; writing took 0.15 / 0.45 / 1.35 s on 2 cores.
+// 98.6 MB, fast 56.2 MB, small 53.9 MB; writing took 0.14 / 0.43 / 1.33 s on 2 cores.
 enum class Compression { kNone, kFast, kSmall };
 inline constexpr std::array<std::pair<Compression, std::string_view>, 3> kCompressionNames{{
     {Compression::kNone, "none"},
