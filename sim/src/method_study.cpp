@@ -92,35 +92,74 @@ Eigen::MatrixXd tile_columns(const Eigen::MatrixXd& m, int count) {
   return out;
 }
 
-std::vector<MethodSetting> build_settings(const StudyOptions& o) {
-  std::vector<MethodSetting> out;
-  for (auto method : o.methods) {
-    MethodSetting s;
-    s.method = method;
-    s.ilbp_gain = o.ilbp_gain;
-    switch (method) {
-      case rc::Method::kLbp: out.push_back(s); break;
-      case rc::Method::kTikhonov:
-        for (double t : o.tikhonov_t) {
-          s.tikhonov_t = t;
-          out.push_back(s);
-        }
-        break;
-      case rc::Method::kIlbp:
-        for (int n : o.iterations) {
+bool has_product_form(rc::Method m) { return m == rc::Method::kTikhonov || m == rc::Method::kLandweber; }
+
+// The parameters that matter for the setting's method (the others are unused defaults).
+bool same_setting(const MethodSetting& a, const MethodSetting& b) {
+  if (a.method != b.method || a.secant_rows() != b.secant_rows()) return false;
+  switch (a.method) {
+    case rc::Method::kLbp: return true;
+    case rc::Method::kTikhonov: return a.tikhonov_t == b.tikhonov_t;
+    case rc::Method::kIlbp: return a.iterations == b.iterations && a.ilbp_gain == b.ilbp_gain;
+    case rc::Method::kLandweber:
+    case rc::Method::kProjectedLandweber: return a.iterations == b.iterations && a.relaxation == b.relaxation;
+  }
+  return false;
+}
+
+// The grid of one method, textbook (product = false) or product form.
+void append_grid(const StudyOptions& o, rc::Method method, bool product, std::vector<MethodSetting>& out) {
+  MethodSetting s;
+  s.method = method;
+  s.ilbp_gain = o.ilbp_gain;
+  s.product_form = product;
+  switch (method) {
+    case rc::Method::kLbp: out.push_back(s); break;
+    case rc::Method::kTikhonov:
+      for (double t : o.tikhonov_t) {
+        s.tikhonov_t = t;
+        out.push_back(s);
+      }
+      break;
+    case rc::Method::kIlbp:
+      for (int n : o.iterations) {
+        s.iterations = n;
+        out.push_back(s);
+      }
+      break;
+    case rc::Method::kLandweber:
+    case rc::Method::kProjectedLandweber: {
+      const auto& counts = product && !o.product_iterations.empty() ? o.product_iterations : o.iterations;
+      for (double l : o.relaxations)
+        for (int n : counts) {
+          s.relaxation = l;
           s.iterations = n;
           out.push_back(s);
         }
-        break;
-      case rc::Method::kLandweber:
-      case rc::Method::kProjectedLandweber:
-        for (double l : o.relaxations)
-          for (int n : o.iterations) {
-            s.relaxation = l;
-            s.iterations = n;
-            out.push_back(s);
-          }
-        break;
+      break;
+    }
+  }
+}
+
+// Every setting of the sweep, grouped by family in the order of StudyOptions::methods
+// (each product-form family right after its textbook one).
+std::vector<MethodSetting> build_settings(const StudyOptions& o) {
+  std::vector<MethodSetting> out;
+  for (auto method : o.methods) {
+    append_grid(o, method, false, out);
+    if (o.product_forms && has_product_form(method)) append_grid(o, method, true, out);
+  }
+  if (o.product_forms) {
+    // The product default and the same parameters in textbook form, so that the report
+    // compares them directly even when the grid skips their parameter values.
+    MethodSetting twin = product_default_setting();
+    twin.product_form = false;
+    for (const MethodSetting& extra : {product_default_setting(), twin}) {
+      if (std::find(o.methods.begin(), o.methods.end(), extra.method) == o.methods.end()) continue;
+      if (std::any_of(out.begin(), out.end(), [&](const MethodSetting& s) { return same_setting(s, extra); })) continue;
+      // After the last setting of its family, keeping the family blocks contiguous.
+      auto last = std::find_if(out.rbegin(), out.rend(), [&](const MethodSetting& s) { return s.family() == extra.family(); });
+      out.insert(last.base(), extra);
     }
   }
   return out;
@@ -193,7 +232,10 @@ StudyEnvironment collect_environment() {
 struct CaseData {
   CaseInfo info;
   geometry::Sensor sensor;
-  Eigen::MatrixXd s;  // masked normalised sensitivity, M x N
+  Eigen::MatrixXd s;         // masked normalised sensitivity as stored (tangent rows), M x N
+  Eigen::MatrixXd s_secant;  // the same with secant row scaling (product forms)
+  // The matrix a setting reconstructs with.
+  const Eigen::MatrixXd& s_for(const MethodSetting& st) const { return st.secant_rows() ? s_secant : s; }
   Eigen::MatrixXd c_clean;  // FD capacitances, M x P [F]
   FdReference reference;
   std::vector<Eigen::VectorXd> truth;  // masked X per phantom
@@ -203,13 +245,18 @@ struct CaseData {
 
 }  // namespace
 
+bool MethodSetting::secant_rows() const { return product_form && has_product_form(method); }
+
+std::string MethodSetting::family() const { return rc::to_string(method) + (secant_rows() ? "+prior" : ""); }
+
 std::string MethodSetting::label() const {
+  const std::string suffix = secant_rows() ? " +prior" : "";
   switch (method) {
     case rc::Method::kLbp: return "lbp";
-    case rc::Method::kTikhonov: return "tikhonov t=" + number(tikhonov_t);
+    case rc::Method::kTikhonov: return "tikhonov t=" + number(tikhonov_t) + suffix;
     case rc::Method::kIlbp: return "ilbp N=" + std::to_string(iterations);
     case rc::Method::kLandweber:
-      return "landweber N=" + std::to_string(iterations) + " L=" + number(relaxation);
+      return "landweber N=" + std::to_string(iterations) + " L=" + number(relaxation) + suffix;
     case rc::Method::kProjectedLandweber:
       return "projected-landweber N=" + std::to_string(iterations) + " L=" + number(relaxation);
   }
@@ -234,7 +281,30 @@ rc::ReconstructionOptions MethodSetting::options() const {
   o.tikhonov_mode = rc::ParameterMode::kRelative;
   o.ilbp_gain = ilbp_gain;
   o.ilbp_gain_mode = rc::ParameterMode::kRelative;
+  // The secant half of the product form is in the matrix (CaseData::s_for), not here.
+  o.prior = secant_rows() ? rc::StartImage::kLbp : rc::StartImage::kZero;
   return o;
+}
+
+MethodSetting product_default_setting() {
+  const pipeline::ReconstructRunOptions run;
+  const auto& o = run.reconstruction;
+  const bool prior = o.prior == rc::StartImage::kLbp, secant = run.row_scaling == pipeline::RowScaling::kSecant;
+  // The study has relative parameters and couples prior and row scaling; anything else
+  // would need a new study dimension, so fail loudly rather than measure something else.
+  if (o.relaxation_mode != rc::ParameterMode::kRelative || o.tikhonov_mode != rc::ParameterMode::kRelative ||
+      o.ilbp_gain_mode != rc::ParameterMode::kRelative || prior != secant || (prior && !has_product_form(o.method)))
+    throw Error("product_default_setting: the ect reconstruct defaults (method " + rc::to_string(o.method) +
+                ", prior " + rc::to_string(o.prior) + ", row scaling " + pipeline::to_string(run.row_scaling) +
+                ") have no method-study form");
+  MethodSetting s;
+  s.method = o.method;
+  s.iterations = o.iterations;
+  s.relaxation = o.relaxation;
+  s.tikhonov_t = o.tikhonov_t;
+  s.ilbp_gain = o.ilbp_gain;
+  s.product_form = prior;
+  return s;
 }
 
 void StudyOptions::validate() const {
@@ -273,6 +343,15 @@ void StudyOptions::validate() const {
           "0 < w <= 1");
   for (double k : linear_contrasts) require(std::isfinite(k) && k > 1 && k <= 1000, w, "linear_contrasts[]", k, "1 < K <= 1000");
   linear_setting.options().validate();
+  // The linear-model sweep rescales the stored (tangent) S per contrast; a secant S would
+  // be a different linear model, so only textbook settings are accepted there.
+  require(!linear_setting.product_form, w, "linear_setting.product_form", "true", "false (textbook S only)");
+  for (int n : product_iterations) require(n >= 1 && n <= 1000000, w, "product_iterations[]", n, "1..1000000");
+}
+
+std::vector<MethodSetting> study_settings(const StudyOptions& options) {
+  options.validate();
+  return build_settings(options);
 }
 
 StudyOptions full_study_options(const std::string& sensor_dir) {
@@ -325,18 +404,46 @@ std::vector<std::string> phantom_labels(const std::vector<Phantom>& phantoms) {
   return out;
 }
 
-long StudyResult::best_point(const std::string& case_name, double noise, const rc::Method* method,
-                             bool truncated) const {
+namespace {
+
+long best_matching(const StudyResult& r, const std::string& case_name, double noise, bool truncated,
+                   const std::function<bool(const MethodSetting&)>& keep) {
   long best = -1;
   auto error = [&](const MethodPoint& p) { return truncated ? p.truncated_error : p.relative_error; };
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const auto& p = points[i];
-    if (p.case_name != case_name || p.noise != noise) continue;
-    if (method && p.setting.method != *method) continue;
+  for (std::size_t i = 0; i < r.points.size(); ++i) {
+    const auto& p = r.points[i];
+    if (p.case_name != case_name || p.noise != noise || !keep(p.setting)) continue;
     if (!std::isfinite(error(p))) continue;
-    if (best < 0 || error(p) < error(points[static_cast<std::size_t>(best)])) best = static_cast<long>(i);
+    if (best < 0 || error(p) < error(r.points[static_cast<std::size_t>(best)])) best = static_cast<long>(i);
   }
   return best;
+}
+
+}  // namespace
+
+long StudyResult::best_point(const std::string& case_name, double noise, const rc::Method* method,
+                             bool truncated) const {
+  return best_matching(*this, case_name, noise, truncated,
+                       [&](const MethodSetting& s) { return !method || s.method == *method; });
+}
+
+long StudyResult::best_point_of_family(const std::string& case_name, double noise, const std::string& family,
+                                       bool truncated) const {
+  return best_matching(*this, case_name, noise, truncated, [&](const MethodSetting& s) { return s.family() == family; });
+}
+
+long StudyResult::find_point(const std::string& case_name, double noise, const MethodSetting& setting) const {
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (points[i].case_name == case_name && points[i].noise == noise && same_setting(points[i].setting, setting))
+      return static_cast<long>(i);
+  return -1;
+}
+
+std::vector<std::string> StudyResult::families() const {
+  std::vector<std::string> out;
+  for (const auto& p : points)
+    if (std::find(out.begin(), out.end(), p.setting.family()) == out.end()) out.push_back(p.setting.family());
+  return out;
 }
 
 double histogram_l1_distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double w) {
@@ -384,6 +491,10 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
   result.options = options;
   result.environment = collect_environment();
   const auto settings = build_settings(options);
+  std::vector<std::string> setting_families;
+  for (const auto& st : settings)
+    if (std::find(setting_families.begin(), setting_families.end(), st.family()) == setting_families.end())
+      setting_families.push_back(st.family());
   const auto labels = phantom_labels(options.phantoms);
   const int np = static_cast<int>(options.phantoms.size());
   const std::size_t nc = options.cases.size();
@@ -423,6 +534,10 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
       info.sensitivity_spacing_m = mesh.spacing_m;
       info.sensitivity_nodes = solver.mesh().node_count();
       cd.s = pipeline::masked_sensitivity(s);
+      // Only when swept: it throws for a sensor with a non-positive row sum, which must not
+      // stop a textbook-only study.
+      if (std::any_of(settings.begin(), settings.end(), [](const MethodSetting& st) { return st.secant_rows(); }))
+        cd.s_secant = pipeline::masked_sensitivity(s, pipeline::RowScaling::kSecant);
     }
     // FD data on the data mesh.
     report(base + 0.1 * span, sc.name + ": FD phantom solves");
@@ -460,15 +575,16 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
       report(base + span * (0.15 + 0.6 * static_cast<double>(si) / static_cast<double>(settings.size())),
              sc.name + ": " + st.label());
       const auto t0 = Clock::now();
-      const rc::Reconstructor rec(cd.s, st.options());
+      const rc::Reconstructor rec(cd.s_for(st), st.options());
       const double setup = seconds_since(t0);
-      if (si == 0) {
+      if (!st.secant_rows() && info.sigma_max == 0) {  // of the stored S (the cases table)
         info.sigma_max = rec.sigma_max();
         const auto& sv = rec.singular_values();
         info.sigma_min = sv[sv.size() - 1];
         info.condition_number = rec.condition_number();
       }
-      // Frames per second depend on the method and (iterative ones) the update count only.
+      // Frames per second depend on the method and (iterative ones) the update count only:
+      // a product-form setting is still one compiled matrix, so it shares the textbook timing.
       const std::string key = rc::to_string(st.method) + (iterative(st.method) ? "/" + std::to_string(st.iterations) : "");
       auto it = fps_cache.find(key);
       if (it == fps_cache.end()) {
@@ -481,7 +597,7 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
         for (int threads : options.thread_counts) {
           auto o = st.options();
           o.threads = threads;
-          const rc::Reconstructor timed(cd.s, o);
+          const rc::Reconstructor timed(cd.s_for(st), o);
           fps.push_back(frames_per_second(timed, block, options.timing_seconds));
         }
         it = fps_cache.emplace(key, fps).first;
@@ -554,7 +670,8 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
       for (std::size_t f : pareto_front(speed, truncated)) result.points[idx[f]].pareto_truncated = true;
     }
 
-    // Discrepancy principle against the best fixed count (noise > 0, iterative methods).
+    // Discrepancy principle against the best fixed count (noise > 0, iterative methods),
+    // textbook forms only (DiscrepancyPoint): product-form points are skipped.
     report(base + 0.78 * span, sc.name + ": discrepancy principle");
     if (options.discrepancy) {
       const int n_max = *std::max_element(options.iterations.begin(), options.iterations.end());
@@ -571,7 +688,7 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
           int last_n = 0;
           for (std::size_t i = first_point; i < result.points.size(); ++i) {
             const auto& p = result.points[i];
-            if (p.noise != level || p.setting.method != method) continue;
+            if (p.noise != level || p.setting.method != method || p.setting.product_form) continue;
             if (method != rc::Method::kIlbp && p.setting.relaxation != options.semiconvergence_relaxation) continue;
             if (p.relative_error < d.minimum_error) {
               d.minimum_error = p.relative_error;
@@ -610,7 +727,8 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
       }
     }
 
-    // Figure 3.10 grid: truth and the most accurate setting of every method, first realisation.
+    // Figure 3.10 grid: truth and the most accurate setting of every family (textbook and
+    // product forms are separate rows), first realisation.
     report(base + 0.82 * span, sc.name + ": image grid");
     for (std::size_t ni = 0; ni < options.noise_levels.size(); ++ni) {
       const double level = options.noise_levels[ni];
@@ -629,11 +747,12 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
         g.correlation = 1;
         result.grid.push_back(g);
       }
-      for (auto method : options.methods) {
-        const long b = result.best_point(sc.name, level, &method);
+      for (const auto& family : setting_families) {
+        const long b = result.best_point_of_family(sc.name, level, family);
         if (b < 0) continue;
         const MethodSetting st = result.points[static_cast<std::size_t>(b)].setting;
-        const rc::Reconstructor rec(cd.s, st.options());
+        const rc::Method method = st.method;
+        const rc::Reconstructor rec(cd.s_for(st), st.options());
         Eigen::MatrixXd k;
         rec.reconstruct(first, k);
         for (int j = 0; j < np; ++j) {
@@ -656,7 +775,8 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
       }
     }
 
-    // Concentration models on noise-free reconstructions.
+    // Concentration models on noise-free reconstructions (concentration_method is any of
+    // its settings, textbook or product form; the fallback may pick a product form too).
     if (options.concentration_study) {
       report(base + 0.86 * span, sc.name + ": concentration models");
       const auto method = options.concentration_method;
@@ -664,7 +784,7 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
       const long b_any = b >= 0 ? b : result.best_point(sc.name, options.noise_levels.front());
       if (b_any >= 0) {
         const MethodSetting st = result.points[static_cast<std::size_t>(b_any)].setting;
-        const rc::Reconstructor rec(cd.s, st.options());
+        const rc::Reconstructor rec(cd.s_for(st), st.options());
         struct Item {
           int phantom;
           std::string rule;
@@ -730,7 +850,9 @@ StudyResult run_method_study(const StudyOptions& options, const StudyProgress& p
     result.cases.push_back(info);
   }
 
-  // Linear model against the full solver, one sweep per distinct sensor file.
+  // Linear model against the full solver, one sweep per distinct sensor file. Textbook S
+  // only (validate() refuses a product-form linear_setting): the sweep rescales the
+  // stored rows per contrast, which is the model being tested.
   std::vector<std::string> files;
   for (const auto& c : options.cases)
     if (std::find(files.begin(), files.end(), c.sensor_file) == files.end()) files.push_back(c.sensor_file);

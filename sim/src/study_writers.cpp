@@ -56,9 +56,21 @@ void write_file(const std::string& path, const std::string& text) {
   if (!out) throw Error(path + ": write failed");
 }
 
-const std::vector<rc::Method>& iterative_methods() {
-  static const std::vector<rc::Method> m{rc::Method::kLandweber, rc::Method::kProjectedLandweber, rc::Method::kIlbp};
-  return m;
+// Families with an iteration count (semiconvergence charts), in chart order: each
+// textbook family followed by its product form when swept.
+std::vector<std::string> iterative_families(const StudyResult& r) {
+  std::vector<std::string> out;
+  const auto swept = r.families();
+  for (auto m : {rc::Method::kLandweber, rc::Method::kProjectedLandweber, rc::Method::kIlbp})
+    for (const std::string& f : {rc::to_string(m), rc::to_string(m) + "+prior"})
+      if (std::find(swept.begin(), swept.end(), f) != swept.end()) out.push_back(f);
+  return out;
+}
+
+// File-name form of a family: "landweber+prior" -> "landweber-prior".
+std::string family_tag(std::string f) {
+  std::replace(f.begin(), f.end(), '+', '-');
+  return f;
 }
 
 // --- CSV tables ---------------------------------------------------------------------
@@ -66,14 +78,14 @@ const std::vector<rc::Method>& iterative_methods() {
 std::string points_csv(const StudyResult& r) {
   std::ostringstream os;
   os.precision(8);
-  os << "case,noise,method,label,iterations,relaxation,tikhonov_t,ilbp_gain,frames,relative_error,relative_error_max,"
+  os << "case,noise,method,family,product_form,label,iterations,relaxation,tikhonov_t,ilbp_gain,frames,relative_error,relative_error_max,"
         "truncated_error,correlation,mean_porosity_error,pdf_l1";
   for (int t : r.options.thread_counts) os << ",fps_" << t << "thread" << (t > 1 ? "s" : "");
   os << ",setup_s,noise_gain,iterations_mean,diverged,out_of_range_pixels,pareto,pareto_truncated\n";
   for (const auto& p : r.points) {
     const auto& s = p.setting;
-    os << p.case_name << ',' << p.noise << ',' << rc::to_string(s.method) << ',' << csv_field(s.label()) << ','
-       << s.iterations << ',' << s.relaxation << ',' << s.tikhonov_t << ',' << s.ilbp_gain << ',' << p.frames << ','
+    os << p.case_name << ',' << p.noise << ',' << rc::to_string(s.method) << ',' << s.family() << ','
+       << (s.secant_rows() ? 1 : 0) << ',' << csv_field(s.label()) << ',' << s.iterations << ',' << s.relaxation << ',' << s.tikhonov_t << ',' << s.ilbp_gain << ',' << p.frames << ','
        << p.relative_error << ',' << p.relative_error_max << ',' << p.truncated_error << ',' << p.correlation << ','
        << p.mean_porosity_error << ',' << p.pdf_l1;
     for (double f : p.frames_per_second) os << ',' << f;
@@ -86,10 +98,11 @@ std::string points_csv(const StudyResult& r) {
 std::string phantoms_csv(const StudyResult& r) {
   std::ostringstream os;
   os.precision(8);
-  os << "case,noise,label,phantom,relative_error,truncated_error,correlation,mean_porosity_error,pdf_l1\n";
+  os << "case,noise,family,label,phantom,relative_error,truncated_error,correlation,mean_porosity_error,pdf_l1\n";
   for (const auto& q : r.phantom_points) {
     const auto& p = r.points[q.point];
-    os << p.case_name << ',' << p.noise << ',' << csv_field(p.setting.label()) << ',' << q.phantom << ','
+    os << p.case_name << ',' << p.noise << ',' << p.setting.family() << ',' << csv_field(p.setting.label()) << ','
+       << q.phantom << ','
        << q.relative_error << ',' << q.truncated_error << ',' << q.correlation << ',' << q.mean_porosity_error << ','
        << q.pdf_l1 << '\n';
   }
@@ -172,14 +185,16 @@ plot::LineChart pareto_chart(const StudyResult& r, const std::string& case_name,
     // 40% headroom: the legend sits in the top right corner, above the data.
     c.y.max = 1.4 * std::min(hi * 1.05, 2.5 * lo);
   }
+  // One series per family, so that the product forms (+prior) are told apart from the
+  // textbook forms of the same method.
   int colour = 0;
-  for (const auto& [method, name] : rc::kMethodNames) {
+  for (const auto& family : r.families()) {
     plot::Series s;
-    s.label = std::string(name);
+    s.label = family;
     s.style = plot::SeriesStyle::kMarkers;
     s.colour = plot::palette(colour++);
     for (const auto& p : r.points)
-      if (p.case_name == case_name && p.noise == level && p.setting.method == method && std::isfinite(error(p))) {
+      if (p.case_name == case_name && p.noise == level && p.setting.family() == family && std::isfinite(error(p))) {
         s.x.push_back(p.frames_per_second.front());
         s.y.push_back(error(p));
       }
@@ -203,10 +218,16 @@ plot::LineChart pareto_chart(const StudyResult& r, const std::string& case_name,
   return c;
 }
 
-plot::LineChart semiconvergence_chart(const StudyResult& r, const std::string& case_name, rc::Method method) {
+plot::LineChart semiconvergence_chart(const StudyResult& r, const std::string& case_name, const std::string& family) {
   plot::LineChart c;
+  rc::Method method = rc::Method::kLandweber;
+  for (const auto& p : r.points)
+    if (p.setting.family() == family) {
+      method = p.setting.method;
+      break;
+    }
   const bool ilbp = method == rc::Method::kIlbp;
-  c.title = case_name + ": " + rc::to_string(method) + " error vs iterations" +
+  c.title = case_name + ": " + family + " error vs iterations" +
             (ilbp ? "" : " (L = " + fmt(r.options.semiconvergence_relaxation, "%g") + " x 2/sigma_max^2)");
   c.x = {"iterations N [-]", true, {}, {}};
   c.y = {"mean relative image error [-]", false, {}, {}};
@@ -228,7 +249,7 @@ plot::LineChart semiconvergence_chart(const StudyResult& r, const std::string& c
     s.marker_size = 4;
     std::vector<std::pair<double, double>> pts;
     for (const auto& p : r.points)
-      if (p.case_name == case_name && p.noise == level && p.setting.method == method &&
+      if (p.case_name == case_name && p.noise == level && p.setting.family() == family &&
           (ilbp || p.setting.relaxation == r.options.semiconvergence_relaxation))
         pts.emplace_back(p.setting.iterations, p.relative_error);
     std::sort(pts.begin(), pts.end());
@@ -242,8 +263,9 @@ plot::LineChart semiconvergence_chart(const StudyResult& r, const std::string& c
     c.series.push_back(s);
     minima.x.push_back(bx);
     minima.y.push_back(best);
+    // Discrepancy stops exist for the textbook forms only (DiscrepancyPoint).
     for (const auto& d : r.discrepancy)
-      if (d.case_name == case_name && d.noise == level && d.method == method) {
+      if (d.case_name == case_name && d.noise == level && rc::to_string(d.method) == family) {
         stops.x.push_back(std::max(1.0, d.iterations_mean));
         stops.y.push_back(d.error);
       }
@@ -529,6 +551,93 @@ double largest_contrast_below(const StudyResult& r, const std::string& sensor, d
   return out;
 }
 
+// Signed relative change of `to` against `from`, "-45%".
+std::string change_text(double from, double to) {
+  if (!(from > 0) || !std::isfinite(to)) return "-";
+  return fmt(100.0 * (to / from - 1.0), "%+.0f") + "%";
+}
+
+// Range "a to b" of signed percentages (already in %), or "-" if empty.
+std::string range_text(const std::vector<double>& v) {
+  if (v.empty()) return "-";
+  const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+  return fmt(*lo, "%+.0f") + "% to " + fmt(*hi, "%+.0f") + "%";
+}
+
+// The product form (prior = lbp, secant rows) against the textbook form, and the
+// `ect reconstruct` default against the best projected Landweber. Empty without product forms.
+std::string product_form_section(const StudyResult& r) {
+  const auto& o = r.options;
+  const auto fams = r.families();
+  auto swept = [&](const std::string& f) { return std::find(fams.begin(), fams.end(), f) != fams.end(); };
+  if (!o.product_forms || !swept("landweber+prior")) return "";
+  const MethodSetting def = product_default_setting();
+  MethodSetting twin = def;
+  twin.product_form = false;
+  const std::string pl = rc::to_string(rc::Method::kProjectedLandweber);
+  std::ostringstream md;
+  md << "## Product form against the textbook form\n\n";
+  md << "`ect reconstruct` reconstructs by default with `" << def.label()
+     << "` (`pipeline::default_run_reconstruction()`: prior = lbp and secant row scaling, docs/reconstruction.md "
+        "\"Reference image and row scaling\"). Per case and noise level: the best textbook landweber against the "
+        "best landweber+prior of the same grid, the default against its textbook twin `"
+     << twin.label() << "`, and the default against the best projected-landweber (the most accurate iterative "
+        "method; textbook S). Change = e(second) / e(first) - 1; frames/s on 1 thread.\n\n";
+  md << "| case | noise | best landweber | e | best landweber+prior | e | change | " << twin.label() << " e | "
+     << def.label() << " e / eP | change | on front | frames/s | best " << pl
+     << " | e | frames/s | default e / PL e | default speed / PL speed |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::vector<double> best_change, default_change, vs_pl, speedup;
+  for (const auto& c : r.cases)
+    for (double level : o.noise_levels) {
+      const MethodPoint* bt = point_at(r, r.best_point_of_family(c.name, level, "landweber"));
+      const MethodPoint* bp = point_at(r, r.best_point_of_family(c.name, level, "landweber+prior"));
+      const MethodPoint* tw = point_at(r, r.find_point(c.name, level, twin));
+      const MethodPoint* d = point_at(r, r.find_point(c.name, level, def));
+      const MethodPoint* p = point_at(r, r.best_point_of_family(c.name, level, pl));
+      if (!bt || !bp) continue;
+      auto e = [](const MethodPoint* q) { return q ? fmt(q->relative_error, "%.3f") : std::string("-"); };
+      auto f1 = [](const MethodPoint* q) { return q ? fps_text(q->frames_per_second.front()) : std::string("-"); };
+      best_change.push_back(100.0 * (bp->relative_error / bt->relative_error - 1.0));
+      if (tw && d) default_change.push_back(100.0 * (d->relative_error / tw->relative_error - 1.0));
+      if (d && p) {
+        vs_pl.push_back(100.0 * (d->relative_error / p->relative_error - 1.0));
+        speedup.push_back(d->frames_per_second.front() / p->frames_per_second.front());
+      }
+      md << "| " << c.name << " | " << percent(level) << " | " << bt->setting.label() << " | " << e(bt) << " | "
+         << bp->setting.label() << " | " << e(bp) << " | " << change_text(bt->relative_error, bp->relative_error)
+         << " | " << e(tw) << " | " << (d ? e(d) + " / " + fmt(d->truncated_error, "%.3f") : "-") << " | "
+         << (tw && d ? change_text(tw->relative_error, d->relative_error) : "-") << " | "
+         << (d ? (d->pareto ? "yes" : "no") : "-") << " | " << f1(d) << " | " << (p ? p->setting.label() : "-")
+         << " | " << e(p) << " | " << f1(p) << " | "
+         << (d && p ? fmt(d->relative_error / p->relative_error, "%.2f") : "-") << " | "
+         << (d && p ? fmt(d->frames_per_second.front() / p->frames_per_second.front(), "%.0f") + "x" : "-")
+         << " |\n";
+    }
+  if (swept("tikhonov+prior")) {
+    md << "\n| case | noise | best tikhonov | e | best tikhonov+prior | e | change |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& c : r.cases)
+      for (double level : o.noise_levels) {
+        const MethodPoint* bt = point_at(r, r.best_point_of_family(c.name, level, "tikhonov"));
+        const MethodPoint* bp = point_at(r, r.best_point_of_family(c.name, level, "tikhonov+prior"));
+        if (!bt || !bp) continue;
+        md << "| " << c.name << " | " << percent(level) << " | " << bt->setting.label() << " | "
+           << fmt(bt->relative_error, "%.3f") << " | " << bp->setting.label() << " | " << fmt(bp->relative_error, "%.3f")
+           << " | " << change_text(bt->relative_error, bp->relative_error) << " |\n";
+      }
+  }
+  md << "\nOver all cases and noise levels: best landweber+prior against best textbook landweber "
+     << range_text(best_change) << "; the default `" << def.label() << "` against `" << twin.label() << "` "
+     << range_text(default_change) << "; the default's error against the best projected-landweber "
+     << range_text(vs_pl);
+  if (!speedup.empty()) {
+    const auto [lo, hi] = std::minmax_element(speedup.begin(), speedup.end());
+    md << ", at " << fmt(*lo, "%.0f") << "x to " << fmt(*hi, "%.0f") << "x its frames/s";
+  }
+  md << ".\n\n";
+  return md.str();
+}
+
 }  // namespace
 
 std::vector<std::string> write_study(const StudyResult& r, const StudyWriteOptions& o) {
@@ -556,10 +665,10 @@ std::vector<std::string> write_study(const StudyResult& r, const StudyWriteOptio
       }
       write_grid(r, c.name, level, (figs / ("grid-" + c.name + "-" + noise_tag(level))).string(), written);
     }
-    for (auto m : iterative_methods()) {
-      const auto chart = semiconvergence_chart(r, c.name, m);
+    for (const auto& f : iterative_families(r)) {
+      const auto chart = semiconvergence_chart(r, c.name, f);
       if (!chart.series.empty())
-        write_chart(chart, (figs / ("semiconvergence-" + c.name + "-" + rc::to_string(m))).string(), written);
+        write_chart(chart, (figs / ("semiconvergence-" + c.name + "-" + family_tag(f))).string(), written);
     }
   }
   if (!r.linearity.empty()) {
@@ -652,7 +761,22 @@ std::string study_report(const StudyResult& r, const std::string& command, const
   md << "} x L/(2/sigma_max^2) in {";
   for (std::size_t i = 0; i < o.relaxations.size(); ++i) md << (i ? ", " : "") << fmt(o.relaxations[i], "%g");
   md << "}; ilbp the same N at gain " << fmt(o.ilbp_gain, "%g")
-     << " of its stability limit (clip 0.05). Projected Landweber starts from P(LBP).\n";
+     << " of its stability limit (clip 0.05). Projected Landweber starts from P(LBP).";
+  if (o.product_forms) {
+    const MethodSetting d = product_default_setting();
+    md << " **Product forms** (`+prior`, the `ect reconstruct` defaults): tikhonov and landweber again over the "
+          "same grid";
+    if (!o.product_iterations.empty()) {
+      md << " (landweber N in {";
+      for (std::size_t i = 0; i < o.product_iterations.size(); ++i) md << (i ? ", " : "") << o.product_iterations[i];
+      md << "})";
+    }
+    md << ", with prior = lbp (regularised towards the normalised LBP image, still one compiled matrix) and secant "
+          "row scaling of S (each pair's row divided by its sum); plus the product default `"
+       << d.label() << "` and its textbook twin if the grid lacks them. Without `+prior`: the textbook forms (S as "
+          "stored, prior zero). ilbp and projected-landweber are swept in their textbook form only (stored S).";
+  }
+  md << "\n";
   md << "5. **Pareto front.** Per case and noise level, the settings that no other setting beats in both mean "
         "error and 1-thread frames/s.\n";
   md << "6. **Concentration models.** See that section; the extrapolation limit of the converter is "
@@ -688,7 +812,7 @@ std::string study_report(const StudyResult& r, const std::string& command, const
       if (f && f != b)
         md << "; within 10% of it and fastest: `" << f->setting.label() << "` (e = " << fmt(f->relative_error, "%.3f")
            << ", " << fps_text(f->frames_per_second.front()) << " frames/s)";
-      if (bt && bt->setting.method != b->setting.method)
+      if (bt && bt->setting.family() != b->setting.family())
         md << "; if the image is truncated to [0, 1] afterwards: `" << bt->setting.label() << "` (e of P(K) = "
            << fmt(bt->truncated_error, "%.3f") << ")";
       md << ".\n";
@@ -697,11 +821,11 @@ std::string study_report(const StudyResult& r, const std::string& command, const
   for (const auto& c : r.cases) {
     const double level = o.noise_levels.front();
     const MethodPoint* l = point_at(r, r.best_point(c.name, level, &lbp));
-    for (auto m : {rc::Method::kTikhonov, rc::Method::kLandweber}) {
-      const MethodPoint* b = point_at(r, r.best_point(c.name, level, &m));
-      const MethodPoint* bt = point_at(r, r.best_point(c.name, level, &m, true));
+    for (const std::string f : {"tikhonov", "tikhonov+prior", "landweber", "landweber+prior"}) {
+      const MethodPoint* b = point_at(r, r.best_point_of_family(c.name, level, f));
+      const MethodPoint* bt = point_at(r, r.best_point_of_family(c.name, level, f, true));
       if (!b || !l || !bt) continue;
-      md << "* " << c.name << ", noise " << percent(level) << ": best " << rc::to_string(m) << " e = "
+      md << "* " << c.name << ", noise " << percent(level) << ": best " << f << " e = "
          << fmt(b->relative_error, "%.3f") << " raw, " << fmt(bt->truncated_error, "%.3f")
          << " truncated to [0, 1], against LBP " << fmt(l->relative_error, "%.3f") << ".\n";
     }
@@ -743,6 +867,8 @@ std::string study_report(const StudyResult& r, const std::string& command, const
       }
   md << "\n";
 
+  md << product_form_section(r);
+
   // Recommendations.
   md << "## Which method to choose\n\n";
   md << "Most accurate setting per case and noise level (by e), the fastest setting within 10% of that error (the "
@@ -766,18 +892,19 @@ std::string study_report(const StudyResult& r, const std::string& command, const
          << " | " << (bt ? bt->setting.label() : "-") << " | " << (bt ? fmt(bt->truncated_error, "%.3f") : "-")
          << " | " << (l ? fmt(l->relative_error, "%.3f") : "-") << " |\n";
     }
-  md << "\nBest setting of every method: e / eP (1-thread frames/s), setting by e. For lbp, tikhonov and "
-        "landweber, eP is the error after truncating their output to [0, 1]:\n\n| case | noise |";
-  for (auto m : o.methods) md << " " << rc::to_string(m) << " |";
+  const auto families = r.families();
+  md << "\nBest setting of every method family (`+prior`: product form): e / eP (1-thread frames/s), setting by e. "
+        "For lbp, tikhonov and landweber, eP is the error after truncating their output to [0, 1]:\n\n| case | noise |";
+  for (const auto& f : families) md << " " << f << " |";
   md << "\n|---|---|";
-  for (std::size_t i = 0; i < o.methods.size(); ++i) md << "---|";
+  for (std::size_t i = 0; i < families.size(); ++i) md << "---|";
   md << "\n";
   for (const auto& c : r.cases)
     for (double level : o.noise_levels) {
       md << "| " << c.name << " | " << percent(level) << " |";
-      for (auto m : o.methods) {
-        const MethodPoint* b = point_at(r, r.best_point(c.name, level, &m));
-        const MethodPoint* bt = point_at(r, r.best_point(c.name, level, &m, true));
+      for (const auto& f : families) {
+        const MethodPoint* b = point_at(r, r.best_point_of_family(c.name, level, f));
+        const MethodPoint* bt = point_at(r, r.best_point_of_family(c.name, level, f, true));
         md << " "
            << (b && bt ? fmt(b->relative_error, "%.3f") + " / " + fmt(bt->truncated_error, "%.3f") + " (" +
                              fps_text(b->frames_per_second.front()) + ")<br>" + b->setting.label()
@@ -821,7 +948,8 @@ std::string study_report(const StudyResult& r, const std::string& command, const
   md << "Frames/s (" << thread_list(r)
      << " threads) and set-up time (`Reconstructor` constructor: SVD and operator). Compiled methods (lbp, tikhonov, "
         "landweber) cost one N x M matrix product per frame whatever their parameter; the iterative ones two products "
-        "per update.\n\n";
+        "per update. A product form (`+prior`) is one compiled matrix too: the same frames/s (timed once per "
+        "method), a longer set-up.\n\n";
   for (const auto& c : r.cases) {
     md << "**" << c.name << "** (sensitivity matrix build " << fmt(c.sensitivity_seconds, "%.2f") << " s):\n\n";
     md << "| method | setting | " << thread_header(r) << " | set-up [ms] |\n|---|---|---|---|\n";
@@ -829,12 +957,12 @@ std::string study_report(const StudyResult& r, const std::string& command, const
     for (const auto& p : r.points) {
       if (p.case_name != c.name || p.noise != o.noise_levels.front()) continue;
       const bool it = p.setting.method == rc::Method::kIlbp || p.setting.method == rc::Method::kProjectedLandweber;
-      const std::string key = rc::to_string(p.setting.method) + (it ? std::to_string(p.setting.iterations) : "");
+      const std::string key = p.setting.family() + (it ? std::to_string(p.setting.iterations) : "");
       if (!seen.insert(key).second) continue;
       if (it && p.setting.iterations != 1 && p.setting.iterations != 10 && p.setting.iterations != 30 &&
           p.setting.iterations != 100 && p.setting.iterations != 300 && p.setting.iterations != 1000)
         continue;
-      md << "| " << rc::to_string(p.setting.method) << " | "
+      md << "| " << p.setting.family() << " | "
          << (it ? "N = " + std::to_string(p.setting.iterations) : std::string("any")) << " | " << fps_cells(p) << " | "
          << fmt(p.setup_seconds * 1e3, "%.1f") << " |\n";
     }
@@ -870,15 +998,15 @@ std::string study_report(const StudyResult& r, const std::string& command, const
        << fmt(d.final_error / d.minimum_error, "%.2f") << "x | " << fmt(d.iterations_mean, "%.1f") << " ("
        << d.iterations_min << "-" << d.iterations_max << ") | " << fmt(d.error, "%.3f") << " | "
        << fmt(d.error / d.minimum_error, "%.3f") << " |\n";
-  md << "\n";
+  md << "\nDiscrepancy stops are computed for the textbook forms only; the `+prior` charts show the error "
+        "curve of the product form.\n\n";
   for (const auto& c : r.cases)
-    for (auto m : iterative_methods())
-      if (std::find(o.methods.begin(), o.methods.end(), m) != o.methods.end())
-        md << image_link(prefix, "semiconvergence-" + c.name + "-" + rc::to_string(m) + ".png",
-                         c.name + " " + rc::to_string(m));
+    for (const auto& f : iterative_families(r))
+      md << image_link(prefix, "semiconvergence-" + c.name + "-" + family_tag(f) + ".png", c.name + " " + f);
 
   // Grid.
-  md << "\n## Images (thesis Figure 3.10)\n\nRows: truth and the most accurate setting of each method for that case "
+  md << "\n## Images (thesis Figure 3.10)\n\nRows: truth and the most accurate setting of each method family "
+        "(textbook and `+prior` product forms separately) for that case "
         "and noise level; columns: phantoms (first noise realisation). Under each image: e and r of that frame.\n\n";
   for (const auto& c : r.cases)
     for (double level : o.noise_levels)
@@ -928,7 +1056,8 @@ std::string study_report(const StudyResult& r, const std::string& command, const
        << fmt(o.linear_spacing_pixels, "%g")
        << " pixel spacing). Errors in normalised units (fractions of C_H - C_L, directly comparable with the noise "
           "level). `fixed S`: the sensor file's own S used at every contrast. Image errors: "
-       << o.linear_setting.label() << " on FD data and on S K data.\n\n";
+       << o.linear_setting.label()
+       << " on FD data and on S K data (textbook form only: this sweep tests the stored row scaling).\n\n";
     md << "| sensor | K | RMS S K error (mean) | max error (worst) | RMS, fixed S | image e FD | image e S K |\n"
           "|---|---|---|---|---|---|---|\n";
     for (const auto& sensor : linearity_sensors(r)) {

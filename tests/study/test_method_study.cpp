@@ -62,9 +62,10 @@ TEST(InvariantMethodStudy, TinyStudyNumbersAreSane) {
   EXPECT_EQ(r.cases[0].pixels, 812);
   EXPECT_NEAR(r.cases[0].eps_high, 1.75, 1e-12);
   EXPECT_GT(r.cases[0].condition_number, 1.0);
-  // lbp + 3 landweber settings, at 2 noise levels.
-  ASSERT_EQ(r.points.size(), 8u);
-  ASSERT_EQ(r.phantom_points.size(), 16u);
+  // lbp + landweber N in {10, 100, 1000} plus the product default's textbook twin N=50,
+  // and the same 4 as product forms (+prior), at 2 noise levels.
+  ASSERT_EQ(r.points.size(), 18u);
+  ASSERT_EQ(r.phantom_points.size(), 36u);
   for (const auto& p : r.points) {
     EXPECT_TRUE(std::isfinite(p.relative_error)) << p.setting.label();
     EXPECT_GT(p.relative_error, 0.0) << p.setting.label();
@@ -156,12 +157,15 @@ TEST(InvariantMethodStudy, WritesTablesChartsGridAndReport) {
   w.command = "test";
   const auto files = write_study(r, w);
   for (const auto& f : files) EXPECT_TRUE(fs::exists(f)) << f;
-  EXPECT_EQ(count_lines(slurp(dir / "points.csv")), 1 + 8);
-  EXPECT_EQ(count_lines(slurp(dir / "phantoms.csv")), 1 + 16);
+  const std::string points = slurp(dir / "points.csv");
+  EXPECT_EQ(count_lines(points), 1 + 18);
+  EXPECT_EQ(points.rfind("case,noise,method,family,product_form,label,", 0), 0u) << points.substr(0, 80);
+  EXPECT_NE(points.find(",landweber,landweber+prior,1,landweber N=50 L=0.5 +prior,"), std::string::npos);
+  EXPECT_EQ(count_lines(slurp(dir / "phantoms.csv")), 1 + 36);
   EXPECT_EQ(count_lines(slurp(dir / "linearity.csv")), 1 + 4);
   for (const char* png : {"figures/pareto-pvc-lldpe-noise-1pct.png", "figures/pareto-truncated-pvc-lldpe-noise-0pct.png",
                           "figures/semiconvergence-pvc-lldpe-landweber.png", "figures/grid-pvc-lldpe-noise-0pct.png",
-                          "figures/linearity.png"}) {
+                          "figures/semiconvergence-pvc-lldpe-landweber-prior.png", "figures/linearity.png"}) {
     ASSERT_TRUE(fs::exists(dir / png)) << png;
     const auto img = plot::read_png((dir / png).string());
     EXPECT_GT(img.width, 100) << png;
@@ -172,6 +176,8 @@ TEST(InvariantMethodStudy, WritesTablesChartsGridAndReport) {
   const std::string md = slurp(w.report_path);
   EXPECT_NE(md.find("## Which method to choose"), std::string::npos);
   EXPECT_NE(md.find("`test`"), std::string::npos);
+  EXPECT_NE(md.find("## Product form against the textbook form"), std::string::npos);
+  EXPECT_NE(md.find("| landweber+prior |"), std::string::npos);  // family column of the best-setting table
   // Figure links are relative to the report and resolve.
   const std::string link = "](../figures/grid-pvc-lldpe-noise-0pct.png)";
   EXPECT_NE(md.find(link), std::string::npos);

@@ -34,6 +34,18 @@
 //   relaxation  L = value * 2 / sigma_max^2     (stable for value < 1)
 //   tikhonov_t  t = value * sigma_max^2
 //   ilbp_gain   g = value * ilbp_gain_limit()
+//
+// Textbook and product forms. By default the sweeps use the textbook forms of the
+// thesis: S as stored (tangent row scaling, pipeline::RowScaling::kTangent) and, for
+// tikhonov and landweber, regularisation towards zero (StartImage::kZero). `ect
+// reconstruct` uses instead prior = lbp (regularise towards the normalised LBP image,
+// still one compiled matrix) with secant row scaling of S (each pair's row divided by
+// its sum, pipeline::RowScaling::kSecant); MethodSetting::product_form selects that form
+// so that the study measures the product default against the textbook one. It applies
+// to tikhonov and landweber only: projected-landweber already starts from P(LBP) and
+// ilbp has no prior, and both stay on the stored S, so that their sweeps remain the
+// thesis methods as printed. Discrepancy-principle runs, the concentration-model study
+// and the linear-model sweep use textbook settings only (see where they are computed).
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
@@ -62,8 +74,17 @@ struct MethodSetting {
   double relaxation = 0.5;   // relative to 2 / sigma_max^2
   double tikhonov_t = 0.01;  // relative to sigma_max^2
   double ilbp_gain = 0.9;    // relative to the ilbp stability limit
-  // "lbp", "tikhonov t=0.01", "landweber N=50 L=0.5", "ilbp N=50", ...
+  // Product form (tikhonov and landweber only, see the file comment): prior = lbp and
+  // secant row scaling of S. Must stay false for the other methods (they have no such
+  // form; StudyOptions::validate refuses it in linear_setting, build_settings never sets it).
+  bool product_form = false;
+  // "lbp", "tikhonov t=0.01", "landweber N=50 L=0.5", "landweber N=50 L=0.5 +prior", "ilbp N=50", ...
   std::string label() const;
+  // The series a setting belongs to in charts and tables: the method name, with "+prior"
+  // appended for the product form ("landweber", "landweber+prior", "tikhonov+prior", ...).
+  std::string family() const;
+  // True if the reconstruction uses the secant-scaled S (product form of tikhonov / landweber).
+  bool secant_rows() const;
   // The parameter the sweep varies, as a number (iterations, or t for tikhonov, 0 for lbp).
   double parameter() const;
   reconstruct::ReconstructionOptions options() const;
@@ -85,6 +106,13 @@ struct StudyOptions {
   std::vector<double> relaxations{0.1, 0.5, 0.95};  // landweber and projected-landweber
   std::vector<double> tikhonov_t{1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 1e-1, 3e-1, 1.0, 3.0, 10.0, 30.0, 100.0};
   double ilbp_gain = 0.9;
+  // Also sweep the product form (MethodSetting::product_form) of tikhonov and landweber
+  // over the same grid, plus product_default_setting() and its textbook twin if the grid
+  // lacks them, so that the report can compare the `ect reconstruct` default directly.
+  bool product_forms = true;
+  // If non-empty: the iteration counts of the landweber product-form grid (the quick form
+  // uses a shorter one); empty = `iterations`.
+  std::vector<int> product_iterations;
   // Error-against-iterations curves (semiconvergence) use this relaxation of the sweep.
   double semiconvergence_relaxation = 0.5;
   // Discrepancy principle (noise level known) for the iterative methods, at most
@@ -125,6 +153,16 @@ struct StudyOptions {
 // `sensor_dir` holds pvc300-12e.toml and lab100-8e-guarded.toml.
 StudyOptions quick_study_options(const std::string& sensor_dir);
 StudyOptions full_study_options(const std::string& sensor_dir);
+
+// The reconstruction `ect reconstruct` uses by default, as a study setting, derived from
+// pipeline::default_run_reconstruction() and pipeline::ReconstructRunOptions (currently
+// landweber N=50 L=0.5 +prior). Throws Error if those defaults have no study form
+// (e.g. prior and row scaling not both the product form, or absolute parameters).
+MethodSetting product_default_setting();
+
+// The settings run_method_study sweeps for these options, in sweep order (each family's
+// block contiguous, product forms right after their textbook family). Validates `options`.
+std::vector<MethodSetting> study_settings(const StudyOptions& options);
 
 struct CaseInfo {
   std::string name;
@@ -169,7 +207,9 @@ struct PhantomPoint {
   double relative_error = 0, truncated_error = 0, correlation = 0, mean_porosity_error = 0, pdf_l1 = 0;
 };
 
-// Discrepancy principle against the best fixed iteration count of the sweep.
+// Discrepancy principle against the best fixed iteration count of the sweep. Textbook
+// forms only (product_form = false): the principle is a property of the iteration, and
+// the prior form would need its own explicit iteration towards K0 to be stopped early.
 struct DiscrepancyPoint {
   std::string case_name;
   double noise = 0;
@@ -242,6 +282,14 @@ struct StudyResult {
   // `truncated`) of a case and noise level, optionally restricted to one method; -1 if none.
   long best_point(const std::string& case_name, double noise, const reconstruct::Method* method = nullptr,
                   bool truncated = false) const;
+  // The same restricted to one MethodSetting::family() ("landweber+prior", ...).
+  long best_point_of_family(const std::string& case_name, double noise, const std::string& family,
+                            bool truncated = false) const;
+  // Index of the point of a case and noise level with exactly this setting (method,
+  // iterations, relaxation, tikhonov_t, ilbp_gain, product_form); -1 if not swept.
+  long find_point(const std::string& case_name, double noise, const MethodSetting& setting) const;
+  // Families in the order of the sweep (lbp, ilbp, tikhonov, tikhonov+prior, ...).
+  std::vector<std::string> families() const;
 };
 
 // Unique labels of the phantoms of a study, in order: Phantom::name(), with "#2", "#3", ...
