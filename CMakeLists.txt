@@ -17,6 +17,10 @@ option(ECT_BUILD_PLOT "Build the cairo-based plot module" ON)
 # (docs/benchmarks.md). The binaries then run only on CPUs like the build machine's:
 # configure with -DECT_NATIVE=OFF for portable packages.
 option(ECT_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+# The flags travel with the libraries (INTERFACE of ect_cpu_flags, linked PUBLIC by every
+# module): Eigen's object layout (alignment) depends on them, so everything that links
+# libect must be compiled with the same ones.
+add_library(ect_cpu_flags INTERFACE)
 if(ECT_NATIVE)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native ECT_HAVE_MARCH_NATIVE)
@@ -24,7 +28,7 @@ if(ECT_NATIVE)
     # No contraction of a*b+c into FMA in our own scalar code: results (and the exact
     # floating-point guards, e.g. the concentration-model pole test) stay those of the
     # baseline build. Eigen's kernels use FMA through intrinsics regardless.
-    add_compile_options(-march=native -ffp-contract=off)
+    target_compile_options(ect_cpu_flags INTERFACE -march=native -ffp-contract=off)
   endif()
 endif()
 

@@ -13,7 +13,7 @@ function(ect_module name)
   target_include_directories(ect_${name} PUBLIC
     ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/generated)
   target_compile_options(ect_${name} PRIVATE ${ECT_WARNINGS})
-  target_link_libraries(ect_${name} PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX ${ARG_EXTERNAL})
+  target_link_libraries(ect_${name} PUBLIC ect_cpu_flags Eigen3::Eigen OpenMP::OpenMP_CXX ${ARG_EXTERNAL})
   foreach(dep IN LISTS ARG_DEPS)
     if(TARGET ect_${dep})
       target_link_libraries(ect_${name} PUBLIC ect_${dep})
