@@ -244,3 +244,50 @@ TEST(UnitTomogramCollector, CollectedTomogramEqualsTheInput) {
     EXPECT_EQ(out.planes[k].clamped_pixels, t.planes[k].clamped_pixels);
   }
 }
+
+TEST(InvariantTomogramReader, ParallelDecodeEqualsHdf5sOwnRead) {
+  // read_tomogram / read_tomogram_frames decode shuffle + deflate chunks themselves on all
+  // cores; the result must equal HDF5's H5Dread of the same frames, for every compression
+  // and for ranges that start and end inside chunks.
+  ScratchDir dir;
+  const auto t = make_tomogram(thesis_sensor(), 300, 2);
+  for (const Compression c : {Compression::kNone, Compression::kFast, Compression::kSmall}) {
+    const std::string path = dir.path(to_string(c) + ".h5");
+    TomogramWriteOptions o;
+    o.compression = c;
+    write_tomogram(path, t, o);
+    const h5::Node root = h5::open_file(path);
+    for (const auto& [b, e] : std::vector<std::pair<long, long>>{{0, 300}, {5, 6}, {63, 65}, {10, 299}, {128, 192}}) {
+      const auto part = read_tomogram_frames(path, "P2", b, e);
+      Eigen::MatrixXf ref(1024, e - b);
+      root.open_dataset("planes/P2/porosity").read_rows(static_cast<hsize_t>(b), static_cast<hsize_t>(e - b), ref.data());
+      EXPECT_TRUE(same_images(part.planes[0].porosity, ref)) << to_string(c) << " [" << b << ", " << e << ")";
+    }
+    const auto whole = read_tomogram(path);
+    Eigen::MatrixXf ref(1024, 300);
+    root.open_dataset("planes/P1/permittivity").read_rows(0, 300, ref.data());
+    EXPECT_TRUE(same_images(whole.planes[0].permittivity, ref)) << to_string(c);
+  }
+}
+
+TEST(BadInputTomogramReader, CorruptChunkIsADataErrorNotACrash) {
+  ScratchDir dir;
+  const std::string path = dir.path("t.h5");
+  write_tomogram(path, make_tomogram(thesis_sensor(), 128, 1));
+  {  // overwrite the middle of the first stored chunk of P1/porosity
+    h5::Id f = open_rw(path);
+    h5::Id ds(H5Dopen2(f.get(), "planes/P1/porosity", H5P_DEFAULT));
+    const hsize_t offset[3] = {0, 0, 0};
+    haddr_t addr = 0;
+    hsize_t size = 0;
+    ASSERT_GE(H5Dget_chunk_info_by_coord(ds.get(), offset, nullptr, &addr, &size), 0);
+    ds.reset();
+    f.reset();
+    std::fstream io(path, std::ios::in | std::ios::out | std::ios::binary);
+    io.seekp(static_cast<std::streamoff>(addr + size / 2));
+    const std::string junk(64, '\x5a');
+    io.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+  }
+  EXPECT_THROW(read_tomogram(path), DataError);
+  EXPECT_NO_THROW(read_tomogram_frames(path, "P1", 64, 128)) << "other chunks still read";
+}

@@ -44,4 +44,33 @@ void encode_chunk(const ChunkCodec& codec, const void* data, std::size_t bytes, 
   out.resize(written);
 }
 
+void decode_chunk(const void* data, std::size_t size, std::size_t bytes, std::size_t element_size,
+                  std::vector<unsigned char>& scratch, void* out) {
+  scratch.resize(bytes);
+  z_stream z{};
+  if (inflateInit(&z) != Z_OK) throw Error("inflate: cannot initialise zlib");
+  z.next_in = const_cast<Bytef*>(static_cast<const Bytef*>(data));
+  z.avail_in = static_cast<uInt>(size);
+  z.next_out = scratch.data();
+  z.avail_out = static_cast<uInt>(bytes);
+  const int rc = inflate(&z, Z_FINISH);
+  const std::size_t produced = bytes - z.avail_out;
+  inflateEnd(&z);
+  if (rc != Z_STREAM_END || produced != bytes)
+    throw DataError("inflate: a chunk of " + std::to_string(size) + " bytes decodes to " + std::to_string(produced) +
+                    " bytes, expected " + std::to_string(bytes) + " (corrupt or truncated?)");
+  auto* dst = static_cast<unsigned char*>(out);
+  const std::size_t count = element_size > 0 ? bytes / element_size : 0;
+  if (element_size > 1 && count > 1) {
+    for (std::size_t j = 0; j < element_size; ++j) {
+      const unsigned char* src = scratch.data() + j * count;
+      unsigned char* d = dst + j;
+      for (std::size_t i = 0; i < count; ++i) d[i * element_size] = src[i];
+    }
+    std::memcpy(dst + count * element_size, scratch.data() + count * element_size, bytes - count * element_size);
+  } else {
+    std::memcpy(dst, scratch.data(), bytes);
+  }
+}
+
 }  // namespace ect::io::detail

@@ -24,4 +24,10 @@ struct ChunkCodec {
 void encode_chunk(const ChunkCodec& codec, const void* data, std::size_t bytes, std::size_t element_size,
                   std::vector<unsigned char>& scratch, std::vector<unsigned char>& out);
 
+// Inverse of encode_chunk for a shuffle + deflate chunk: inflates `size` bytes into
+// exactly `bytes` bytes (DataError otherwise: corrupt or truncated chunk) and unshuffles
+// them into `out` (at least `bytes` bytes). `scratch` is reused between calls.
+void decode_chunk(const void* data, std::size_t size, std::size_t bytes, std::size_t element_size,
+                  std::vector<unsigned char>& scratch, void* out);
+
 }  // namespace ect::io::detail

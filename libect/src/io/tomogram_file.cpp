@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstring>
 #include <atomic>
 #include <cstdint>
 #include <exception>
@@ -58,6 +59,85 @@ void validate_tomogram(const data::Tomogram& t, const std::string& where, bool i
       (void)parsed;
     } catch (const nlohmann::json::parse_error& e) {
       throw DataError(where + ": parameters_json is not valid JSON: " + e.what());
+    }
+  }
+}
+
+// True if `ds` is float32 frames x n x n, chunked in whole frames, with exactly the
+// filters shuffle then deflate: the layout TomogramWriter (and HDF5 itself) writes.
+bool decodable_here(const h5::Node& ds, hsize_t& chunk_frames) {
+  h5::Id type(H5Dget_type(ds.id()));
+  if (H5Tequal(type.get(), H5T_IEEE_F32LE) <= 0) return false;
+  h5::Id dcpl(H5Dget_create_plist(ds.id()));
+  const auto dims = ds.shape();
+  hsize_t chunk[3] = {0, 0, 0};
+  if (dims.size() != 3 || H5Pget_layout(dcpl.get()) != H5D_CHUNKED || H5Pget_chunk(dcpl.get(), 3, chunk) != 3 ||
+      chunk[1] != dims[1] || chunk[2] != dims[2] || H5Pget_nfilters(dcpl.get()) != 2)
+    return false;
+  const H5Z_filter_t wanted[2] = {H5Z_FILTER_SHUFFLE, H5Z_FILTER_DEFLATE};
+  for (unsigned i = 0; i < 2; ++i) {
+    unsigned flags = 0, cd[8];
+    std::size_t ncd = 8;
+    if (H5Pget_filter2(dcpl.get(), i, &flags, &ncd, cd, 0, nullptr, nullptr) != wanted[i]) return false;
+  }
+  chunk_frames = chunk[0];
+  return chunk_frames > 0;
+}
+
+// Frames [begin, begin + count) of an image dataset into `out` (count * n * n floats).
+// Shuffle + deflate chunks are read raw (H5Dread_chunk, one thread: HDF5 is not
+// thread-safe) and decoded on all cores, 32 chunks at a time; any other layout, or a
+// chunk HDF5 did not store whole, goes through H5Dread.
+void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
+  hsize_t cf = 0;
+  if (count == 0) return;
+  if (!decodable_here(ds, cf)) return ds.read_rows(begin, count, out);
+  const auto dims = ds.shape();
+  if (begin + count > dims[0]) return ds.read_rows(begin, count, out);  // reports the range error
+  const std::size_t frame_floats = static_cast<std::size_t>(dims[1] * dims[2]);
+  const std::size_t chunk_bytes = static_cast<std::size_t>(cf) * frame_floats * sizeof(float);
+  const hsize_t first = begin / cf, last = (begin + count - 1) / cf;
+  constexpr hsize_t kBatch = 32;
+  std::vector<std::vector<unsigned char>> raw(kBatch);
+  const int threads = omp_get_max_threads();
+  std::vector<std::vector<unsigned char>> scratch(static_cast<std::size_t>(threads));
+  std::vector<std::vector<float>> decoded(static_cast<std::size_t>(threads), std::vector<float>(chunk_bytes / sizeof(float)));
+  for (hsize_t b0 = first; b0 <= last; b0 += kBatch) {
+    const hsize_t nb = std::min(kBatch, last + 1 - b0);
+    for (hsize_t j = 0; j < nb; ++j) {
+      const hsize_t offset[3] = {(b0 + j) * cf, 0, 0};
+      hsize_t size = 0;
+      uint32_t mask = 0;
+      auto& r = raw[static_cast<std::size_t>(j)];
+      if (H5Dget_chunk_storage_size(ds.id(), offset, &size) < 0 || size == 0) return ds.read_rows(begin, count, out);
+      r.resize(static_cast<std::size_t>(size));
+      if (H5Dread_chunk(ds.id(), H5P_DEFAULT, offset, &mask, r.data()) < 0 || mask != 0)
+        return ds.read_rows(begin, count, out);
+    }
+    std::exception_ptr failure;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+    for (long j = 0; j < static_cast<long>(nb); ++j) {
+      try {
+        const int t = omp_get_thread_num();
+        auto& buf = decoded[static_cast<std::size_t>(t)];
+        const auto& r = raw[static_cast<std::size_t>(j)];
+        detail::decode_chunk(r.data(), r.size(), chunk_bytes, sizeof(float), scratch[static_cast<std::size_t>(t)],
+                             buf.data());
+        const hsize_t c0 = (b0 + static_cast<hsize_t>(j)) * cf;
+        const hsize_t lo = std::max(begin, c0), hi = std::min({begin + count, c0 + cf, dims[0]});
+        std::memcpy(out + (lo - begin) * frame_floats, buf.data() + (lo - c0) * frame_floats,
+                    static_cast<std::size_t>(hi - lo) * frame_floats * sizeof(float));
+      } catch (...) {
+#pragma omp critical(ect_tomogram_reader)
+        if (!failure) failure = std::current_exception();
+      }
+    }
+    if (failure) {
+      try {
+        std::rethrow_exception(failure);
+      } catch (const std::exception& e) {
+        throw DataError(ds.where() + ": " + e.what());
+      }
     }
   }
 }
@@ -361,8 +441,8 @@ data::Tomogram read_tomogram(const std::string& path) {
     const PlaneDatasets ds = open_plane(root, t, p.name);
     p.permittivity.resize(np, frames);
     p.porosity.resize(np, frames);
-    ds.permittivity.read_all_into(p.permittivity.data());
-    ds.porosity.read_all_into(p.porosity.data());
+    read_frames(ds.permittivity, 0, static_cast<hsize_t>(frames), p.permittivity.data());
+    read_frames(ds.porosity, 0, static_cast<hsize_t>(frames), p.porosity.data());
     const auto flags = ds.flags.read_all<std::uint8_t>();
     p.frame_flags.assign(flags.begin(), flags.end());
   }
@@ -388,8 +468,8 @@ data::Tomogram read_tomogram_frames(const std::string& path, const std::string& 
   const Eigen::Index np = static_cast<Eigen::Index>(t.grid_size) * t.grid_size;
   p.permittivity.resize(np, static_cast<Eigen::Index>(count));
   p.porosity.resize(np, static_cast<Eigen::Index>(count));
-  ds.permittivity.read_rows(b, count, p.permittivity.data());
-  ds.porosity.read_rows(b, count, p.porosity.data());
+  read_frames(ds.permittivity, b, count, p.permittivity.data());
+  read_frames(ds.porosity, b, count, p.porosity.data());
   std::vector<std::uint8_t> flags(count);
   ds.flags.read_rows(b, count, flags.data());
   p.frame_flags.assign(flags.begin(), flags.end());
