@@ -6,43 +6,19 @@
 #include <cmath>
 #include <random>
 
+#include "bench_tomogram.hpp"
+
 #include "ect/analysis/series.hpp"
 #include "ect/geometry/pixel_grid.hpp"
 
 namespace {
 const ect::data::Tomogram& tomogram() {
-  static const ect::data::Tomogram t = [] {
-    ect::data::Tomogram tomo;
-    const ect::geometry::PixelGrid grid(32, 0.15, ect::geometry::PixelRule::kCentreInside);
-    const long nf = 6000;
-    tomo.sensor_name = "pvc300-12e";
-    tomo.grid_size = 32;
-    tomo.mask.resize(1024);
-    for (int p = 0; p < 1024; ++p) tomo.mask[p] = grid.in_mask(p);
-    tomo.frame_rate_hz = 100;
-    tomo.time_s = Eigen::VectorXd::LinSpaced(nf, 0.0, (nf - 1) / 100.0);
-    std::mt19937 rng(3);
-    std::normal_distribution<float> noise(0.0f, 0.02f);
-    for (int pl = 0; pl < 2; ++pl) {
-      ect::data::PlaneTomogram p;
-      p.name = pl == 0 ? "P1" : "P2";
-      p.permittivity.setConstant(1024, nf, std::nanf(""));
-      p.porosity.setConstant(1024, nf, std::nanf(""));
-      p.frame_flags.assign(nf, 0);
-      for (long f = 0; f < nf; ++f) {
-        // A bubble train delayed by 6.25 frames between the planes.
-        const double phase = 2 * M_PI * (f - 6.25 * pl) / 37.0;
-        const float bubble = static_cast<float>(std::max(0.0, std::sin(phase)) * 0.4);
-        for (int q : grid.masked_pixels()) {
-          const float k = 0.9f - bubble + noise(rng);
-          p.permittivity(q, f) = k;
-          p.porosity(q, f) = 1.0f - 0.6f * k;
-        }
-      }
-      tomo.planes.push_back(std::move(p));
-    }
-    return tomo;
-  }();
+  // A bubble train delayed by 6.25 frames between the planes, noise 0.02.
+  static const ect::data::Tomogram t = ect::bench::make_bench_tomogram(3, [](long f, int pl, float noise) {
+    const double phase = 2 * M_PI * (f - 6.25 * pl) / 37.0;
+    const float bubble = static_cast<float>(std::max(0.0, std::sin(phase)) * 0.4);
+    return 0.9f - bubble + noise;
+  });
   return t;
 }
 
