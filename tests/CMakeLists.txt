@@ -1,7 +1,43 @@
 # One GoogleTest executable per module directory: tests/<module>/*.cpp -> test_<module>.
 # Test names carry their kind as the suite prefix: Unit*, Verification*, Invariant*,
-# KnownAnswer*, BadInput*, so `ctest -R Verification` runs one kind.
+# KnownAnswer*, BadInput*, Cli*. Every discovered test gets two CTest labels, its kind
+# (unit, verification, invariant, known-answer, bad-input, cli) and its module, so
+# `ctest -L unit` runs one kind and `ctest -L io` one module. A test whose suite has no
+# kind prefix is labelled `no-kind`, and the meta test below fails while any exists.
 include(GoogleTest)
+
+# Written once per module; CTest runs it after the module's discovered-test file, where
+# gtest_discover_tests leaves the list of discovered names in test_<module>_TESTS.
+function(ect_label_tests mod)
+  set(script ${CMAKE_CURRENT_BINARY_DIR}/test_${mod}_labels.cmake)
+  file(WRITE ${script} "
+foreach(t IN LISTS test_${mod}_TESTS)
+  if(t MATCHES \"^Unit\")
+    set(kind unit)
+  elseif(t MATCHES \"^Verification\")
+    set(kind verification)
+  elseif(t MATCHES \"^Invariant\")
+    set(kind invariant)
+  elseif(t MATCHES \"^KnownAnswer\")
+    set(kind known-answer)
+  elseif(t MATCHES \"^BadInput\")
+    set(kind bad-input)
+  elseif(t MATCHES \"^Cli\")
+    set(kind cli)
+  else()
+    set(kind no-kind)
+  endif()
+  set(labels \${kind} ${mod})
+  if(\"${mod}\" STREQUAL \"cli\")
+    list(APPEND labels cli)
+    list(REMOVE_DUPLICATES labels)
+  endif()
+  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"\${labels}\")
+endforeach()
+")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script})
+endfunction()
+
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS test_dirs)
   if(IS_DIRECTORY ${dir})
@@ -18,7 +54,18 @@ foreach(dir IN LISTS test_dirs)
       if(mod STREQUAL "cli")
         add_dependencies(test_${mod} ect)
       endif()
-      gtest_discover_tests(test_${mod} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+      if(mod STREQUAL "io")
+        # The io tests reach below the public API (the private RAII layer over HDF5).
+        target_include_directories(test_${mod} PRIVATE ${ECT_SOURCE_DIR}/libect/src)
+      endif()
+      gtest_discover_tests(test_${mod} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900
+                           TEST_LIST test_${mod}_TESTS)
+      ect_label_tests(${mod})
     endif()
   endif()
 endforeach()
+
+# Fails while any test lacks a kind prefix (it would be missed by `ctest -L <kind>`).
+add_test(NAME MetaEveryTestHasAKind COMMAND ${CMAKE_CTEST_COMMAND} -N -L no-kind)
+set_tests_properties(MetaEveryTestHasAKind PROPERTIES
+  PASS_REGULAR_EXPRESSION "Total Tests: 0" LABELS "unit;meta")

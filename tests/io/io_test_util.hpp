@@ -19,7 +19,7 @@
 #include "ect/data/tomogram.hpp"
 #include "ect/geometry/pixel_grid.hpp"
 #include "ect/geometry/sensor.hpp"
-#include "ect/io/hdf5.hpp"
+#include "io/hdf5.hpp"  // private to the io module (libect/src)
 #include "ect/sensitivity/sensitivity_matrix.hpp"
 
 namespace ect::io::test {

@@ -10,7 +10,7 @@
 #include "ect/core/error.hpp"
 #include "ect/geometry/pixel_grid.hpp"
 #include "ect/io/calibration_file.hpp"
-#include "ect/io/hdf5.hpp"
+#include "hdf5.hpp"
 #include "ect/io/recording_file.hpp"
 #include "ect/io/sensitivity_file.hpp"
 #include "ect/io/tomogram_file.hpp"

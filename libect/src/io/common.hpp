@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "ect/geometry/sensor.hpp"
-#include "ect/io/hdf5.hpp"
+#include "hdf5.hpp"
 
 namespace ect::io::detail {
 

@@ -1,4 +1,4 @@
-#include "ect/io/hdf5.hpp"
+#include "hdf5.hpp"
 
 #include <hdf5_hl.h>
 #include <unistd.h>
