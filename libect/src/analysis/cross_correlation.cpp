@@ -8,6 +8,7 @@
 #include "ect/analysis/radial_profile.hpp"
 #include "ect/core/error.hpp"
 #include "internal.hpp"
+#include "json_internal.hpp"
 
 namespace ect::analysis {
 
@@ -274,6 +275,51 @@ double plane_spacing(const geometry::Sensor& sensor, const std::string& lower_pl
   if (!lo) throw DataError(where + ": no plane '" + lower_plane + "' (planes: " + names + ")");
   if (!up) throw DataError(where + ": no plane '" + upper_plane + "' (planes: " + names + ")");
   return up->z_m - lo->z_m;
+}
+
+nlohmann::json to_json(const CcfResult& c) {
+  using detail_analysis::json_number;
+  return {{"valid", c.valid},
+          {"flag", c.flag},
+          {"frames", c.frames},
+          {"peak_lag_frames", json_number(c.peak_lag)},
+          {"delay_s", json_number(c.delay_s)},
+          {"velocity_m_s", json_number(c.velocity_m_s)},
+          {"correlation_strength", json_number(c.strength)},
+          {"peak_coefficient", json_number(c.peak_coefficient)},
+          {"raw_max", json_number(c.raw_max)},
+          {"raw_min", json_number(c.raw_min)},
+          {"fit", to_string(c.fit_used)}};
+}
+
+nlohmann::json to_json(const VelocityAnalysis& v) {
+  using detail_analysis::json_number;
+  nlohmann::json j = {{"lower_plane", v.lower_plane},
+                      {"upper_plane", v.upper_plane},
+                      {"plane_spacing_m", json_number(v.plane_spacing_m)},
+                      {"frame_rate_hz", json_number(v.frame_rate_hz)},
+                      {"window_frames", {v.window.begin, v.window.end}},
+                      {"non_finite_frames", {v.non_finite_frames_lower, v.non_finite_frames_upper}},
+                      {"overall", to_json(v.overall)},
+                      {"sliding_windows", v.sliding.size()},
+                      {"sliding_valid", v.sliding_valid},
+                      {"sliding_median_velocity_m_s", json_number(v.sliding_median_velocity_m_s)},
+                      {"region", to_string(v.region)}};
+  if (v.region == CcfRegion::kRing) {
+    nlohmann::json rings = nlohmann::json::array();
+    for (std::size_t k = 0; k < v.regions.size(); ++k) {
+      nlohmann::json r = to_json(v.regions[k]);
+      r["ring"] = v.region_ids[k];
+      rings.push_back(r);
+    }
+    j["rings"] = rings;
+  } else if (v.region == CcfRegion::kPixel) {
+    long valid = 0;
+    for (const auto& r : v.regions) valid += r.valid;
+    j["pixels"] = v.regions.size();
+    j["pixels_valid"] = valid;
+  }
+  return j;
 }
 
 }  // namespace ect::analysis

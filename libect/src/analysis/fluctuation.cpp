@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ect/analysis/format.hpp"
 #include "ect/core/error.hpp"
 #include "internal.hpp"
+#include "json_internal.hpp"
 
 namespace ect::analysis {
 
@@ -63,6 +65,26 @@ PlaneFluctuation plane_fluctuation(const data::Tomogram& tomo, const std::string
   r.mean_permittivity = shift_x + s_x / t;
   r.std_permittivity = std::sqrt(std::max(0.0, s2_x / t - (s_x / t) * (s_x / t)));
   return r;
+}
+
+nlohmann::json to_json(const PlaneFluctuation& f) {
+  using detail_analysis::json_number;
+  return {{"plane", f.plane},
+          {"mean_porosity", json_number(f.mean_porosity)},
+          {"std_porosity", json_number(f.std_porosity)},
+          {"mean_permittivity", json_number(f.mean_permittivity)},
+          {"std_permittivity", json_number(f.std_permittivity)},
+          {"frames_used", f.frames_used},
+          {"frames_skipped", f.frames_skipped}};
+}
+
+std::string fluctuation_csv(const std::vector<PlaneFluctuation>& planes) {
+  std::string csv = "plane,mean_porosity,std_porosity,mean_permittivity,std_permittivity,frames_used,frames_skipped\n";
+  for (const auto& f : planes)
+    csv += f.plane + "," + csv_number(f.mean_porosity) + "," + csv_number(f.std_porosity) + "," +
+           csv_number(f.mean_permittivity) + "," + csv_number(f.std_permittivity) + "," +
+           std::to_string(f.frames_used) + "," + std::to_string(f.frames_skipped) + "\n";
+  return csv;
 }
 
 }  // namespace ect::analysis

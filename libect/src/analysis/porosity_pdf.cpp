@@ -6,6 +6,7 @@
 
 #include "ect/core/error.hpp"
 #include "internal.hpp"
+#include "json_internal.hpp"
 
 namespace ect::analysis {
 
@@ -179,6 +180,25 @@ double pdf_l1_distance(const PorosityPdf& a, const PorosityPdf& b) {
     d += std::abs(pa - pb);
   }
   return d * w;
+}
+
+nlohmann::json to_json(const PorosityPdf& p) {
+  using detail_analysis::json_number;
+  return {{"plane", p.plane},
+          {"bin_width", json_number(p.bin_width)},
+          {"lower_edge", json_number(p.lower_edge)},
+          {"bins", p.bin_count()},
+          {"total_count", p.total_count},
+          {"below_range", p.below_range},
+          {"above_range", p.above_range},
+          {"mean_porosity", json_number(p.mean)},
+          {"variance", json_number(p.variance)},
+          {"min", json_number(p.min_value)},
+          {"max", json_number(p.max_value)},
+          {"fraction_above_one", json_number(p.fraction_above_one)},
+          {"fraction_below_packed", json_number(p.fraction_below_packed)},
+          {"frames_used", p.frames_used},
+          {"frames_skipped", p.frames_skipped}};
 }
 
 }  // namespace ect::analysis

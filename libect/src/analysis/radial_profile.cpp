@@ -7,6 +7,7 @@
 
 #include "ect/core/error.hpp"
 #include "internal.hpp"
+#include "json_internal.hpp"
 
 namespace ect::analysis {
 
@@ -116,6 +117,18 @@ RadialProfile radial_profile(const data::Tomogram& tomo, const std::string& plan
     out.pixel_count[k] = static_cast<int>(rings.ring(k).size());
   }
   return out;
+}
+
+nlohmann::json to_json(const RadialProfile& r) {
+  using detail_analysis::json_vector;
+  return {{"plane", r.plane},
+          {"rings", r.porosity.size()},
+          {"mean_radius_r_over_R", json_vector(r.mean_radius)},
+          {"porosity", json_vector(r.porosity)},
+          {"porosity_std", json_vector(r.porosity_std)},
+          {"pixel_count", r.pixel_count},
+          {"frames_used", r.frames_used},
+          {"frames_skipped", r.frames_skipped}};
 }
 
 }  // namespace ect::analysis

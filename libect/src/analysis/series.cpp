@@ -4,7 +4,9 @@
 #include <cmath>
 #include <numeric>
 
+#include "ect/analysis/format.hpp"
 #include "ect/core/error.hpp"
+#include "json_internal.hpp"
 
 namespace ect::analysis {
 
@@ -139,6 +141,34 @@ SeriesComparison compare_runs(const std::vector<RunAnalysis>& runs, const std::s
     c.rows.push_back(row);
   }
   return c;
+}
+
+nlohmann::json to_json(const SeriesRow& r) {
+  using detail_analysis::json_number;
+  return {{"label", r.label},
+          {"pressure_bar", json_number(r.pressure_pa / 1e5)},
+          {"mean_porosity", json_number(r.mean_porosity)},
+          {"std_porosity", json_number(r.std_porosity)},
+          {"std_permittivity", json_number(r.std_permittivity)},
+          {"fraction_above_one", json_number(r.fraction_above_one)},
+          {"pdf_l1_to_first", json_number(r.pdf_l1_to_first)},
+          {"velocity_m_s", json_number(r.velocity_m_s)},
+          {"correlation_strength", json_number(r.correlation_strength)},
+          {"velocity_valid", r.velocity_valid},
+          {"velocity_flag", r.velocity_flag}};
+}
+
+std::string series_table_csv(const SeriesComparison& c) {
+  std::string csv =
+      "label,pressure_bar,mean_porosity,std_porosity,std_permittivity,fraction_above_one,pdf_l1_to_first,"
+      "velocity_m_s,correlation_strength,velocity_valid,velocity_flag\n";
+  for (const auto& r : c.rows)
+    csv += "\"" + r.label + "\"," + csv_number(r.pressure_pa / 1e5) + "," + csv_number(r.mean_porosity) + "," +
+           csv_number(r.std_porosity) + "," + csv_number(r.std_permittivity) + "," +
+           csv_number(r.fraction_above_one) + "," + csv_number(r.pdf_l1_to_first) + "," +
+           csv_number(r.velocity_m_s) + "," + csv_number(r.correlation_strength) + "," +
+           (r.has_velocity ? (r.velocity_valid ? "1" : "0") : "") + ",\"" + r.velocity_flag + "\"\n";
+  return csv;
 }
 
 }  // namespace ect::analysis

@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "ect/core/error.hpp"
+#include "json_internal.hpp"
 
 namespace ect::analysis {
 
@@ -136,6 +137,19 @@ PlaneSpectrum plane_spectrum(const data::Tomogram& tomo, const std::string& plan
   options.validate();
   WelchEstimator est(options.welch);
   return plane_spectrum(tomo, plane, options, est);
+}
+
+nlohmann::json to_json(const PlaneSpectrum& s) {
+  using detail_analysis::json_number;
+  return {{"plane", s.plane},
+          {"quantity", to_string(s.quantity)},
+          {"segment_length", s.spectrum.segment_length},
+          {"segments", s.spectrum.segments},
+          {"df_hz", json_number(s.spectrum.df_hz)},
+          {"variance", json_number(s.spectrum.variance)},
+          {"total_power", json_number(s.spectrum.total_power)},
+          {"peak_frequency_hz", json_number(s.spectrum.peak_frequency_hz)},
+          {"non_finite_frames", s.non_finite_frames}};
 }
 
 }  // namespace ect::analysis

@@ -38,6 +38,7 @@
 //   weak       CS <= min_strength, or rho at the peak < min_coefficient;
 //   non-positive delay   peak_lag <= 0 (reversed flow, or planes passed in the wrong order).
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 #include <array>
 #include <limits>
 #include <string>
@@ -162,5 +163,17 @@ VelocityAnalysis twin_plane_velocity(const data::Tomogram& tomo, const std::stri
 
 // z_upper - z_lower [m] from a sensor description; DataError for a missing plane.
 double plane_spacing(const geometry::Sensor& sensor, const std::string& lower_plane, const std::string& upper_plane);
+
+// JSON object of a correlation's scalars: valid, flag, frames, peak_lag_frames,
+// delay_s, velocity_m_s, correlation_strength, peak_coefficient, raw_max,
+// raw_min, fit (the CCF curves are in the charts' CSV). Non-finite numbers are null.
+nlohmann::json to_json(const CcfResult& ccf);
+
+// JSON object: lower_plane, upper_plane, plane_spacing_m, frame_rate_hz,
+// window_frames [begin, end), non_finite_frames [lower, upper], overall (CcfResult),
+// sliding_windows (count), sliding_valid, sliding_median_velocity_m_s, region;
+// for region ring also rings (one CcfResult object per ring with its "ring" index),
+// for region pixel the counts pixels and pixels_valid. Non-finite numbers are null.
+nlohmann::json to_json(const VelocityAnalysis& velocity);
 
 }  // namespace ect::analysis

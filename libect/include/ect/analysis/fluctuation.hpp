@@ -7,7 +7,9 @@
 //     sigma_eps = sqrt( (1/T) sum_t (eps_bar(t) - <eps_bar>)^2 ),  idem for x_bar.
 // <eps_bar> is the average gas fraction of the plane. Frames with a non-finite
 // masked pixel (in either quantity) are left out under NonFinitePolicy::kSkip.
+#include <nlohmann/json_fwd.hpp>
 #include <string>
+#include <vector>
 
 #include "ect/analysis/window.hpp"
 #include "ect/data/tomogram.hpp"
@@ -32,5 +34,14 @@ struct PlaneFluctuation {
 
 PlaneFluctuation plane_fluctuation(const data::Tomogram& tomo, const std::string& plane,
                                    const FluctuationOptions& options);
+
+// JSON object: plane, mean_porosity, std_porosity, mean_permittivity,
+// std_permittivity, frames_used, frames_skipped. Non-finite numbers are null.
+nlohmann::json to_json(const PlaneFluctuation& fluctuation);
+
+// CSV table, one line per plane: header
+// plane,mean_porosity,std_porosity,mean_permittivity,std_permittivity,frames_used,frames_skipped
+// (numbers with 9 significant digits, "nan" for non-finite values).
+std::string fluctuation_csv(const std::vector<PlaneFluctuation>& planes);
 
 }  // namespace ect::analysis

@@ -15,6 +15,7 @@
 // (1 - packing fraction) are histogrammed and their fractions reported.
 // Frames with a non-finite masked pixel follow NonFinitePolicy (window.hpp).
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -81,5 +82,11 @@ PorosityPdf porosity_pdf(std::span<const float> values, const PdfOptions& option
 // same bin width and aligned edges (OptionError otherwise). 0 = identical,
 // 2 = disjoint supports.
 double pdf_l1_distance(const PorosityPdf& a, const PorosityPdf& b);
+
+// JSON object of a PDF's scalar fields (the bins are in the chart's CSV):
+// plane, bin_width, lower_edge, bins, total_count, below_range, above_range,
+// mean_porosity, variance, min, max, fraction_above_one, fraction_below_packed,
+// frames_used, frames_skipped. Non-finite numbers are null.
+nlohmann::json to_json(const PorosityPdf& pdf);
 
 }  // namespace ect::analysis

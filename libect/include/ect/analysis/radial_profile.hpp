@@ -15,6 +15,7 @@
 //    positions [floor(k N / K), floor((k+1) N / K)); if K does not divide N the
 //    ring sizes differ by at most one pixel, the larger rings lying outward.
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -71,5 +72,10 @@ struct RadialProfile {
 
 RadialProfile radial_profile(const data::Tomogram& tomo, const std::string& plane,
                              const RadialProfileOptions& options);
+
+// JSON object: plane, rings, mean_radius_r_over_R, porosity, porosity_std,
+// pixel_count (arrays, one entry per ring, centre first), frames_used,
+// frames_skipped. mean_image is not included. Non-finite numbers are null.
+nlohmann::json to_json(const RadialProfile& profile);
 
 }  // namespace ect::analysis

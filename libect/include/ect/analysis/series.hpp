@@ -4,6 +4,7 @@
 // data (PDFs on common bins, radial profiles) and a table of gas fraction,
 // fluctuation and bubble velocity versus pressure.
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 #include <limits>
 #include <optional>
 #include <string>
@@ -84,5 +85,16 @@ struct SeriesComparison {
 // Throws OptionError if runs is empty, or the PDFs' bin widths / ring counts
 // differ; DataError if a run lacks `plane`.
 SeriesComparison compare_runs(const std::vector<RunAnalysis>& runs, const std::string& plane);
+
+// JSON object of a series row: label, pressure_bar, mean_porosity, std_porosity,
+// std_permittivity, fraction_above_one, pdf_l1_to_first, velocity_m_s,
+// correlation_strength, velocity_valid, velocity_flag. Non-finite numbers are null.
+nlohmann::json to_json(const SeriesRow& row);
+
+// CSV table of a comparison's rows (pressure in bar; numbers with 9 significant
+// digits, "nan" for non-finite; velocity_valid empty for runs without velocity):
+// label,pressure_bar,mean_porosity,std_porosity,std_permittivity,fraction_above_one,
+// pdf_l1_to_first,velocity_m_s,correlation_strength,velocity_valid,velocity_flag
+std::string series_table_csv(const SeriesComparison& comparison);
 
 }  // namespace ect::analysis

@@ -20,6 +20,7 @@
 // thread-safe, but one WelchEstimator (its buffers) must be used by one thread
 // at a time.
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 #include <array>
 #include <memory>
 #include <string>
@@ -106,5 +107,10 @@ PlaneSpectrum plane_spectrum(const data::Tomogram& tomo, const std::string& plan
 // Same, reusing an estimator (its options' welch settings are used).
 PlaneSpectrum plane_spectrum(const data::Tomogram& tomo, const std::string& plane, const SpectrumOptions& options,
                              WelchEstimator& estimator);
+
+// JSON object of a plane spectrum's scalars: plane, quantity, segment_length,
+// segments, df_hz, variance, total_power, peak_frequency_hz, non_finite_frames
+// (the PSD itself is in the chart's CSV). Non-finite numbers are null.
+nlohmann::json to_json(const PlaneSpectrum& spectrum);
 
 }  // namespace ect::analysis
