@@ -152,7 +152,7 @@ TEST(CliAnalyze, HelpOfEachSubcommandListsOnlyItsOwnOptions) {
     ASSERT_EQ(r.code, 0) << r.err;
     const auto mine = own(kind);
     for (const auto& o : every) {
-      const bool listed = r.out.find(o + " ") != std::string::npos;
+      const bool listed = r.out.find("\n  " + o + " ") != std::string::npos;  // at the start of a line
       const bool expected = std::find(mine.begin(), mine.end(), o) != mine.end();
       EXPECT_EQ(listed, expected) << kind << " " << o << "\n" << r.out;
     }
@@ -161,8 +161,10 @@ TEST(CliAnalyze, HelpOfEachSubcommandListsOnlyItsOwnOptions) {
   // Library defaults, including enum names.
   const ea::AnalyzeOptions d;
   const auto all = run("analyze all --help").out;
-  for (const std::string s : {"[0.01]", "[14]", "[50]", "[parabolic]", "[normalised]", "[plane]", "[512]",
-                              "[permittivity]", "[skip]", "[10]", "[800]", "[600]"})
+  for (const std::string s : {"--bin-width FLOAT=0.01", "--rings INT=14", "--max-lag INT=50", "=parabolic\n",
+                              "=normalised\n", "=plane\n", "--segment-length INT=512", "=permittivity\n",
+                              "=skip\n", "--slice-s FLOAT=10", "--width INT=800", "--height INT=600",
+                              "--min-coefficient FLOAT=0.1"})
     EXPECT_NE(all.find(s), std::string::npos) << s << "\n" << all;
   EXPECT_EQ(ea::to_string(d.peak_fit), "parabolic");
   EXPECT_EQ(d.bin_width, 0.01);
@@ -193,14 +195,17 @@ TEST(BadInputCliAnalyze, BadValuesLeaveNoOutputFolder) {
     EXPECT_NE(r.err.find(text), std::string::npos) << args << ": " << r.err;
     EXPECT_FALSE(fs::exists(out)) << args;
   }
-  // Parse errors (bad enum names, options of another subcommand): usage error, exit 2.
+  // Parse errors: usage error, exit 2. A bad enum name is named with the
+  // allowed names; an option of another subcommand is not one of this one's.
   const std::vector<std::pair<std::string, std::string>> usage = {
-      {"velocity " + inputs() + " --peak-fit cubic", "--peak-fit"},
-      {"velocity " + inputs() + " --region ring2", "--region"},
-      {"spectrum " + inputs() + " --quantity density", "--quantity"},
-      {"pdf " + inputs() + " --non-finite ignore", "--non-finite"},
-      {"pdf " + inputs() + " --max-lag 3", "--max-lag"},
-      {"fluctuation " + inputs() + " --bin-width 0.02", "--bin-width"},
+      {"velocity " + inputs() + " --peak-fit cubic", "--peak-fit: 'cubic' is not one of parabolic|gaussian"},
+      {"velocity " + inputs() + " --peak-fit 0", "--peak-fit: '0' is not one of"},
+      {"velocity " + inputs() + " --region ring2", "--region: 'ring2' is not one of plane|ring|pixel"},
+      {"spectrum " + inputs() + " --quantity density", "--quantity: 'density'"},
+      {"pdf " + inputs() + " --non-finite ignore", "--non-finite: 'ignore'"},
+      {"pdf " + inputs() + " --max-lag 3", ""},
+      {"fluctuation " + inputs() + " --bin-width 0.02", ""},
+      {"spectrum " + inputs() + " --frame-s 1", ""},
   };
   for (const auto& [args, text] : usage) {
     const auto r = run("analyze " + args + o);
@@ -240,8 +245,9 @@ TEST(CliAnalyze, AllWritesTheDocumentedFiles) {
   // With --sensor the picture axes are in metres and the plane spacing comes from the sensor.
   const auto sensor = ect::geometry::load_sensor(kSensor);
   const std::string frame_csv = slurp(out / "low" / "frame_P1.csv");
-  ASSERT_EQ(frame_csv.rfind("y\\x,", 0), 0u) << frame_csv.substr(0, 80);
-  const double x0 = std::stod(frame_csv.substr(4, frame_csv.find(',', 4) - 4));
+  const std::size_t comma = frame_csv.find(',');
+  ASSERT_EQ(frame_csv.substr(0, comma), "y [m] \\ x [m]");
+  const double x0 = std::stod(frame_csv.substr(comma + 1, frame_csv.find(',', comma + 1) - comma - 1));
   const double radius = sensor.pipe_inner_radius_m;
   EXPECT_NEAR(x0, -radius + radius / 32, 1e-6);
   const auto& v = j["runs"][0]["velocity"];
