@@ -94,7 +94,8 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--output-dir", a.out_dir, "Output directory (JSON, CSV, PNG, SVG)")->required();
   sub->add_option("--plane", o.planes, "Planes to analyse (repeat or comma separated; default all)")->delimiter(',');
-  sub->add_option("--window", o.window, "Analysis window begin:end in seconds of the tomogram's time axis (e.g. 30:90)");
+  sub->add_option("--window", o.window, "Analysis window begin:end in seconds of the tomogram's time axis (e.g. 30:90)")
+      ->capture_default_str();
   if (pdf) sub->add_option("--bin-width", o.bin_width, "Porosity PDF bin width")->capture_default_str();
   if (radial)
     sub->add_option("--rings", o.rings, "Equal-area rings of the radial profile (and of --region ring)")
@@ -113,8 +114,10 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
     sub->add_option("--sliding-step-s", o.sliding_step_s, "Sliding-window step [s] (0 = half the length)")
         ->capture_default_str();
     add_enum(sub, "--region", o.region, ea::kCcfRegionNames, "Also correlate per");
-    sub->add_option("--lower-plane", o.lower_plane, "Lower plane for the velocity (default: first plane)");
-    sub->add_option("--upper-plane", o.upper_plane, "Upper plane for the velocity (default: second plane)");
+    sub->add_option("--lower-plane", o.lower_plane, "Lower plane for the velocity (default: first plane)")
+        ->capture_default_str();
+    sub->add_option("--upper-plane", o.upper_plane, "Upper plane for the velocity (default: second plane)")
+        ->capture_default_str();
     sub->add_option("--sensor", a.sensor,
                     pictures ? "Sensor file (TOML): plane spacing for the velocity, pipe radius for axes"
                              : "Sensor file (TOML): plane spacing for the velocity, pipe radius for the pixel map")

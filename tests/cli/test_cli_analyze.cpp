@@ -71,6 +71,12 @@ const std::vector<std::string>& tomograms() {
   return files;
 }
 
+// The scratch folder (tomograms, outputs) is removed after the last test.
+struct RemoveScratch : ::testing::Environment {
+  void TearDown() override { fs::remove_all(scratch()); }
+};
+[[maybe_unused]] const auto* const kRemoveScratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
+
 std::string inputs() { return tomograms()[0] + " " + tomograms()[1]; }
 
 json library_json(ea::AnalysisKind kind, const ea::AnalyzeOptions& o, const ect::geometry::Sensor* sensor = nullptr) {

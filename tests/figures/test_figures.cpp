@@ -32,8 +32,15 @@ ea::AnalysisReport report(ea::AnalysisKind kind, ea::AnalyzeOptions o = {}) {
   return ea::analyse(kind, o, {"one.h5", "two.h5"}, [](const ea::RunSpec&) { return tomo(); });
 }
 
+fs::path scratch_root() { return fs::temp_directory_path() / ("ect-figures-" + std::to_string(::getpid())); }
+
+struct RemoveScratch : ::testing::Environment {
+  void TearDown() override { fs::remove_all(scratch_root()); }
+};
+[[maybe_unused]] const auto* const kRemoveScratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
+
 fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("ect-figures-" + std::to_string(::getpid())) / name;
+  const fs::path d = scratch_root() / name;
   fs::remove_all(d);
   return d;
 }
