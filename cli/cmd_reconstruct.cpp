@@ -153,7 +153,10 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--stopping", a->stopping, "fixed|discrepancy (iterative methods)")->capture_default_str();
   sub->add_option("--noise-level", a->noise_level, "RMS noise per pair in normalised units (discrepancy rule)");
-  sub->add_option("--model", a->model, "parallel|series|maxwell|inverted-maxwell")->capture_default_str();
+  sub->add_option("--model", a->model,
+                  "parallel|series|maxwell|inverted-maxwell|inverted-maxwell-printed (thesis eq. 3.35 as printed, "
+                  "docs/concentration.md)")
+      ->capture_default_str();
   sub->add_option("--range-policy", a->range_policy,
                   "K_EN outside [0,1]: extrapolate (porosity may exceed 1, as in the thesis PDFs) | clamp")
       ->capture_default_str();

@@ -1,5 +1,5 @@
-// ect umf: minimum fluidisation velocity (Ergun, Wen & Yu) versus pressure and
-// the two superficial-velocity series of thesis Tables 6.1/6.2.
+// ect umf: minimum fluidisation velocity (Ergun, Wen & Yu) versus pressure, the two
+// superficial-velocity series of thesis Tables 6.1/6.2 and the DPM series of Table 4.2.
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -10,28 +10,21 @@
 
 #include "command.hpp"
 #include "ect/analysis/fluidization.hpp"
-#include "ect/core/enum_names.hpp"
+#include "ect/core/error.hpp"
 
 namespace ect::cli {
 namespace {
 
-enum class ParticlePreset { kLldpe, kGlass, kCustom };
-constexpr std::array<std::pair<ParticlePreset, std::string_view>, 3> kParticlePresetNames{{
-    {ParticlePreset::kLldpe, "lldpe"},
-    {ParticlePreset::kGlass, "glass"},
-    {ParticlePreset::kCustom, "custom"},
-}};
-
 struct UmfArgs {
   std::string particles = "lldpe";
-  std::optional<double> diameter_m, density_kg_m3;
+  std::optional<double> diameter_m, density_kg_m3, voidage_mf;
   double sphericity = 1.0;
-  double voidage_mf = 0.4;
   double temperature_k = 293.15;
   std::vector<double> pressures_bar{1, 2, 4, 8, 16, 20};
   double reference_bar = 1.0;
   double multiple = 3.0;
-  std::string correlation = "wen-yu";
+  double dpm_excess_m_s = 0.177;
+  std::string correlation = "ergun";  // with the presets' eps_mf it reproduces the thesis tables
   bool json = false;
 };
 
@@ -42,38 +35,54 @@ std::string num(double v, int decimals) {
 }
 
 int run(const UmfArgs& a) {
-  const ParticlePreset preset = enum_from_string(kParticlePresetNames, a.particles, "--particles");
   analysis::UmfSeriesOptions o;
-  if (preset == ParticlePreset::kLldpe) o.particles = analysis::lldpe_particles();
-  if (preset == ParticlePreset::kGlass) o.particles = analysis::glass_particles();
-  if (preset == ParticlePreset::kCustom) {
+  std::optional<analysis::ParticlePreset> preset;
+  if (a.particles == "custom") {
     if (!a.diameter_m || !a.density_kg_m3)
       throw OptionError("--particles custom needs --diameter-m and --density");
     o.particles.name = "custom";
+  } else {
+    try {
+      preset = analysis::particle_preset_from_string(a.particles);
+    } catch (const OptionError&) {
+      throw OptionError("--particles = '" + a.particles + "' is not one of lldpe, glass, dpm-lldpe, custom");
+    }
+    o.particles = analysis::preset_particles(*preset);  // carries its eps_mf
   }
   if (a.diameter_m) o.particles.diameter_m = *a.diameter_m;
   if (a.density_kg_m3) o.particles.density_kg_m3 = *a.density_kg_m3;
   o.particles.sphericity = a.sphericity;
-  o.particles.voidage_mf = a.voidage_mf;
+  if (a.voidage_mf) o.particles.voidage_mf = *a.voidage_mf;
   o.gas = analysis::nitrogen(a.temperature_k);
   o.pressures_pa.clear();
   for (double p : a.pressures_bar) o.pressures_pa.push_back(p * analysis::kPascalPerBar);
   o.reference_pressure_pa = a.reference_bar * analysis::kPascalPerBar;
   o.multiple = a.multiple;
+  o.dpm_excess_m_s = a.dpm_excess_m_s;
   o.correlation = analysis::umf_correlation_from_string(a.correlation);
   const analysis::UmfSeries s = analysis::velocity_series(o);
 
-  // Thesis table for the presets when the particle data were not overridden.
-  const analysis::ThesisVelocityRow* thesis = nullptr;
-  std::size_t thesis_rows = 0;
-  if (!a.diameter_m && !a.density_kg_m3 && a.sphericity == 1.0 && a.voidage_mf == 0.4) {
-    if (preset == ParticlePreset::kLldpe) thesis = analysis::kThesisTable61Lldpe.data();
-    if (preset == ParticlePreset::kGlass) thesis = analysis::kThesisTable62Glass.data();
-    thesis_rows = 6;
+  // Thesis table of a preset as long as the particles themselves (d, rho) are the preset's:
+  // overriding eps_mf or phi keeps the columns, so the closure can be compared with them.
+  const bool same_particles = preset && !a.diameter_m && !a.density_kg_m3;
+  const analysis::ThesisVelocityRow* rig = nullptr;  // Tables 6.1/6.2
+  std::size_t rig_rows = 0;
+  bool dpm = false;  // Table 4.2
+  if (same_particles) {
+    if (*preset == analysis::ParticlePreset::kLldpe) rig = analysis::kThesisTable61Lldpe.data();
+    if (*preset == analysis::ParticlePreset::kGlass) rig = analysis::kThesisTable62Glass.data();
+    if (rig) rig_rows = 6;
+    dpm = *preset == analysis::ParticlePreset::kDpmLldpe;
   }
-  auto thesis_row = [&](double p_bar) -> const analysis::ThesisVelocityRow* {
-    for (std::size_t i = 0; thesis && i < thesis_rows; ++i)
-      if (std::abs(thesis[i].pressure_bar - p_bar) < 1e-9) return &thesis[i];
+  auto rig_row = [&](double p_bar) -> const analysis::ThesisVelocityRow* {
+    for (std::size_t i = 0; rig && i < rig_rows; ++i)
+      if (std::abs(rig[i].pressure_bar - p_bar) < 1e-9) return &rig[i];
+    return nullptr;
+  };
+  auto dpm_row = [&](double p_bar) -> const analysis::ThesisDpmVelocityRow* {
+    if (!dpm) return nullptr;
+    for (const auto& r : analysis::kThesisTable42Dpm)
+      if (std::abs(r.pressure_bar - p_bar) < 1e-9) return &r;
     return nullptr;
   };
 
@@ -92,6 +101,7 @@ int run(const UmfArgs& a) {
     j["reference_pressure_bar"] = a.reference_bar;
     j["u_mf_reference_m_s"] = s.u_mf_reference_m_s;
     j["multiple"] = o.multiple;
+    j["dpm_excess_m_s"] = o.dpm_excess_m_s;
     j["rows"] = nlohmann::json::array();
     for (const auto& r : s.rows) {
       nlohmann::json row = {{"pressure_bar", r.pressure_pa / analysis::kPascalPerBar},
@@ -101,11 +111,16 @@ int run(const UmfArgs& a) {
                             {"u_mf_wen_yu_m_s", r.u_mf_wen_yu_m_s},
                             {"u_mf_m_s", r.u_mf_m_s},
                             {"u_constant_excess_m_s", r.u_constant_excess_m_s},
-                            {"u_multiple_m_s", r.u_multiple_m_s}};
-      if (const auto* t = thesis_row(r.pressure_pa / analysis::kPascalPerBar))
-        row["thesis"] = {{"u_mf_m_s", t->u_mf_m_s},
+                            {"u_multiple_m_s", r.u_multiple_m_s},
+                            {"u_dpm_excess_m_s", r.u_dpm_excess_m_s}};
+      const double p_bar = r.pressure_pa / analysis::kPascalPerBar;
+      if (const auto* t = rig_row(p_bar))
+        row["thesis"] = {{"table", rig == analysis::kThesisTable61Lldpe.data() ? "6.1" : "6.2"},
+                         {"u_mf_m_s", t->u_mf_m_s},
                          {"u_constant_excess_m_s", t->u_constant_excess_m_s},
                          {"u_three_umf_m_s", t->u_three_umf_m_s}};
+      if (const auto* t = dpm_row(p_bar))
+        row["thesis"] = {{"table", "4.2"}, {"u_mf_m_s", t->u_mf_m_s}, {"u_superficial_m_s", t->u_superficial_m_s}};
       j["rows"].push_back(row);
     }
     std::cout << j.dump(2) << "\n";
@@ -116,38 +131,51 @@ int run(const UmfArgs& a) {
             << ", eps_mf = " << o.particles.voidage_mf << ") in " << o.gas.name << " at " << o.gas.temperature_k
             << " K (mu = " << o.gas.viscosity_pa_s << " Pa s)\n"
             << "series use " << analysis::to_string(s.correlation) << "; excess velocity = u_mf("
-            << a.reference_bar << " bar) = " << num(s.u_mf_reference_m_s, 3) << " m/s\n";
+            << a.reference_bar << " bar) = " << num(s.u_mf_reference_m_s, 3) << " m/s; DPM excess velocity "
+            << num(o.dpm_excess_m_s, 3) << " m/s\n";
   char head[256];
   const std::string mult = num(a.multiple, 1) + "*umf";
-  std::snprintf(head, sizeof head, "%6s  %12s  %9s  %9s  %9s  %11s  %6s", "P[bar]", "rho_g[kg/m3]", "Ar", "umf_Ergun",
-                "umf_WenYu", "umf+umf_ref", mult.c_str());
-  std::cout << head << (thesis ? "  | thesis: umf  umf+umf_1bar  3umf" : "") << "   (velocities in m/s)\n";
+  const std::string dpm_head = "umf+" + num(o.dpm_excess_m_s, 3);
+  std::snprintf(head, sizeof head, "%6s  %12s  %9s  %9s  %9s  %11s  %6s  %9s", "P[bar]", "rho_g[kg/m3]", "Ar",
+                "umf_Ergun", "umf_WenYu", "umf+umf_ref", mult.c_str(), dpm_head.c_str());
+  std::cout << head << (rig ? "  | thesis: umf  umf+umf_1bar  3umf" : "") << (dpm ? "  | thesis: umf  u_sup" : "")
+            << "   (velocities in m/s)\n";
   for (const auto& r : s.rows) {
     char line[256];
-    std::snprintf(line, sizeof line, "%6.2f  %12.3f  %9.4g  %9.3f  %9.3f  %11.3f  %6.3f", r.pressure_pa / 1e5,
+    std::snprintf(line, sizeof line, "%6.2f  %12.3f  %9.4g  %9.3f  %9.3f  %11.3f  %6.3f  %9.3f", r.pressure_pa / 1e5,
                   r.gas_density_kg_m3, r.archimedes, r.u_mf_ergun_m_s, r.u_mf_wen_yu_m_s, r.u_constant_excess_m_s,
-                  r.u_multiple_m_s);
+                  r.u_multiple_m_s, r.u_dpm_excess_m_s);
     std::cout << line;
-    if (const auto* t = thesis_row(r.pressure_pa / analysis::kPascalPerBar))
+    const double p_bar = r.pressure_pa / analysis::kPascalPerBar;
+    if (const auto* t = rig_row(p_bar))
       std::cout << "  |        " << num(t->u_mf_m_s, 2) << "          " << num(t->u_constant_excess_m_s, 2) << "  "
                 << num(t->u_three_umf_m_s, 2);
+    if (const auto* t = dpm_row(p_bar))
+      std::cout << "  |       " << num(t->u_mf_m_s, 3) << "  " << num(t->u_superficial_m_s, 3);
     std::cout << "\n";
   }
-  if (thesis) std::cout << "thesis values are measured u_mf (Tables 6.1/6.2), not correlation output\n";
+  if (rig)
+    std::cout << "thesis: Table " << (rig == analysis::kThesisTable61Lldpe.data() ? "6.1" : "6.2")
+              << " (rig velocities; the thesis does not say how its u_mf were obtained)\n";
+  if (dpm) std::cout << "thesis: Table 4.2 (DPM simulations, u_sup = u_mf + 0.177 m/s)\n";
   return kExitOk;
 }
 
 const CommandRegistrar kRegistrar("umf", [](CLI::App& app) {
   auto a = std::make_shared<UmfArgs>();
   auto* sub = app.add_subcommand(
-      "umf", "Minimum fluidisation velocity (Ergun, Wen & Yu) versus pressure, and the constant-excess-velocity "
-             "and k*u_mf series of thesis Tables 6.1/6.2");
-  sub->add_option("--particles", a->particles, "lldpe (1.1 mm, 750 kg/m^3) | glass (0.5 mm, 2526 kg/m^3) | custom")
+      "umf", "Minimum fluidisation velocity (Ergun, Wen & Yu) versus pressure, the constant-excess-velocity "
+             "and k*u_mf series of thesis Tables 6.1/6.2 and the DPM series of Table 4.2 (u_mf + 0.177 m/s)");
+  sub->add_option("--particles", a->particles,
+                  "lldpe (1.1 mm, 750 kg/m^3, eps_mf 0.42) | glass (0.5 mm, 2526 kg/m^3, eps_mf 0.40) | "
+                  "dpm-lldpe (0.5 mm, 925 kg/m^3, eps_mf 0.40) | custom")
       ->capture_default_str();
   sub->add_option("--diameter-m", a->diameter_m, "Particle diameter [m] (required for custom)");
   sub->add_option("--density", a->density_kg_m3, "Particle density [kg/m^3] (required for custom)");
   sub->add_option("--sphericity", a->sphericity, "Particle sphericity (Ergun)")->capture_default_str();
-  sub->add_option("--voidage-mf", a->voidage_mf, "Bed voidage at minimum fluidisation (Ergun)")->capture_default_str();
+  sub->add_option("--eps-mf,--voidage-mf", a->voidage_mf,
+                  "Bed voidage at minimum fluidisation (Ergun); default: the preset's (custom: 0.4). The thesis "
+                  "comparison columns are kept");
   sub->add_option("--temperature-k", a->temperature_k, "Nitrogen temperature [K]")->capture_default_str();
   sub->add_option("--pressures", a->pressures_bar, "Absolute pressures [bar], comma separated")
       ->delimiter(',')
@@ -155,7 +183,10 @@ const CommandRegistrar kRegistrar("umf", [](CLI::App& app) {
   sub->add_option("--reference-bar", a->reference_bar, "Pressure whose u_mf is the excess velocity [bar]")
       ->capture_default_str();
   sub->add_option("--multiple", a->multiple, "k of the k*u_mf series")->capture_default_str();
-  sub->add_option("--correlation", a->correlation, "u_mf used for the series: wen-yu | ergun")->capture_default_str();
+  sub->add_option("--dpm-excess-m-s", a->dpm_excess_m_s, "Excess velocity of the DPM series [m/s] (thesis Table 4.2)")
+      ->capture_default_str();
+  sub->add_option("--correlation", a->correlation, "u_mf used for the series: ergun (with the preset's eps_mf) | wen-yu")
+      ->capture_default_str();
   sub->add_flag("--json", a->json, "Print JSON instead of a table");
   return [a] { return run(*a); };
 });

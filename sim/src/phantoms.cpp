@@ -7,6 +7,7 @@
 #include <numbers>
 #include <random>
 
+#include "ect/calibration/normalise.hpp"
 #include "ect/core/error.hpp"
 
 namespace ect::sim {
@@ -40,21 +41,6 @@ void check_permittivities(double eps_low, double eps_high, const char* where) {
 }
 
 }  // namespace
-
-double mixed_permittivity(MixingRule rule, double x, double eps_low, double eps_high) {
-  check_permittivities(eps_low, eps_high, "mixed_permittivity");
-  require(finite_in(x, 0.0, 1.0), "mixed_permittivity", "fraction", x, "0 <= X <= 1");
-  // K - 1 from the difference keeps its relative precision for K -> 1.
-  const double km1 = (eps_high - eps_low) / eps_low;
-  double g = 0.0;
-  switch (rule) {
-    case MixingRule::kParallel: g = 0.0; break;
-    case MixingRule::kSeries: g = km1; break;
-    case MixingRule::kMaxwell: g = km1 / 3.0; break;
-    case MixingRule::kInvertedMaxwell: g = km1 / (2.0 * km1 + 3.0); break;  // (K-1)/(2K+1)
-  }
-  return eps_low + (eps_high - eps_low) * x / (1.0 + g - g * x);
-}
 
 void PhantomParameters::validate(PhantomKind kind) const {
   const std::string where = std::string(kWhere) + " (" + to_string(kind) + ")";
@@ -348,7 +334,7 @@ Eigen::VectorXd truth_masked(const Phantom& phantom, const geometry::PixelGrid& 
 }
 
 forward::Medium phantom_medium(const Phantom& phantom, double radius_m, double eps_low, double eps_high,
-                               MixingRule rule) {
+                               ConcentrationModel rule) {
   check_permittivities(eps_low, eps_high, "phantom_medium");
   require(std::isfinite(radius_m) && radius_m > 0, "phantom_medium", "radius_m", radius_m, "finite and > 0");
   // The phantom is copied into the closure: the medium stays valid on its own.
@@ -356,18 +342,18 @@ forward::Medium phantom_medium(const Phantom& phantom, double radius_m, double e
     const double f = phantom.fraction(x / radius_m, y / radius_m);
     if (f == 0.0) return eps_low;
     if (f == 1.0) return eps_high;
-    return mixed_permittivity(rule, f, eps_low, eps_high);
+    return concentration::mixture_permittivity(rule, f, eps_low, eps_high);
   });
 }
 
 Eigen::VectorXd fd_capacitances(const forward::ForwardSolver& solver, const Phantom& phantom, double eps_low,
-                                double eps_high, MixingRule rule) {
+                                double eps_high, ConcentrationModel rule) {
   const auto medium = phantom_medium(phantom, solver.sensor().pipe_inner_radius_m, eps_low, eps_high, rule);
   return solver.solve(medium, false).pair_capacitance;
 }
 
 Eigen::MatrixXd fd_capacitances_batch(const forward::ForwardSolver& solver, const std::vector<Phantom>& phantoms,
-                                      double eps_low, double eps_high, MixingRule rule) {
+                                      double eps_low, double eps_high, ConcentrationModel rule) {
   const double r = solver.sensor().pipe_inner_radius_m;
   std::vector<Eigen::VectorXd> cells;
   cells.reserve(phantoms.size());
@@ -388,15 +374,14 @@ FdReference fd_reference(const forward::ForwardSolver& solver, double eps_low, d
 
 Eigen::MatrixXd normalised_capacitance(const Eigen::MatrixXd& c, const Eigen::VectorXd& c_low,
                                        const Eigen::VectorXd& c_high) {
-  if (c_low.size() != c.rows() || c_high.size() != c.rows())
-    throw DataError("normalised_capacitance: " + std::to_string(c.rows()) + " pairs in the block, " +
-                    std::to_string(c_low.size()) + " C_L and " + std::to_string(c_high.size()) + " C_H values");
-  for (Eigen::Index m = 0; m < c.rows(); ++m)
-    if (!(c_high[m] > c_low[m]))
-      throw DataError("normalised_capacitance: pair index " + std::to_string(m) + ": C_H = " + text(c_high[m]) +
-                      " F violates C_H > C_L = " + text(c_low[m]) + " F");
-  const Eigen::ArrayXd scale = (c_high - c_low).array().inverse();
-  return ((c.colwise() - c_low).array().colwise() * scale).matrix();
+  data::PlaneCalibration plane;
+  plane.name = "FD reference";
+  plane.c_low = c_low;
+  plane.c_high = c_high;
+  const calibration::Normaliser normaliser(plane);  // checks sizes, finiteness, C_H > C_L
+  Eigen::MatrixXd cn(c.rows(), c.cols());
+  normaliser.apply(c, cn);  // checks the pair count of c
+  return cn;
 }
 
 Eigen::MatrixXd add_noise(const Eigen::MatrixXd& c, const Eigen::VectorXd& c_low, const Eigen::VectorXd& c_high,

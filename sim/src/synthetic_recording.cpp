@@ -6,6 +6,7 @@
 #include <random>
 
 #include "ect/calibration/gas.hpp"
+#include "ect/concentration/concentration.hpp"
 #include "ect/core/error.hpp"
 #include "ect/forward/solver.hpp"
 #include "ect/version.hpp"
@@ -14,10 +15,13 @@ namespace ect::sim {
 namespace {
 
 constexpr double kBar = 1e5;
-constexpr double kGasRef = 1.00056;  // air / nitrogen at 1 bar (thesis Table 3.1)
+// Air / nitrogen at 1 bar (thesis Table 3.1).
+constexpr double kGasRef = calibration::kReferenceGasPermittivity;
 
-// Parallel mixing of particles and gas (thesis eq. 3.25 generalised to any porosity).
-double mixture(double eps_p, double eps_g, double porosity) { return eps_p * (1 - porosity) + eps_g * porosity; }
+// Parallel mixing of particles and gas (thesis eq. 3.25 for any porosity).
+double mixture(double eps_p, double eps_g, double porosity) {
+  return concentration::gas_solids_permittivity(eps_p, eps_g, porosity);
+}
 
 }  // namespace
 

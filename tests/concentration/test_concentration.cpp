@@ -6,15 +6,18 @@
 #include <string>
 #include <vector>
 
+#include "ect/calibration/gas.hpp"
 #include "ect/concentration/concentration.hpp"
 #include "ect/core/error.hpp"
+#include "ect/data/calibration.hpp"
 
 using namespace ect::concentration;
 
 namespace {
 
 constexpr ConcentrationModel kAllModels[] = {ConcentrationModel::kParallel, ConcentrationModel::kSeries,
-                                             ConcentrationModel::kMaxwell, ConcentrationModel::kInvertedMaxwell};
+                                             ConcentrationModel::kMaxwell, ConcentrationModel::kInvertedMaxwell,
+                                             ConcentrationModel::kInvertedMaxwellPrinted};
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -45,6 +48,7 @@ double closed_form_inverse(ConcentrationModel m, double y, double k) {
     case ConcentrationModel::kSeries: return k * y / (1 + y * (k - 1));
     case ConcentrationModel::kMaxwell: return y * (2 + k) / (3 + y * (k - 1));
     case ConcentrationModel::kInvertedMaxwell: return 3 * k * y / (2 * k + 1 + (k - 1) * y);
+    case ConcentrationModel::kInvertedMaxwellPrinted: return (2 * y * k + y) / (3 * k + y - y * k);  // eq. 3.35
   }
   return kNaN;
 }
@@ -70,6 +74,11 @@ double reference(ConcentrationModel m, double x, double kh, double kl) {
     case ConcentrationModel::kSeries: return series_reference(x, kh, kl);
     case ConcentrationModel::kMaxwell: return maxwell_reference(x, kh, kl);
     case ConcentrationModel::kInvertedMaxwell: return inverted_maxwell_reference(x, kh, kl);
+    case ConcentrationModel::kInvertedMaxwellPrinted: {
+      // No mixing law: eq. 3.35 as printed solved for K_EN, K_EN = 3K X / (2K + 1 + (K-1) X).
+      const double k = kh / kl;
+      return 3 * k * x / (2 * k + 1 + (k - 1) * x);
+    }
   }
   return kNaN;
 }
@@ -92,6 +101,23 @@ TEST(UnitConcentrationNames, RoundTripAndRejectUnknown) {
     EXPECT_NE(msg.find("maxwel"), std::string::npos);
     EXPECT_NE(msg.find("inverted-maxwell"), std::string::npos);
   }
+}
+
+TEST(UnitConcentrationNames, MixingLawListAndFullNameList) {
+  // The iteration list holds the four mixing laws; the name list adds the printed eq. 3.35.
+  ASSERT_EQ(kConcentrationModelNames.size(), 4u);
+  ASSERT_EQ(kAllConcentrationModelNames.size(), 5u);
+  for (std::size_t i = 0; i < kConcentrationModelNames.size(); ++i)
+    EXPECT_EQ(kConcentrationModelNames[i], kAllConcentrationModelNames[i]);
+  for (const auto& [m, name] : kConcentrationModelNames) EXPECT_NE(m, ConcentrationModel::kInvertedMaxwellPrinted);
+  EXPECT_EQ(to_string(ConcentrationModel::kInvertedMaxwellPrinted), "inverted-maxwell-printed");
+  EXPECT_EQ(concentration_model_from_string("inverted-maxwell-printed"), ConcentrationModel::kInvertedMaxwellPrinted);
+}
+
+TEST(KnownAnswerConcentration, ReferenceGasPermittivityIsTable31) {
+  EXPECT_EQ(ect::calibration::kReferenceGasPermittivity, 1.00056);  // air, 1 bar (thesis Table 3.1)
+  EXPECT_EQ(ConcentrationOptions{}.k_low, ect::calibration::kReferenceGasPermittivity);
+  EXPECT_EQ(ect::data::Calibration{}.low_gas_permittivity, ect::calibration::kReferenceGasPermittivity);
 }
 
 TEST(KnownAnswerConcentration, PackedBedPermittivityEq325) {
@@ -152,6 +178,33 @@ TEST(KnownAnswerConcentration, ThesisEq335IsTheForwardRelation) {
   }
 }
 
+// The printed eq. 3.35 is offered as its own model: its inverse is the printed formula, and
+// for the default LLDPE bed (K_H = 1.750224, K_L = 1.00056, alpha = 0.6) it gives porosities
+// higher than the derived inverted-maxwell inverse by 0.017 at K_EN = 0.9 and 0.046 at 0.5
+// (docs/concentration.md; 0.0167 and 0.0461 before rounding).
+TEST(KnownAnswerConcentration, PrintedEq335AgainstTheDerivedInverse) {
+  const double k = 1.75;
+  for (double y = 0.0; y <= 1.0; y += 0.05)
+    EXPECT_NEAR(volume_fraction(ConcentrationModel::kInvertedMaxwellPrinted, y, k), (2 * y * k + y) / (3 * k + y - y * k),
+                1e-15);
+  ConcentrationOptions printed;  // LLDPE defaults
+  printed.model = ConcentrationModel::kInvertedMaxwellPrinted;
+  const ConcentrationConverter p(printed), d(ConcentrationOptions{});
+  ASSERT_EQ(d.options().model, ConcentrationModel::kInvertedMaxwell);
+  EXPECT_NEAR(p.porosity(0.9) - d.porosity(0.9), 0.017, 0.0005);
+  EXPECT_NEAR(p.porosity(0.5) - d.porosity(0.5), 0.046, 0.0005);
+  // The same differences from the closed forms: alpha (X_derived - X_printed).
+  const double kk = printed.ratio();
+  for (double y : {0.5, 0.9})
+    EXPECT_NEAR(p.porosity(y) - d.porosity(y),
+                0.6 * (3 * kk * y / (2 * kk + 1 + (kk - 1) * y) - (2 * y * kk + y) / (3 * kk + y - y * kk)), 1e-15);
+  // Above the parallel bound: X < K_EN inside (0, 1); the endpoints are shared.
+  for (double y = 0.05; y < 1.0; y += 0.05) EXPECT_LT(p.volume_fraction(y), y);
+  EXPECT_EQ(p.volume_fraction(0.0), 0.0);
+  EXPECT_EQ(p.volume_fraction(1.0), 1.0);
+  EXPECT_NEAR(p.moebius_parameter(), -(kk - 1) / (3 * kk), 1e-15);
+}
+
 TEST(InvariantConcentration, RoundTripAndMonotone) {
   for (double k : {1.0 + 1e-6, 1.75, 6.0, 80.0})
     for (auto m : kAllModels)
@@ -168,6 +221,71 @@ TEST(InvariantConcentration, RoundTripAndMonotone) {
         prev = y;
       }
     }
+}
+
+// Every model, forward and inverse of one family: inverse(forward(x)) = x for the
+// normalised relations and for the mixing rule in absolute permittivities, and the
+// mixing rule is K_L + (K_H - K_L) times the normalised forward relation.
+TEST(VerificationConcentration, MixtureAndInverseRoundTripForEveryModel) {
+  for (const auto& [m, name] : kAllConcentrationModelNames)
+    for (double kh : {1.00056 * 1.001, 1.750224, 4.0, 20.0}) {
+      const double kl = 1.00056, k = kh / kl;
+      for (int i = 0; i <= 200; ++i) {
+        const double x = i / 200.0;
+        const double y = normalised_permittivity(m, x, k);
+        EXPECT_NEAR(volume_fraction(m, y, k), x, 1e-14) << name << " K_H=" << kh << " X=" << x;
+        const double ke = mixture_permittivity(m, x, kl, kh);
+        EXPECT_NEAR(ke, kl + (kh - kl) * y, 1e-14 * kh) << name;
+        EXPECT_NEAR(mixture_volume_fraction(m, std::fmin(ke, kh), kl, kh), x, 1e-12) << name << " K_H=" << kh;
+      }
+      EXPECT_EQ(mixture_permittivity(m, 0.0, kl, kh), kl) << name;
+      EXPECT_NEAR(mixture_permittivity(m, 1.0, kl, kh), kh, 4e-15 * kh) << name;
+    }
+}
+
+// The mixing rules in absolute permittivities against their definitions (thesis 3.26,
+// 3.29 and Maxwell-Garnett in both phase arrangements).
+TEST(VerificationConcentration, MixingRulesMatchTheirDefinitions) {
+  const double lo = 1.0, hi = 4.0, x = 0.3;
+  EXPECT_DOUBLE_EQ(mixture_permittivity(ConcentrationModel::kParallel, x, lo, hi), x * hi + (1 - x) * lo);
+  EXPECT_NEAR(1.0 / mixture_permittivity(ConcentrationModel::kSeries, x, lo, hi), x / hi + (1 - x) / lo, 1e-14);
+  // Maxwell-Garnett (packed-bed spheres in gas): (e - lo)/(e + 2 lo) = x (hi - lo)/(hi + 2 lo).
+  const double em = mixture_permittivity(ConcentrationModel::kMaxwell, x, lo, hi);
+  EXPECT_NEAR((em - lo) / (em + 2 * lo), x * (hi - lo) / (hi + 2 * lo), 1e-14);
+  // Inverted: gas spheres (fraction 1-x) in packed bed.
+  const double ei = mixture_permittivity(ConcentrationModel::kInvertedMaxwell, x, lo, hi);
+  EXPECT_NEAR((ei - hi) / (ei + 2 * hi), (1 - x) * (lo - hi) / (lo + 2 * hi), 1e-14);
+  // Wiener bounds: series <= maxwell <= inverted-maxwell <= parallel < printed eq. 3.35.
+  EXPECT_LT(mixture_permittivity(ConcentrationModel::kSeries, x, lo, hi), em);
+  EXPECT_LT(em, ei);
+  EXPECT_LT(ei, mixture_permittivity(ConcentrationModel::kParallel, x, lo, hi));
+  EXPECT_GT(mixture_permittivity(ConcentrationModel::kInvertedMaxwellPrinted, x, lo, hi), x * hi + (1 - x) * lo);
+  // Equal permittivities are a valid (uniform) medium for the forward rule.
+  for (auto m : kAllModels) EXPECT_EQ(mixture_permittivity(m, 0.4, 2.0, 2.0), 2.0);
+}
+
+TEST(KnownAnswerConcentration, GasSolidsPermittivityIsEq325ForAnyPorosity) {
+  EXPECT_EQ(gas_solids_permittivity(2.25, 1.00056, 0.0), 2.25);
+  EXPECT_EQ(gas_solids_permittivity(2.25, 1.00056, 1.0), 1.00056);
+  EXPECT_NEAR(gas_solids_permittivity(2.25, 1.00056, 0.4), packed_bed_permittivity(2.25, 1.00056, 0.6), 1e-15);
+  EXPECT_NEAR(gas_solids_permittivity(6.0, 1.0, 0.45), 6.0 * 0.55 + 0.45, 1e-15);
+}
+
+TEST(BadInputConcentration, MixtureArgumentsAreChecked) {
+  EXPECT_THROW(mixture_permittivity(ConcentrationModel::kParallel, 0.5, 2.0, 1.0), ect::OptionError);
+  EXPECT_THROW(mixture_permittivity(ConcentrationModel::kParallel, 1.2, 1.0, 2.0), ect::OptionError);
+  EXPECT_THROW(mixture_permittivity(ConcentrationModel::kSeries, kNaN, 1.0, 2.0), ect::OptionError);
+  EXPECT_THROW(mixture_permittivity(ConcentrationModel::kSeries, 0.5, 0.0, 2.0), ect::OptionError);
+  EXPECT_THROW(mixture_volume_fraction(ConcentrationModel::kMaxwell, 1.5, 2.0, 2.0), ect::OptionError);
+  try {
+    mixture_volume_fraction(ConcentrationModel::kMaxwell, 2.5, 1.0, 2.0);
+    FAIL() << "expected OptionError";
+  } catch (const ect::OptionError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("mixture_permittivity = 2.5"), std::string::npos) << msg;
+  }
+  EXPECT_THROW(gas_solids_permittivity(2.25, 1.00056, 1.1), ect::OptionError);
+  EXPECT_THROW(gas_solids_permittivity(0.5, 1.00056, 0.4), ect::OptionError);
 }
 
 // Wiener and Hashin-Shtrikman bounds: series <= maxwell <= inverted-maxwell <= parallel.
@@ -400,6 +518,24 @@ TEST(BadInputConcentration, PoleInsideExtrapolationRangeIsRejected) {
   ConcentrationOptions im = options_for(ConcentrationModel::kInvertedMaxwell, 1e12);
   im.range_policy = RangePolicy::kExtrapolate;
   EXPECT_NO_THROW(im.validate());
+
+  // Printed eq. 3.35 (g = -(K-1)/(3K) = -1/4 at K = 4): pole at K_EN = 4, so the limit must
+  // stay below -1/g - 1 = 3; the default 0.5 is valid at every K.
+  ConcentrationOptions pr = options_for(ConcentrationModel::kInvertedMaxwellPrinted, 1e12, 1.0,
+                                        RangePolicy::kExtrapolate);
+  EXPECT_NO_THROW(pr.validate());
+  pr.k_high = 4.0;
+  pr.extrapolation_limit = 2.9;
+  EXPECT_NO_THROW(pr.validate());
+  pr.extrapolation_limit = 3.0;
+  try {
+    pr.validate();
+    FAIL() << "expected OptionError";
+  } catch (const ect::OptionError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("inverted-maxwell-printed"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("-1/g - 1 = 3"), std::string::npos) << msg;
+  }
 }
 
 // The largest accepted limit brings the pole within rounding of -limit: the result at the

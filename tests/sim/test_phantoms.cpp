@@ -4,6 +4,7 @@
 #include <numbers>
 #include <string>
 
+#include "ect/calibration/normalise.hpp"
 #include "ect/core/error.hpp"
 #include "ect/sim/phantoms.hpp"
 
@@ -56,14 +57,13 @@ TEST(UnitPhantoms, KindAndMixingNamesRoundTrip) {
     EXPECT_EQ(to_string(kind), name);
     EXPECT_EQ(phantom_kind_from_string(name), kind);
   }
-  for (const auto& [rule, name] : kMixingRuleNames) EXPECT_EQ(mixing_rule_from_string(name), rule);
   EXPECT_EQ(to_string(PhantomKind::kOffCentreBubble), "off-centre-bubble");
 }
 
 TEST(BadInputPhantoms, UnknownNamesAndInvalidParametersAreRejected) {
   const std::string msg = error_of<OptionError>([] { phantom_kind_from_string("centre-bubble"); });
   EXPECT_NE(msg.find("central-bubble"), std::string::npos) << msg;  // lists the allowed names
-  EXPECT_THROW(mixing_rule_from_string("wiener"), OptionError);
+  EXPECT_THROW(concentration::concentration_model_from_string("wiener"), OptionError);
 
   auto p = default_parameters(PhantomKind::kStratified);
   p.fill_level = 1.5;
@@ -82,8 +82,7 @@ TEST(BadInputPhantoms, UnknownNamesAndInvalidParametersAreRejected) {
   TruthOptions t;
   t.subsamples = 0;
   EXPECT_THROW(t.validate(), OptionError);
-  EXPECT_THROW(mixed_permittivity(MixingRule::kParallel, 0.5, 2.0, 1.0), OptionError);
-  EXPECT_THROW(mixed_permittivity(MixingRule::kParallel, 1.2, 1.0, 2.0), OptionError);
+  EXPECT_THROW(phantom_medium(Phantom(PhantomKind::kCentralBubble), 0.1, 2.0, 1.0), OptionError);  // eps_high < eps_low
 }
 
 TEST(UnitPhantoms, SuiteHasTenNamedPhantoms) {
@@ -218,24 +217,33 @@ TEST(InvariantPhantoms, RandomSmoothSpansUnitIntervalSmoothly) {
   EXPECT_LT(max_step, 0.1);
 }
 
-TEST(VerificationPhantoms, MixingRulesMatchTheirDefinitions) {
-  const double lo = 1.0, hi = 4.0, x = 0.3;
-  EXPECT_DOUBLE_EQ(mixed_permittivity(MixingRule::kParallel, x, lo, hi), x * hi + (1 - x) * lo);
-  EXPECT_NEAR(1.0 / mixed_permittivity(MixingRule::kSeries, x, lo, hi), x / hi + (1 - x) / lo, 1e-14);
-  // Maxwell-Garnett (packed-bed spheres in gas): (e - lo)/(e + 2 lo) = x (hi - lo)/(hi + 2 lo).
-  const double em = mixed_permittivity(MixingRule::kMaxwell, x, lo, hi);
-  EXPECT_NEAR((em - lo) / (em + 2 * lo), x * (hi - lo) / (hi + 2 * lo), 1e-14);
-  // Inverted: gas spheres (fraction 1-x) in packed bed.
-  const double ei = mixed_permittivity(MixingRule::kInvertedMaxwell, x, lo, hi);
-  EXPECT_NEAR((ei - hi) / (ei + 2 * hi), (1 - x) * (lo - hi) / (lo + 2 * hi), 1e-14);
-  // Wiener bounds: series <= maxwell <= inverted-maxwell <= parallel.
-  EXPECT_LT(mixed_permittivity(MixingRule::kSeries, x, lo, hi), em);
-  EXPECT_LT(em, ei);
-  EXPECT_LT(ei, mixed_permittivity(MixingRule::kParallel, x, lo, hi));
-  for (const auto& [rule, name] : kMixingRuleNames) {
-    EXPECT_DOUBLE_EQ(mixed_permittivity(rule, 0.0, lo, hi), lo) << name;
-    EXPECT_DOUBLE_EQ(mixed_permittivity(rule, 1.0, lo, hi), hi) << name;
+TEST(VerificationPhantoms, MediumUsesTheConcentrationMixingRule) {
+  // Inside the core-annulus core (X = core_fraction) the medium is the concentration
+  // module's mixture permittivity of that fraction, for every rule; gas and bed exact.
+  const Phantom core(PhantomKind::kCoreAnnulus);
+  const double lo = 1.00056, hi = 1.750224, r = 0.15, x = core.parameters().core_fraction;
+  for (const auto& [rule, name] : concentration::kAllConcentrationModelNames) {
+    const auto medium = phantom_medium(core, r, lo, hi, rule);
+    EXPECT_EQ(medium.func()(0.0, 0.0), concentration::mixture_permittivity(rule, x, lo, hi)) << name;
+    EXPECT_EQ(medium.func()(0.0, 0.9 * r), hi) << name;  // annulus: packed bed
   }
+  const auto bubble = phantom_medium(Phantom(PhantomKind::kCentralBubble), r, lo, hi, ConcentrationModel::kSeries);
+  EXPECT_EQ(bubble.func()(0.0, 0.0), lo);
+}
+
+TEST(UnitPhantoms, NormalisationIsTheCalibrationModulesEq33) {
+  const int m = 66;
+  const Eigen::VectorXd c_low = Eigen::VectorXd::LinSpaced(m, 1e-13, 2e-13);
+  const Eigen::VectorXd c_high = c_low + Eigen::VectorXd::LinSpaced(m, 1e-14, 5e-14);
+  const Eigen::MatrixXd c = Eigen::MatrixXd::Random(m, 5) * 1e-13 + c_low.replicate(1, 5);
+  data::PlaneCalibration plane{"any", c_low, c_high, {}, {}};
+  Eigen::MatrixXd expected = c;
+  calibration::Normaliser(plane).apply(expected);
+  EXPECT_EQ((normalised_capacitance(c, c_low, c_high) - expected).cwiseAbs().maxCoeff(), 0.0);
+  Eigen::VectorXd bad = c_high;
+  bad[4] = c_low[4];
+  const std::string msg = error_of<DataError>([&] { normalised_capacitance(c, c_low, bad); });
+  EXPECT_NE(msg.find("(1,6)"), std::string::npos) << msg;  // pair index 4 of 12 electrodes
 }
 
 TEST(UnitPhantoms, NormalisationAndNoise) {
@@ -302,7 +310,7 @@ TEST(VerificationPhantoms, FdCapacitancesBatchAndReferences) {
   EXPECT_LT(cn.col(2).mean(), 0.99);
   // Mixing matters for the intermediate core value: series mixing (lower eps in the
   // core) gives a lower plane mean than parallel.
-  const Eigen::VectorXd series = fd_capacitances(solver, core, lo, hi, MixingRule::kSeries);
+  const Eigen::VectorXd series = fd_capacitances(solver, core, lo, hi, ConcentrationModel::kSeries);
   const double cn_series = normalised_capacitance(series, ref.c_low, ref.c_high).mean();
   EXPECT_LT(cn_series, cn.col(3).mean() - 0.01);
   // Rotating a bubble by 180 deg (a symmetry of the 12-electrode sensor) maps pair

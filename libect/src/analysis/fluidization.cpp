@@ -34,8 +34,18 @@ void Particles::validate() const {
   require(voidage_mf > 0 && voidage_mf < 1, at, "voidage_mf", voidage_mf, "in (0, 1)");
 }
 
-Particles lldpe_particles() { return {"lldpe", 1.1e-3, 750.0, 1.0, 0.4}; }
-Particles glass_particles() { return {"glass", 0.5e-3, 2526.0, 1.0, 0.4}; }
+Particles lldpe_particles() { return {"lldpe", 1.1e-3, 750.0, 1.0, 0.42}; }
+Particles glass_particles() { return {"glass", 0.5e-3, 2526.0, 1.0, 0.40}; }
+Particles dpm_lldpe_particles() { return {"dpm-lldpe", 0.5e-3, 925.0, 1.0, 0.40}; }
+
+Particles preset_particles(ParticlePreset preset) {
+  switch (preset) {
+    case ParticlePreset::kLldpe: return lldpe_particles();
+    case ParticlePreset::kGlass: return glass_particles();
+    case ParticlePreset::kDpmLldpe: return dpm_lldpe_particles();
+  }
+  throw Error("internal: unknown particle preset");
+}
 
 UmfResult minimum_fluidization(const Particles& particles, const Gas& gas, double pressure_pa,
                                UmfCorrelation correlation, double gravity_m_s2) {
@@ -70,6 +80,8 @@ void UmfSeriesOptions::validate() const {
   for (double p : pressures_pa) require(p > 0 && std::isfinite(p), "u_mf series", "pressure_pa", p, "> 0");
   require(reference_pressure_pa > 0, "u_mf series", "reference_pressure_pa", reference_pressure_pa, "> 0");
   require(multiple > 0 && std::isfinite(multiple), "u_mf series", "multiple", multiple, "> 0");
+  require(dpm_excess_m_s >= 0 && std::isfinite(dpm_excess_m_s), "u_mf series", "dpm_excess_m_s", dpm_excess_m_s,
+          ">= 0 m/s");
 }
 
 UmfSeries velocity_series(const UmfSeriesOptions& o) {
@@ -90,6 +102,7 @@ UmfSeries velocity_series(const UmfSeriesOptions& o) {
     row.u_mf_m_s = o.correlation == UmfCorrelation::kErgun ? er.u_mf_m_s : wy.u_mf_m_s;
     row.u_constant_excess_m_s = row.u_mf_m_s + s.u_mf_reference_m_s;
     row.u_multiple_m_s = o.multiple * row.u_mf_m_s;
+    row.u_dpm_excess_m_s = row.u_mf_m_s + o.dpm_excess_m_s;
     s.rows.push_back(row);
   }
   return s;

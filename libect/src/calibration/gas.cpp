@@ -26,7 +26,7 @@ GasReference gas_reference(Gas gas) {
   switch (gas) {
     case Gas::kAir:
     case Gas::kNitrogen:
-      return GasReference{1.00056, kReferencePressurePa, kReferenceTemperatureK};  // thesis Table 3.1
+      return GasReference{kReferenceGasPermittivity, kReferencePressurePa, kReferenceTemperatureK};
   }
   throw Error("internal: unknown gas");
 }

@@ -12,8 +12,8 @@ namespace {
 
 constexpr const char* kWhere = "concentration options";
 
-// Moebius form (header): X = (1+g) y / (1 + g y), y = K_EN, g >= 0. For y in [-L, 1 + L]
-// with g L < 1 (validate()) the denominator is >= 1 - g L > 0.
+// Moebius form (header): X = (1+g) y / (1 + g y), y = K_EN, g > -1/3. For y in [-L, 1 + L]
+// the denominator is >= 1 - g L > 0 (g >= 0) or >= 1 + g (1 + L) > 0 (g < 0), validate().
 inline double inverse_moebius(double y, double g) { return (1.0 + g) * y / (1.0 + g * y); }
 inline double forward_moebius(double x, double g) { return x / (1.0 + g - g * x); }
 
@@ -82,6 +82,16 @@ void require_same_shape(Eigen::Index in_rows, Eigen::Index in_cols, Eigen::Index
                     std::to_string(in_cols) + " (pixels x frames); the shapes must be equal");
 }
 
+void check_mixture_permittivities(double k_low, double k_high, bool strict, const char* where) {
+  require(std::isfinite(k_low) && k_low > 0.0, where, "k_low", k_low, "finite and > 0");
+  if (strict)
+    require(std::isfinite(k_high) && k_high > k_low, where, "k_high", k_high,
+            "finite and > k_low = " + detail::to_text(k_low));
+  else
+    require(std::isfinite(k_high) && k_high >= k_low, where, "k_high", k_high,
+            "finite and >= k_low = " + detail::to_text(k_low));
+}
+
 }  // namespace
 
 double packed_bed_permittivity(double particle_permittivity, double gas_permittivity, double packing_fraction) {
@@ -92,6 +102,16 @@ double packed_bed_permittivity(double particle_permittivity, double gas_permitti
   require(packing_fraction > 0.0 && packing_fraction <= 1.0, "packed_bed_permittivity", "packing_fraction",
           packing_fraction, "0 < packing_fraction <= 1");
   return particle_permittivity * packing_fraction + gas_permittivity * (1.0 - packing_fraction);
+}
+
+double gas_solids_permittivity(double particle_permittivity, double gas_permittivity, double porosity) {
+  require(std::isfinite(particle_permittivity) && particle_permittivity >= 1.0, "gas_solids_permittivity",
+          "particle_permittivity", particle_permittivity, "finite and >= 1");
+  require(std::isfinite(gas_permittivity) && gas_permittivity >= 1.0, "gas_solids_permittivity", "gas_permittivity",
+          gas_permittivity, "finite and >= 1");
+  require(std::isfinite(porosity) && porosity >= 0.0 && porosity <= 1.0, "gas_solids_permittivity", "porosity",
+          porosity, "0 <= porosity <= 1");
+  return particle_permittivity * (1.0 - porosity) + gas_permittivity * porosity;
 }
 
 void ConcentrationOptions::validate() const {
@@ -106,13 +126,16 @@ void ConcentrationOptions::validate() const {
           extrapolation_limit, "finite and >= 0");
   if (range_policy == RangePolicy::kExtrapolate) {
     // The inverse X = (1+g) y / (1 + g y) has its pole at y = -1/g (none for g = 0). It lies
-    // outside [-L, 1 + L] iff 1 - g L > 0; test that exact floating-point expression, which
-    // is the smallest denominator the converter evaluates.
+    // outside [-L, 1 + L] iff the smallest denominator on that interval is positive:
+    // 1 - g L for g >= 0, 1 + g (1 + L) for g < 0 (printed eq. 3.35). Test that exact
+    // floating-point expression, the smallest denominator the converter evaluates.
     const double g = moebius_parameter(model, k_minus_one(k_high, k_low));
-    const double min_denominator = 1.0 - g * extrapolation_limit;
+    const double min_denominator = g >= 0.0 ? 1.0 - g * extrapolation_limit : 1.0 + g * (1.0 + extrapolation_limit);
     if (!(min_denominator > 0.0)) {
       require(false, kWhere, "extrapolation_limit", extrapolation_limit,
-              "extrapolation_limit < 1/g = " + detail::to_text(1.0 / g) + " (range_policy = extrapolate, model " +
+              (g >= 0.0 ? "extrapolation_limit < 1/g = " + detail::to_text(1.0 / g)
+                        : "extrapolation_limit < -1/g - 1 = " + detail::to_text(-1.0 / g - 1.0)) +
+                  " (range_policy = extrapolate, model " +
                   to_string(model) + ", K = " + detail::to_text(ratio()) + ": the pole K_EN = -1/g = " +
                   detail::to_text(-1.0 / g) +
                   " of the inverse must lie outside [-extrapolation_limit, 1 + extrapolation_limit]); "
@@ -132,6 +155,9 @@ double moebius_parameter(ConcentrationModel model, double k_minus_one) {
     case ConcentrationModel::kInvertedMaxwell:
       // (K-1)/(2K+1) with K = 1 + k_minus_one.
       return k_minus_one / (3.0 + 2.0 * k_minus_one);
+    case ConcentrationModel::kInvertedMaxwellPrinted:
+      // -(K-1)/(3K): eq. 3.35 as printed, X = (2K+1) y / (3K - (K-1) y) = (1+g) y / (1 + g y).
+      return -k_minus_one / (3.0 + 3.0 * k_minus_one);
   }
   throw Error("internal: unknown concentration model");
 }
@@ -142,6 +168,25 @@ double normalised_permittivity(ConcentrationModel model, double volume_fraction,
 
 double volume_fraction(ConcentrationModel model, double normalised_permittivity, double ratio) {
   return inverse_moebius(normalised_permittivity, moebius_parameter(model, ratio - 1.0));
+}
+
+double mixture_permittivity(ConcentrationModel model, double volume_fraction, double k_low, double k_high) {
+  check_mixture_permittivities(k_low, k_high, false, "mixture_permittivity");
+  require(std::isfinite(volume_fraction) && volume_fraction >= 0.0 && volume_fraction <= 1.0,
+          "mixture_permittivity", "volume_fraction", volume_fraction, "0 <= X <= 1");
+  const double g = moebius_parameter(model, k_minus_one(k_high, k_low));
+  // Written as K_L + (K_H - K_L) X / (1 + g - g X) in this order of operations, which the
+  // simulator's phantom media have always used (bit-identical FD data).
+  return k_low + (k_high - k_low) * volume_fraction / (1.0 + g - g * volume_fraction);
+}
+
+double mixture_volume_fraction(ConcentrationModel model, double mixture_permittivity, double k_low, double k_high) {
+  check_mixture_permittivities(k_low, k_high, true, "mixture_volume_fraction");
+  require(std::isfinite(mixture_permittivity) && mixture_permittivity >= k_low && mixture_permittivity <= k_high,
+          "mixture_volume_fraction", "mixture_permittivity", mixture_permittivity,
+          "k_low = " + detail::to_text(k_low) + " <= K_E <= k_high = " + detail::to_text(k_high));
+  const double y = (mixture_permittivity - k_low) / (k_high - k_low);
+  return inverse_moebius(y, moebius_parameter(model, k_minus_one(k_high, k_low)));
 }
 
 ConcentrationConverter::ConcentrationConverter(const ConcentrationOptions& options)

@@ -24,6 +24,25 @@
 #include <utility>
 
 #include "ect/core/enum_names.hpp"
+
+namespace ect::calibration {
+
+// Relative permittivity of the reference gas (air; nitrogen is taken equal) at the
+// reference pressure of 1 bar, thesis Table 3.1 (source: Verkerk et al. 1986). The one
+// named value of it: data::Calibration, concentration::ConcentrationOptions, the
+// simulator and gas_reference() use it. Defined before data/calibration.hpp is included
+// because that header uses it for its default (and includes this one).
+inline constexpr double kReferenceGasPermittivity = 1.00056;
+inline constexpr double kReferencePressurePa = 1.0e5;     // 1 bar (thesis Table 3.1)
+inline constexpr double kReferenceTemperatureK = 293.15;  // assumed, see above
+
+}  // namespace ect::calibration
+
+namespace ect::data {
+struct PlaneCalibration;
+struct Calibration;
+}  // namespace ect::data
+
 #include "ect/data/calibration.hpp"
 
 namespace ect::calibration {
@@ -36,11 +55,8 @@ inline constexpr std::array<std::pair<Gas, std::string_view>, 2> kGasNames{{
 inline std::string to_string(Gas g) { return enum_to_string(kGasNames, g); }
 inline Gas gas_from_string(std::string_view s) { return enum_from_string(kGasNames, s, "gas"); }
 
-inline constexpr double kReferencePressurePa = 1.0e5;     // 1 bar (thesis Table 3.1)
-inline constexpr double kReferenceTemperatureK = 293.15;  // assumed, see above
-
 struct GasReference {
-  double permittivity = 1.00056;  // relative permittivity at the reference state
+  double permittivity = kReferenceGasPermittivity;  // relative permittivity at the reference state
   double pressure_pa = kReferencePressurePa;
   double temperature_k = kReferenceTemperatureK;
   void validate() const;  // permittivity >= 1, pressure and temperature > 0, all finite

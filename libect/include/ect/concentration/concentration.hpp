@@ -1,6 +1,8 @@
 #pragma once
 // Concentration models: normalised permittivity K_EN <-> volume fraction X of the
-// packed-bed material, thesis section 3.5 (eqs. 3.25-3.35), and porosity.
+// packed-bed material, thesis section 3.5 (eqs. 3.25-3.35), and porosity. The same
+// relations, written for absolute permittivities, are the MIXING RULES of the simulator
+// (mixture_permittivity: X -> K_E), so forward model and inverse are one implementation.
 //
 // Conventions
 //  * K_H = permittivity of the PACKED BED (thesis eq. 3.25:
@@ -19,36 +21,55 @@
 //                    K_EN = 3X / (2 + K + X (1-K)),  X = K_EN (2+K) / (3 + K_EN (K-1))   (3.33, 3.34)
 //  inverted-maxwell  Maxwell-Garnett, gas bubbles in packed-bed material (phases swapped):
 //                    K_EN = (2K+1) X / (3K - (K-1) X),  X = 3K K_EN / (2K + 1 + (K-1) K_EN)
-//                    NOTE: thesis eq. 3.35 is this FORWARD relation with X and K_EN
-//                    interchanged (eq. 3.34 with K -> 1/K); it would put K_EN above the
-//                    parallel (Wiener) bound, so it is not used. See docs/concentration.md.
+//                    (the default; thesis section 3.6 chooses the inverted Maxwell model)
+//  inverted-maxwell-printed
+//                    thesis eq. 3.35 AS PRINTED: X = (2K+1) K_EN / (3K - (K-1) K_EN), which is
+//                    the inverted-maxwell FORWARD relation with X and K_EN interchanged (eq. 3.34
+//                    with K -> 1/K, phases not swapped). It puts K_EN above the parallel (Wiener)
+//                    bound, so it is no two-phase mixing law; it is offered only to reproduce the
+//                    thesis porosities and measure the difference (docs/concentration.md: for
+//                    LLDPE it gives porosities higher by 0.017 at K_EN = 0.9, 0.046 at 0.5).
 //
-// All four are one Moebius family with a single parameter g >= 0 (K > 1):
+// All five are one Moebius family with a single parameter g (K > 1):
 //    X = (1+g) K_EN / (1 + g K_EN),        K_EN = X / (1 + g - g X),
-//    g = 0 (parallel), K-1 (series), (K-1)/3 (maxwell), (K-1)/(2K+1) (inverted-maxwell).
-// For K_EN, X in [0, 1] every denominator is >= 1, so no division is ill-conditioned,
-// also for K -> 1 (where every model tends to parallel); K - 1 is computed as
-// (K_H - K_L) / K_L to keep its relative precision.
+//    g = 0 (parallel), K-1 (series), (K-1)/3 (maxwell), (K-1)/(2K+1) (inverted-maxwell),
+//    -(K-1)/(3K) (inverted-maxwell-printed, the only g < 0; -1/3 < g < 0).
+// For K_EN, X in [0, 1] every denominator is >= min(1, 1 + g) > 2/3, so no division is
+// ill-conditioned, also for K -> 1 (where every model tends to parallel); K - 1 is computed
+// as (K_H - K_L) / K_L to keep its relative precision.
 #include <Eigen/Core>
 #include <array>
 #include <string>
 #include <string_view>
 #include <utility>
 
+#include "ect/calibration/gas.hpp"
 #include "ect/core/enum_names.hpp"
 
 namespace ect::concentration {
 
-enum class ConcentrationModel { kParallel, kSeries, kMaxwell, kInvertedMaxwell };
+enum class ConcentrationModel { kParallel, kSeries, kMaxwell, kInvertedMaxwell, kInvertedMaxwellPrinted };
+// The four models derived from a two-phase mixing law, in order of increasing K_E at
+// fixed X (series <= maxwell <= inverted-maxwell <= parallel). Loops over "the models"
+// (studies, simulator mixing rules) iterate over this list; the printed thesis form is
+// not in it because it is no mixing law.
 inline constexpr std::array<std::pair<ConcentrationModel, std::string_view>, 4> kConcentrationModelNames{{
     {ConcentrationModel::kParallel, "parallel"},
     {ConcentrationModel::kSeries, "series"},
     {ConcentrationModel::kMaxwell, "maxwell"},
     {ConcentrationModel::kInvertedMaxwell, "inverted-maxwell"},
 }};
-inline std::string to_string(ConcentrationModel m) { return enum_to_string(kConcentrationModelNames, m); }
+// Every model with its name (CLI and files): the four above and the printed eq. 3.35.
+inline constexpr std::array<std::pair<ConcentrationModel, std::string_view>, 5> kAllConcentrationModelNames{{
+    {ConcentrationModel::kParallel, "parallel"},
+    {ConcentrationModel::kSeries, "series"},
+    {ConcentrationModel::kMaxwell, "maxwell"},
+    {ConcentrationModel::kInvertedMaxwell, "inverted-maxwell"},
+    {ConcentrationModel::kInvertedMaxwellPrinted, "inverted-maxwell-printed"},
+}};
+inline std::string to_string(ConcentrationModel m) { return enum_to_string(kAllConcentrationModelNames, m); }
 inline ConcentrationModel concentration_model_from_string(std::string_view s) {
-  return enum_from_string(kConcentrationModelNames, s, "model");
+  return enum_from_string(kAllConcentrationModelNames, s, "model");
 }
 
 // What a batch conversion writes.
@@ -82,12 +103,17 @@ inline RangePolicy range_policy_from_string(std::string_view s) {
 // Thesis eq. 3.25 (parallel mixing of particles and gas in the packed bed):
 //   K_H = eps_particle * alpha + eps_gas * (1 - alpha).
 double packed_bed_permittivity(double particle_permittivity, double gas_permittivity, double packing_fraction);
+// The same parallel mixing of particles and gas for a given GAS fraction (porosity) eps,
+// e.g. an emulsion looser than the packed bed:
+//   K = eps_particle * (1 - eps) + eps_gas * eps.
+// Throws OptionError unless both permittivities are finite and >= 1 and 0 <= eps <= 1.
+double gas_solids_permittivity(double particle_permittivity, double gas_permittivity, double porosity);
 
 struct ConcentrationOptions {
   ConcentrationModel model = ConcentrationModel::kInvertedMaxwell;  // thesis choice (section 3.6)
   double packing_fraction = 0.6;  // alpha, solids fraction of the packed bed, in (0, 1]
   double k_high = 1.750224;       // K_H, packed bed; default LLDPE 2.25 in gas 1.00056, alpha 0.6
-  double k_low = 1.00056;         // K_L, gas (thesis Table 3.1, 1 bar)
+  double k_low = calibration::kReferenceGasPermittivity;  // K_L, gas at 1 bar (thesis Table 3.1)
   RangePolicy range_policy = RangePolicy::kExtrapolate;  // comparability with the thesis PDFs
   // Under kExtrapolate, K_EN is clamped to [-extrapolation_limit, 1 + extrapolation_limit]
   // (dimensionless, in units of K_EN); unused under kClamp.
@@ -100,7 +126,9 @@ struct ConcentrationOptions {
   // outside [-limit, 1 + limit], i.e. g * limit < 1 (evaluated as 1 - g * limit > 0 in
   // floating point, the smallest denominator the converter can meet). With limit 0.5 this
   // holds for parallel and inverted-maxwell at every K, for maxwell if K < 7 and for series
-  // if K < 3.
+  // if K < 3. For the printed form (g < 0) the pole K_EN = -1/g = 3K/(K-1) > 3 must lie above
+  // 1 + limit: checked as 1 + g (1 + limit) > 0 (the smallest denominator there), i.e.
+  // limit < (2K+1)/(K-1); always true for limit <= 2.
   void validate() const;
 };
 
@@ -112,6 +140,17 @@ double moebius_parameter(ConcentrationModel model, double k_minus_one);
 // K_EN = -1/g, the forward map at X = 1 + 1/g); use ConcentrationConverter for measured data.
 double normalised_permittivity(ConcentrationModel model, double volume_fraction, double ratio);  // X -> K_EN
 double volume_fraction(ConcentrationModel model, double normalised_permittivity, double ratio);  // K_EN -> X
+
+// The model as a mixing rule in absolute permittivities (the simulator's phantoms):
+//   K_E = K_L + (K_H - K_L) X / (1 + g - g X),    g of the model for K = K_H / K_L,
+// i.e. K_E = K_L + (K_H - K_L) * normalised_permittivity(model, X, K). For X in {0, 1} every
+// model gives K_L or K_H (up to rounding); K_H == K_L is allowed (g = 0, K_E = K_L).
+// Throws OptionError unless 0 < k_low <= k_high (finite) and 0 <= X <= 1.
+double mixture_permittivity(ConcentrationModel model, double volume_fraction, double k_low, double k_high);
+// Its inverse K_E -> X (normalise, then volume_fraction above):
+//   X = (1+g) K_EN / (1 + g K_EN),  K_EN = (K_E - K_L) / (K_H - K_L).
+// Throws OptionError unless 0 < k_low < k_high (finite) and k_low <= K_E <= k_high.
+double mixture_volume_fraction(ConcentrationModel model, double mixture_permittivity, double k_low, double k_high);
 
 // Outcome of a batch conversion.
 // The names clamped_low/high are kept for compatibility: under kExtrapolate they count

@@ -5,6 +5,9 @@
 #include <string>
 #include <vector>
 
+// For the default gas permittivity only (the header is written to be included from here).
+#include "ect/calibration/gas.hpp"
+
 namespace ect::data {
 
 struct PlaneCalibration {
@@ -22,7 +25,9 @@ struct Calibration {
   std::vector<PlaneCalibration> planes;
   double low_pressure_pa = 101325.0;   // pressure at which C_L was measured [Pa]
   double high_pressure_pa = 101325.0;  // pressure at which C_H was measured [Pa]
-  double low_gas_permittivity = 1.00056;  // relative permittivity of the gas at low_pressure_pa
+  // Relative permittivity of the gas at low_pressure_pa. The default is the 1 bar value of
+  // thesis Table 3.1 (the default pressure 101325 Pa would give 1.000567, docs/calibration.md).
+  double low_gas_permittivity = calibration::kReferenceGasPermittivity;
   std::string measured_at;             // ISO 8601 time or free text
   std::string provenance;
 

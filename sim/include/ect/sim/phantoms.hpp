@@ -23,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "ect/concentration/concentration.hpp"
 #include "ect/core/enum_names.hpp"
 #include "ect/forward/medium.hpp"
 #include "ect/forward/solver.hpp"
@@ -56,29 +57,17 @@ inline PhantomKind phantom_kind_from_string(std::string_view s) {
 }
 
 // Local permittivity of a packed-bed fraction X between eps_low (gas, X = 0) and
-// eps_high (packed bed, X = 1). Same model family as concentration.hpp (thesis
-// eqs 3.26-3.34), written as eps = eps_low + (eps_high - eps_low) * X / (1 + g - g X),
-// K = eps_high / eps_low:
-//   parallel          g = 0              eps = X eps_high + (1-X) eps_low   (default)
-//   series            g = K - 1          1/eps = X/eps_high + (1-X)/eps_low
-//   maxwell           g = (K - 1) / 3    Maxwell-Garnett, packed-bed spheres in gas
-//   inverted-maxwell  g = (K-1)/(2K+1)   Maxwell-Garnett, gas bubbles in packed bed
-// For X in {0, 1} (two-phase phantoms) every rule gives eps_low or eps_high.
-enum class MixingRule { kParallel, kSeries, kMaxwell, kInvertedMaxwell };
-inline constexpr std::array<std::pair<MixingRule, std::string_view>, 4> kMixingRuleNames{{
-    {MixingRule::kParallel, "parallel"},
-    {MixingRule::kSeries, "series"},
-    {MixingRule::kMaxwell, "maxwell"},
-    {MixingRule::kInvertedMaxwell, "inverted-maxwell"},
-}};
-inline std::string to_string(MixingRule r) { return enum_to_string(kMixingRuleNames, r); }
-inline MixingRule mixing_rule_from_string(std::string_view s) {
-  return enum_from_string(kMixingRuleNames, s, "mixing");
-}
-
-// eps(X) of the rule above. Throws OptionError unless 0 < eps_low <= eps_high (finite)
-// and X in [0, 1].
-double mixed_permittivity(MixingRule rule, double fraction, double eps_low, double eps_high);
+// eps_high (packed bed, X = 1): the mixing rules are the concentration models,
+// concentration::mixture_permittivity(model, X, eps_low, eps_high) (thesis eqs 3.26-3.35,
+// concentration.hpp), so the simulator's forward mixing and the converter's inverse are
+// one implementation. Parallel is the default; for X in {0, 1} (two-phase phantoms) every
+// rule gives eps_low or eps_high.
+using concentration::ConcentrationModel;
+// Transitional names for code that still spells the old simulator vocabulary
+// (method_study.cpp); remove once it uses concentration::ConcentrationModel and
+// concentration::kConcentrationModelNames directly.
+using MixingRule = concentration::ConcentrationModel;
+inline constexpr const auto& kMixingRuleNames = concentration::kConcentrationModelNames;
 
 // A gas disc, lengths in units of R.
 struct Disc {
@@ -172,20 +161,20 @@ Eigen::VectorXd truth_masked(const Phantom& phantom, const geometry::PixelGrid& 
 // Masked entries of any n*n image (DataError on a size mismatch).
 Eigen::VectorXd masked_values(const Eigen::VectorXd& image, const geometry::PixelGrid& grid);
 
-// Imaging-region medium eps(x, y) = mixed_permittivity(rule, X(x/R, y/R), eps_low, eps_high)
+// Imaging-region medium eps(x, y) = concentration::mixture_permittivity(rule, X(x/R, y/R), eps_low, eps_high)
 // [x, y in m]. Wall and gap keep the sensor file's permittivities.
 forward::Medium phantom_medium(const Phantom& phantom, double radius_m, double eps_low, double eps_high,
-                               MixingRule rule = MixingRule::kParallel);
+                               ConcentrationModel rule = ConcentrationModel::kParallel);
 
 // Pair capacitances C_ab [F] (M values, sensor pair order) of the phantom from the full
 // FD solver. The solver averages eps(x, y) over sub-samples of every mesh cell, so a
 // cell cut by an interface gets the area-weighted mean permittivity.
 Eigen::VectorXd fd_capacitances(const forward::ForwardSolver& solver, const Phantom& phantom, double eps_low,
-                                double eps_high, MixingRule rule = MixingRule::kParallel);
+                                double eps_high, ConcentrationModel rule = ConcentrationModel::kParallel);
 // Many phantoms in one ForwardSolver::solve_batch (shared symbolic analysis, OpenMP over
 // phantoms): M x P, column j = fd_capacitances(solver, phantoms[j], ...) exactly.
 Eigen::MatrixXd fd_capacitances_batch(const forward::ForwardSolver& solver, const std::vector<Phantom>& phantoms,
-                                      double eps_low, double eps_high, MixingRule rule = MixingRule::kParallel);
+                                      double eps_low, double eps_high, ConcentrationModel rule = ConcentrationModel::kParallel);
 
 // Two-point calibration references from the FD solver: uniform eps_low and eps_high.
 struct FdReference {
@@ -194,8 +183,10 @@ struct FdReference {
 };
 FdReference fd_reference(const forward::ForwardSolver& solver, double eps_low, double eps_high);
 
-// Thesis eq. 3.3 per pair: Cn = (C - C_L) / (C_H - C_L); c is pairs x frames.
-// Throws DataError on a size mismatch or C_H <= C_L on a pair (naming the pair index).
+// Thesis eq. 3.3 per pair: Cn = (C - C_L) / (C_H - C_L); c is pairs x frames. Evaluated by
+// calibration::Normaliser (the library's eq. 3.3) for a plane "FD reference" with C_L, C_H.
+// Throws DataError on a size mismatch, a non-finite reference or C_H <= C_L on a pair
+// (naming the pair).
 Eigen::MatrixXd normalised_capacitance(const Eigen::MatrixXd& c, const Eigen::VectorXd& c_low,
                                        const Eigen::VectorXd& c_high);
 
