@@ -240,6 +240,10 @@ TEST(UnitPhantoms, NormalisationIsTheCalibrationModulesEq33) {
   Eigen::MatrixXd expected = c;
   calibration::Normaliser(plane).apply(expected);
   EXPECT_EQ((normalised_capacitance(c, c_low, c_high) - expected).cwiseAbs().maxCoeff(), 0.0);
+  // Bit-identical to the simulator's former own evaluation (C - C_L) * (1 / (C_H - C_L)).
+  const Eigen::MatrixXd former =
+      ((c.colwise() - c_low).array().colwise() * (c_high - c_low).array().inverse()).matrix();
+  EXPECT_EQ((normalised_capacitance(c, c_low, c_high) - former).cwiseAbs().maxCoeff(), 0.0);
   Eigen::VectorXd bad = c_high;
   bad[4] = c_low[4];
   const std::string msg = error_of<DataError>([&] { normalised_capacitance(c, c_low, bad); });
