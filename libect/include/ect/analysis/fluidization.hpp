@@ -19,7 +19,7 @@
 // u_mf of Tables 6.1/6.2 were obtained (measured or computed, and with which eps_mf);
 // they are rounded to 0.01 m/s. Wen & Yu does not reproduce them (19 % low for LLDPE
 // at 1 bar); Ergun with the presets' eps_mf (0.42 LLDPE, 0.40 glass, chosen to match)
-// does within 5 % and 6 % (docs/analysis.md gives the row-by-row comparison).
+// does within 4.6 % and 6.0 % (docs/analysis.md gives the row-by-row comparison).
 #include <array>
 #include <string>
 #include <string_view>
