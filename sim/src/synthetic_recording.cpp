@@ -16,7 +16,7 @@ namespace {
 
 constexpr double kBar = 1e5;
 // Air / nitrogen at 1 bar (thesis Table 3.1).
-constexpr double kGasRef = calibration::kReferenceGasPermittivity;
+constexpr double kGasRef = kReferenceGasPermittivity;
 
 // Parallel mixing of particles and gas (thesis eq. 3.25 for any porosity).
 double mixture(double eps_p, double eps_g, double porosity) {

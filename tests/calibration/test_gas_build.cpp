@@ -11,6 +11,7 @@
 #include "synthetic.hpp"
 
 using namespace ect::calibration;
+using ect::kReferenceTemperatureK;
 using ect_test::kPairs;
 
 namespace {

@@ -115,9 +115,9 @@ TEST(UnitConcentrationNames, MixingLawListAndFullNameList) {
 }
 
 TEST(KnownAnswerConcentration, ReferenceGasPermittivityIsTable31) {
-  EXPECT_EQ(ect::calibration::kReferenceGasPermittivity, 1.00056);  // air, 1 bar (thesis Table 3.1)
-  EXPECT_EQ(ConcentrationOptions{}.k_low, ect::calibration::kReferenceGasPermittivity);
-  EXPECT_EQ(ect::data::Calibration{}.low_gas_permittivity, ect::calibration::kReferenceGasPermittivity);
+  EXPECT_EQ(ect::kReferenceGasPermittivity, 1.00056);  // air, 1 bar (thesis Table 3.1)
+  EXPECT_EQ(ConcentrationOptions{}.k_low, ect::kReferenceGasPermittivity);
+  EXPECT_EQ(ect::data::Calibration{}.low_gas_permittivity, ect::kReferenceGasPermittivity);
 }
 
 TEST(KnownAnswerConcentration, PackedBedPermittivityEq325) {

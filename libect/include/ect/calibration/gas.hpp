@@ -24,25 +24,7 @@
 #include <utility>
 
 #include "ect/core/enum_names.hpp"
-
-namespace ect::calibration {
-
-// Relative permittivity of the reference gas (air; nitrogen is taken equal) at the
-// reference pressure of 1 bar, thesis Table 3.1 (source: Verkerk et al. 1986). The one
-// named value of it: data::Calibration, concentration::ConcentrationOptions, the
-// simulator and gas_reference() use it. Defined before data/calibration.hpp is included
-// because that header uses it for its default (and includes this one).
-inline constexpr double kReferenceGasPermittivity = 1.00056;
-inline constexpr double kReferencePressurePa = 1.0e5;     // 1 bar (thesis Table 3.1)
-inline constexpr double kReferenceTemperatureK = 293.15;  // assumed, see above
-
-}  // namespace ect::calibration
-
-namespace ect::data {
-struct PlaneCalibration;
-struct Calibration;
-}  // namespace ect::data
-
+#include "ect/core/gas_reference.hpp"
 #include "ect/data/calibration.hpp"
 
 namespace ect::calibration {

@@ -43,8 +43,8 @@
 #include <string_view>
 #include <utility>
 
-#include "ect/calibration/gas.hpp"
 #include "ect/core/enum_names.hpp"
+#include "ect/core/gas_reference.hpp"
 
 namespace ect::concentration {
 
@@ -113,7 +113,7 @@ struct ConcentrationOptions {
   ConcentrationModel model = ConcentrationModel::kInvertedMaxwell;  // thesis choice (section 3.6)
   double packing_fraction = 0.6;  // alpha, solids fraction of the packed bed, in (0, 1]
   double k_high = 1.750224;       // K_H, packed bed; default LLDPE 2.25 in gas 1.00056, alpha 0.6
-  double k_low = calibration::kReferenceGasPermittivity;  // K_L, gas at 1 bar (thesis Table 3.1)
+  double k_low = kReferenceGasPermittivity;  // K_L, gas at 1 bar (thesis Table 3.1)
   RangePolicy range_policy = RangePolicy::kExtrapolate;  // comparability with the thesis PDFs
   // Under kExtrapolate, K_EN is clamped to [-extrapolation_limit, 1 + extrapolation_limit]
   // (dimensionless, in units of K_EN); unused under kClamp.

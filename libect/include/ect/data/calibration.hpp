@@ -5,8 +5,7 @@
 #include <string>
 #include <vector>
 
-// For the default gas permittivity only (the header is written to be included from here).
-#include "ect/calibration/gas.hpp"
+#include "ect/core/gas_reference.hpp"
 
 namespace ect::data {
 
@@ -27,7 +26,7 @@ struct Calibration {
   double high_pressure_pa = 101325.0;  // pressure at which C_H was measured [Pa]
   // Relative permittivity of the gas at low_pressure_pa. The default is the 1 bar value of
   // thesis Table 3.1 (the default pressure 101325 Pa would give 1.000567, docs/calibration.md).
-  double low_gas_permittivity = calibration::kReferenceGasPermittivity;
+  double low_gas_permittivity = kReferenceGasPermittivity;
   std::string measured_at;             // ISO 8601 time or free text
   std::string provenance;
 
