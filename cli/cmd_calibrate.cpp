@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "options.hpp"
 #include "ect/core/error.hpp"
 #include "ect/calibration/build.hpp"
 #include "ect/calibration/normalise.hpp"
@@ -16,7 +17,8 @@ namespace ect::cli {
 namespace {
 
 struct CalibrateArgs {
-  std::string empty, full, output, segment;
+  std::string empty, full, output;
+  calibration::CalibrationBuildOptions opt;  // library defaults, bound to the options below
   bool json = false;
 };
 
@@ -27,8 +29,7 @@ int run(const CalibrateArgs& a) {
       throw ect::Error("output " + a.output + " is an input file; refusing to overwrite an input");
   const auto empty = io::read_recording(a.empty);
   const auto full = io::read_recording(a.full);
-  calibration::CalibrationBuildOptions opt;
-  opt.segment = a.segment;
+  const calibration::CalibrationBuildOptions& opt = a.opt;
   auto cal = calibration::calibration_from_recordings(empty, full, opt);
   cal.provenance = "ect calibrate --empty " + a.empty + " --full " + a.full;
   io::write_calibration(a.output, cal);
@@ -72,7 +73,9 @@ const CommandRegistrar kRegistrar("calibrate", [](CLI::App& app) {
   sub->add_option("--empty", a->empty, "Recording of the empty vessel (HDF5)")->required()->check(CLI::ExistingFile);
   sub->add_option("--full", a->full, "Recording of the packed bed (HDF5)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output", a->output, "Calibration file to write (HDF5)")->required();
-  sub->add_option("--segment", a->segment, "Average only this named segment of each recording");
+  Binder bind(sub, "calibration::CalibrationBuildOptions");
+  bind.value("--segment", a->opt.segment, "segment", "Average only this named segment of each recording; default: all "
+             "frames");
   sub->add_flag("--json", a->json, "Print a machine-readable JSON summary");
   return std::function<int()>([a] { return run(*a); });
 });

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "options.hpp"
 #include "ect/core/error.hpp"
 #include "ect/io/importer.hpp"
 #include "ect/io/recording_file.hpp"
@@ -19,19 +20,10 @@ struct ImportArgs {
   std::vector<std::string> files;
   std::string sensor;
   std::string units;
-  double rate_hz = 0.0;
   std::vector<std::string> planes;
   std::vector<std::string> segments;
-  double pressure_bar = 1.01325;
-  double temperature_k = 293.15;
-  std::string gas = "nitrogen";
   std::string particles;  // default: the sensor's particle_name
-  double velocity_m_s = 0.0;
-  std::string description;
-  std::string delimiter = "auto";
-  std::string header = "auto";
-  std::string time_column = "auto";
-  std::string importer = "csv";
+  io::ImportOptions opt;  // library defaults, bound to the options below
   std::string output;
   bool json = false;
 };
@@ -60,6 +52,17 @@ data::Segment parse_segment(const std::string& text) {
   return s;
 }
 
+std::string delimiter_text(const char& d) {
+  switch (d) {
+    case '\0': return "auto";
+    case ',': return "comma";
+    case '\t': return "tab";
+    case ';': return "semicolon";
+    case ' ': return "space";
+  }
+  return std::string(1, d);
+}
+
 char parse_delimiter(const std::string& d) {
   if (d == "auto") return '\0';
   if (d == "comma" || d == ",") return ',';
@@ -78,23 +81,15 @@ int run(const ImportArgs& a) {
       throw Error("output " + a.output + " is the input " + in + "; refusing to overwrite an input");
 
   const auto sensor = geometry::load_sensor(a.sensor);
-  io::ImportOptions opt;
-  opt.importer = a.importer;
+  io::ImportOptions opt = a.opt;
   opt.unit = io::capacitance_unit_from_string(a.units);
-  opt.delimiter = parse_delimiter(a.delimiter);
-  opt.header = io::detect_from_string(a.header, "--header");
-  opt.time_column = io::detect_from_string(a.time_column, "--time-column");
-  opt.rate_hz = a.rate_hz;
   for (const auto& s : a.segments) opt.segments.push_back(parse_segment(s));
-  require(a.pressure_bar > 0.0, "--pressure-bar", "pressure", a.pressure_bar, "> 0 (absolute pressure)");
-  require(a.temperature_k > 0.0, "--temperature-k", "temperature", a.temperature_k, "> 0");
-  require(a.velocity_m_s >= 0.0, "--velocity-m-s", "velocity", a.velocity_m_s, ">= 0 (0 = unknown)");
-  opt.conditions.pressure_pa = a.pressure_bar * 1e5;
-  opt.conditions.temperature_k = a.temperature_k;
-  opt.conditions.gas = a.gas;
+  const auto& c = opt.conditions;
+  require(c.pressure_pa > 0.0, "--pressure-bar", "pressure", c.pressure_pa / 1e5, "> 0 (absolute pressure)");
+  require(c.temperature_k > 0.0, "--temperature-k", "temperature", c.temperature_k, "> 0");
+  require(c.superficial_velocity_m_s >= 0.0, "--velocity-m-s", "velocity", c.superficial_velocity_m_s,
+          ">= 0 (0 = unknown)");
   opt.conditions.particles = a.particles.empty() ? sensor.particle_name : a.particles;
-  opt.conditions.superficial_velocity_m_s = a.velocity_m_s;
-  opt.description = a.description;
 
   const data::Recording rec = io::import_recording(a.files, a.planes, sensor, opt);
   io::write_recording(a.output, rec);
@@ -134,26 +129,30 @@ const CommandRegistrar kRegistrar("import", [](CLI::App& app) {
       ->check(CLI::ExistingFile);
   sub->add_option("--units", args->units, "Unit of the capacitance values: F, pF or fF")->required()
       ->check(CLI::IsMember({"F", "pF", "fF"}));
-  sub->add_option("--rate", args->rate_hz,
-                  "Frame rate [Hz]; default: from the time column, else 100");
+  auto& o = args->opt;
+  Binder bind(sub, "io::ImportOptions");
+  bind.value("--rate", o.rate_hz, "rate_hz", "Frame rate [Hz]; 0 = from the time column, else 100");
   sub->add_option("--plane", args->planes, "Sensor plane of each file, in file order (default: the sensor's "
                                            "planes in order)");
   sub->add_option("--segment", args->segments,
                   "Named frame range NAME:BEGIN:END, half-open [BEGIN, END), 0-based; e.g. packed-start:0:500, "
                   "analysis:500:60500, packed-end:60500:61000");
-  sub->add_option("--pressure-bar", args->pressure_bar, "Absolute operating pressure [bar]")->capture_default_str();
-  sub->add_option("--temperature-k", args->temperature_k, "Gas temperature [K]")->capture_default_str();
-  sub->add_option("--gas", args->gas, "Fluidising gas")->capture_default_str();
+  bind.scaled("--pressure-bar", o.conditions.pressure_pa, 1e5, "conditions.pressure_pa",
+              "Absolute operating pressure [bar]");
+  bind.value("--temperature-k", o.conditions.temperature_k, "conditions.temperature_k", "Gas temperature [K]");
+  bind.value("--gas", o.conditions.gas, "conditions.gas", "Fluidising gas (air|nitrogen have a permittivity model)");
   sub->add_option("--particles", args->particles, "Particle material (default: the sensor's particle_name)");
-  sub->add_option("--velocity-m-s", args->velocity_m_s, "Superficial gas velocity [m/s] (0 = unknown)")
-      ->capture_default_str();
-  sub->add_option("--description", args->description, "Free-text description stored in the file");
-  sub->add_option("--delimiter", args->delimiter, "auto|comma|tab|semicolon|space")->capture_default_str();
-  sub->add_option("--header", args->header, "Header line: auto|yes|no")->capture_default_str();
-  sub->add_option("--time-column", args->time_column,
-                  "First column is time [s]: auto (header 'time'/'t', or E(E-1)/2+1 columns)|yes|no")
-      ->capture_default_str();
-  sub->add_option("--importer", args->importer, "File layout (registered importer name)")->capture_default_str();
+  bind.value("--velocity-m-s", o.conditions.superficial_velocity_m_s, "conditions.superficial_velocity_m_s",
+             "Superficial gas velocity [m/s] (0 = unknown)");
+  bind.value("--description", o.description, "description", "Free-text description stored in the file");
+  bind.custom<char>("--delimiter", o.delimiter, parse_delimiter, delimiter_text, "delimiter",
+                    "auto|comma|tab|semicolon|space");
+  bind.choice("--header", o.header, [](const std::string& v) { return io::detect_from_string(v, "--header"); },
+              "header", "Header line: auto|yes|no");
+  bind.choice("--time-column", o.time_column,
+              [](const std::string& v) { return io::detect_from_string(v, "--time-column"); }, "time_column",
+              "First column is time [s]: auto (header 'time'/'t', or E(E-1)/2+1 columns)|yes|no");
+  bind.value("--importer", o.importer, "importer", "File layout (registered importer name)");
   sub->add_option("-o,--output", args->output, "Output recording file (HDF5)")->required();
   sub->add_flag("--json", args->json, "Print a machine-readable JSON summary");
   return std::function<int()>([args] { return run(*args); });

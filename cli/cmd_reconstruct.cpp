@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "options.hpp"
 #include "ect/core/error.hpp"
 #include "ect/core/hash.hpp"
 #include "ect/io/calibration_file.hpp"
@@ -18,26 +19,12 @@
 namespace ect::cli {
 namespace {
 
+// File paths and --json are the only values not in the library's Options.
 struct ReconstructArgs {
   std::string recording, sensitivity, calibration, output;
-  std::string method = "landweber", model = "inverted-maxwell", relaxation_mode = "relative";
-  std::string range_policy = "extrapolate";
-  std::string precision = "float32";
-  std::string compression = "fast";
-  int write_threads = 0;
-  std::string prior = "lbp", row_scaling = "secant";
-  std::string criterion = "plane-mean", median_mode = "decimate", stopping = "fixed";
-  int iterations = 50;
-  double relaxation = reconstruct::ReconstructionOptions{}.relaxation;
-  double tikhonov = reconstruct::ReconstructionOptions{}.tikhonov_t;
-  std::string tikhonov_mode = "relative";
-  double ilbp_gain = reconstruct::ReconstructionOptions{}.ilbp_gain;
-  std::string ilbp_gain_mode = "relative";
-  double packing = 0.0, threshold = 0.05, noise_level = 0.0;
-  int median = 1, threads = 1;
-  bool force = false, json = false, no_drift = false;
-  std::string segment;
-  std::vector<std::string> planes;
+  pipeline::ReconstructRunOptions opt;  // library defaults, bound to the options below
+  io::TomogramWriteOptions write;
+  bool json = false;
 };
 
 int run(const ReconstructArgs& a) {
@@ -47,40 +34,12 @@ int run(const ReconstructArgs& a) {
   for (const auto& in : {a.recording, a.sensitivity, a.calibration})
     if (fs::exists(a.output) && fs::equivalent(a.output, in))
       throw ect::Error("output " + a.output + " is an input file; refusing to overwrite an input");
-  pipeline::ReconstructRunOptions opt;
-  auto& r = opt.reconstruction;
-  r.method = reconstruct::method_from_string(a.method);
-  r.iterations = a.iterations;
-  r.relaxation = a.relaxation;
-  r.relaxation_mode = reconstruct::parameter_mode_from_string(a.relaxation_mode);
-  r.tikhonov_t = a.tikhonov;
-  r.tikhonov_mode = reconstruct::parameter_mode_from_string(a.tikhonov_mode);
-  r.stopping = reconstruct::stopping_rule_from_string(a.stopping);
-  r.ilbp_gain = a.ilbp_gain;
-  r.ilbp_gain_mode = reconstruct::parameter_mode_from_string(a.ilbp_gain_mode);
-  r.noise_level = a.noise_level;
-  r.threads = a.threads;
-  r.precision = reconstruct::precision_from_string(a.precision);
-  r.prior = reconstruct::start_image_from_string(a.prior);
-  opt.row_scaling = pipeline::row_scaling_from_string(a.row_scaling);
-  opt.model = concentration::concentration_model_from_string(a.model);
-  opt.packing_fraction = a.packing;
-  opt.range_policy = concentration::range_policy_from_string(a.range_policy);
-  opt.validation.threshold = a.threshold;
-  opt.validation.criterion = calibration::validation_criterion_from_string(a.criterion);
-  opt.force = a.force;
-  opt.drift_correction = !a.no_drift;
-  opt.median_window = a.median;
-  opt.median_mode = calibration::median_mode_from_string(a.median_mode);
-  opt.segment = a.segment;
-  opt.planes = a.planes;
+  pipeline::ReconstructRunOptions opt = a.opt;
   opt.recording_source = file_source(a.recording);
   opt.sensitivity_source = file_source(a.sensitivity);
   opt.calibration_source = file_source(a.calibration);
   opt.validate();
-  io::TomogramWriteOptions wopt;
-  wopt.compression = io::compression_from_string(a.compression);
-  wopt.threads = a.write_threads;
+  const io::TomogramWriteOptions wopt = a.write;
   wopt.validate();
 
   throw_if_interrupted();
@@ -115,7 +74,7 @@ int run(const ReconstructArgs& a) {
   }
   std::printf("%s -> %s\n", a.recording.c_str(), a.output.c_str());
   std::printf("  %ld frames x %zu planes at %.4g Hz, method %s (%d iterations), model %s\n", sum.frames,
-              sum.planes.size(), sum.frame_rate_hz, sum.method.c_str(), a.iterations, sum.model.c_str());
+              sum.planes.size(), sum.frame_rate_hz, sum.method.c_str(), opt.reconstruction.iterations, sum.model.c_str());
   if (sum.validated)
     std::printf("  validation: %s (worst plane %s: %.4f, threshold %.3g)%s\n",
                 sum.validation.passed ? "pass" : "FAIL", sum.validation.worst_plane.c_str(),
@@ -140,49 +99,53 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
   sub->add_option("--calibration", a->calibration, "Calibration file from `ect calibrate`")->required()
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--output", a->output, "Tomogram file to write (HDF5)")->required();
-  sub->add_option("--method", a->method, "lbp|ilbp|tikhonov|landweber|projected-landweber")->capture_default_str();
-  sub->add_option("--iterations", a->iterations, "Landweber steps / iterations")->capture_default_str();
-  sub->add_option("--relaxation", a->relaxation, "Landweber relaxation (see --relaxation-mode)")->capture_default_str();
-  sub->add_option("--relaxation-mode", a->relaxation_mode,
-                  "relative: fraction of 2/sigma_max^2 (carries over between sensors); absolute: L itself")
-      ->capture_default_str();
-  sub->add_option("--tikhonov", a->tikhonov, "Tikhonov constant t (see --tikhonov-mode)")->capture_default_str();
-  sub->add_option("--tikhonov-mode", a->tikhonov_mode, "relative: t * sigma_max^2; absolute: t")->capture_default_str();
-  sub->add_option("--ilbp-gain", a->ilbp_gain, "Iterative-LBP gain (see --ilbp-gain-mode)")->capture_default_str();
-  sub->add_option("--ilbp-gain-mode", a->ilbp_gain_mode, "relative: fraction of the stability limit; absolute")
-      ->capture_default_str();
-  sub->add_option("--stopping", a->stopping, "fixed|discrepancy (iterative methods)")->capture_default_str();
-  sub->add_option("--noise-level", a->noise_level, "RMS noise per pair in normalised units (discrepancy rule)");
-  sub->add_option("--model", a->model, "parallel|series|maxwell|inverted-maxwell")->capture_default_str();
-  sub->add_option("--range-policy", a->range_policy,
-                  "K_EN outside [0,1]: extrapolate (porosity may exceed 1, as in the thesis PDFs) | clamp")
-      ->capture_default_str();
-  sub->add_option("--packing", a->packing, "Packing solids fraction alpha (default: sensor file)");
-  sub->add_option("--threshold", a->threshold, "Drift-check threshold (normalised units)")->capture_default_str();
-  sub->add_option("--criterion", a->criterion, "Drift-check criterion plane-mean|pair-max")->capture_default_str();
-  sub->add_flag("--force", a->force, "Reconstruct even if the drift check fails");
-  sub->add_flag("--no-drift-correction", a->no_drift, "Use the calibration as stored (eq. 3.3, not eq. 3.7)");
-  sub->add_option("--median", a->median, "Temporal median over N frames (odd; 1 = off; thesis: 5)")
-      ->capture_default_str();
-  sub->add_option("--median-mode", a->median_mode, "decimate (100 -> 20 Hz for N = 5) | sliding")
-      ->capture_default_str();
-  sub->add_option("--segment", a->segment, "Reconstruct only this segment (e.g. analysis)");
-  sub->add_option("--plane", a->planes, "Reconstruct only these planes");
-  sub->add_option("--prior", a->prior,
-                  "tikhonov/landweber reference image: lbp (default: uniform beds exact) | zero (textbook)")
-      ->capture_default_str();
-  sub->add_option("--row-scaling", a->row_scaling,
-                  "secant (rows of S sum to 1: exact at both calibration points) | tangent (as stored)")
-      ->capture_default_str();
-  sub->add_option("--precision", a->precision,
-                  "float32 (default: tomograms are stored as float32; 2x faster) | float64")
-      ->capture_default_str();
-  sub->add_option("--threads", a->threads, "Threads for iterative methods")->capture_default_str();
-  sub->add_option("--compression", a->compression,
-                  "Image datasets: fast (shuffle + deflate 1, RLE) | small (deflate 6) | none")
-      ->capture_default_str();
-  sub->add_option("--write-threads", a->write_threads, "Threads compressing the output (0 = all cores)")
-      ->capture_default_str();
+  // Every value below is a field of pipeline::ReconstructRunOptions (or of
+  // io::TomogramWriteOptions); --help shows the library's defaults (cli/options.hpp).
+  Binder bind(sub, "pipeline::ReconstructRunOptions");
+  auto& o = a->opt;
+  auto& r = o.reconstruction;
+  bind.choice("--method", r.method, reconstruct::method_from_string, "reconstruction.method",
+             "lbp|ilbp|tikhonov|landweber|projected-landweber");
+  bind.value("--iterations", r.iterations, "reconstruction.iterations", "Landweber steps / iterations");
+  bind.value("--relaxation", r.relaxation, "reconstruction.relaxation", "Landweber relaxation (see --relaxation-mode)");
+  bind.choice("--relaxation-mode", r.relaxation_mode, reconstruct::parameter_mode_from_string,
+             "reconstruction.relaxation_mode",
+             "relative: fraction of 2/sigma_max^2 (carries over between sensors); absolute: L itself");
+  bind.value("--tikhonov", r.tikhonov_t, "reconstruction.tikhonov_t", "Tikhonov constant t (see --tikhonov-mode)");
+  bind.choice("--tikhonov-mode", r.tikhonov_mode, reconstruct::parameter_mode_from_string,
+             "reconstruction.tikhonov_mode", "relative: t * sigma_max^2; absolute: t");
+  bind.value("--ilbp-gain", r.ilbp_gain, "reconstruction.ilbp_gain", "Iterative-LBP gain (see --ilbp-gain-mode)");
+  bind.choice("--ilbp-gain-mode", r.ilbp_gain_mode, reconstruct::parameter_mode_from_string,
+             "reconstruction.ilbp_gain_mode", "relative: fraction of the stability limit; absolute");
+  bind.choice("--stopping", r.stopping, reconstruct::stopping_rule_from_string, "reconstruction.stopping",
+             "fixed|discrepancy (iterative methods)");
+  bind.value("--noise-level", r.noise_level, "reconstruction.noise_level",
+            "RMS noise per pair in normalised units (discrepancy rule)");
+  bind.choice("--model", o.model, concentration::concentration_model_from_string, "model",
+             "parallel|series|maxwell|inverted-maxwell");
+  bind.choice("--range-policy", o.range_policy, concentration::range_policy_from_string, "range_policy",
+             "K_EN outside [0,1]: extrapolate (porosity may exceed 1, as in the thesis PDFs) | clamp");
+  bind.flag("--constant-gas-permittivity", o.constant_gas_permittivity, "constant_gas_permittivity",
+           "Concentration model with eps_gas held at " + number_text(calibration::GasReference{}.permittivity) +
+               " (air/nitrogen at 1 bar, 293.15 K) instead of eps_gas of the recording's gas at its pressure and "
+               "temperature");
+  bind_preparation(bind, "preparation.", o.preparation);
+  bind.flag("--force", o.force, "force", "Reconstruct even if the drift check fails");
+  bind.flag_off("--no-drift-correction", o.drift_correction, "drift_correction",
+               "Use the calibration as stored (eq. 3.3, not eq. 3.7)");
+  bind.value("--segment", o.segment, "segment", "Reconstruct only this segment (e.g. analysis); default: all frames");
+  bind.value("--plane", o.planes, "planes", "Reconstruct only these planes; default: all");
+  bind.choice("--prior", r.prior, reconstruct::start_image_from_string, "reconstruction.prior",
+             "tikhonov/landweber reference image: lbp (uniform beds exact) | zero (textbook)");
+  bind.choice("--row-scaling", o.row_scaling, pipeline::row_scaling_from_string, "row_scaling",
+             "secant (rows of S sum to 1: exact at both calibration points) | tangent (as stored)");
+  bind.choice("--precision", r.precision, reconstruct::precision_from_string, "reconstruction.precision",
+             "Arithmetic of the reconstruction: float32 | float64 (docs/reconstruction.md, \"Precision of the run\")");
+  bind.value("--threads", r.threads, "reconstruction.threads", "Threads for iterative methods");
+  Binder write(sub, "io::TomogramWriteOptions");
+  write.choice("--compression", a->write.compression, io::compression_from_string, "compression",
+               "Image datasets: fast (shuffle + deflate 1, RLE) | small (deflate 6) | none");
+  write.value("--write-threads", a->write.threads, "threads", "Threads compressing the output (0 = all cores)");
   sub->add_flag("--json", a->json, "Print a machine-readable JSON summary");
   return std::function<int()>([a] { return run(*a); });
 });

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "options.hpp"
 #include "ect/core/error.hpp"
 #include "ect/io/sensitivity_file.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
@@ -17,10 +18,9 @@ namespace {
 struct SensitivityArgs {
   std::string sensor;
   std::string output;
-  double spacing_mm = forward::MeshOptions{}.spacing_m * 1e3;
-  int refinement = 1;
+  sensitivity::SensitivityOptions opt;      // library defaults, bound to the options below
+  sensitivity::PerturbationOptions check_opt;
   std::vector<std::string> check;
-  double check_delta = 1e-3;
   bool json = false;
 };
 
@@ -29,9 +29,7 @@ int run(const SensitivityArgs& a) {
   if (!a.output.empty() && fs::exists(a.output) && fs::equivalent(a.output, a.sensor))
     throw ect::Error("output " + a.output + " is the input sensor file; refusing to overwrite an input");
   const auto sensor = geometry::load_sensor(a.sensor);
-  sensitivity::SensitivityOptions opt;
-  opt.mesh.spacing_m = a.spacing_mm * 1e-3;
-  opt.mesh.refinement = a.refinement;
+  const sensitivity::SensitivityOptions& opt = a.opt;
   opt.validate();
   const bool tty = stderr_is_terminal();
   auto progress = [tty](double f, const char* stage) {
@@ -78,8 +76,7 @@ int run(const SensitivityArgs& a) {
               "0 <= row, col < " + std::to_string(grid.n()));
       pixels.push_back(grid.index(row, col));
     }
-    sensitivity::PerturbationOptions po;
-    po.delta = a.check_delta;
+    const sensitivity::PerturbationOptions& po = a.check_opt;
     const auto res = sensitivity::check_perturbation(solver, s, pixels, po);
     for (std::size_t k = 0; k < res.size(); ++k)
       j["check"].push_back({{"pixel", a.check[k]}, {"max_relative_error", res[k].max_relative_error}});
@@ -90,8 +87,8 @@ int run(const SensitivityArgs& a) {
   }
   std::printf("sensor %s: %d electrodes, %d pairs, %d of %d pixels in the mask\n", sensor.name.c_str(), e,
               sensor.pair_count(), grid.mask_count(), grid.pixel_count());
-  std::printf("mesh: spacing %.2f mm x refinement %d -> %ld nodes (%ld rings x %ld angles)\n", a.spacing_mm,
-              a.refinement, s.resolution.nodes, s.resolution.radial_nodes, s.resolution.angular_nodes);
+  std::printf("mesh: spacing %.2f mm x refinement %d -> %ld nodes (%ld rings x %ld angles)\n", opt.mesh.spacing_m * 1e3,
+              opt.mesh.refinement, s.resolution.nodes, s.resolution.radial_nodes, s.resolution.angular_nodes);
   std::printf("time: %.3f s total (factorisations %.3f + %.3f s, field products %.3f s)\n", summary.total_seconds,
               summary.empty_solve.factor_seconds, summary.full_solve.factor_seconds, summary.sensitivity_seconds);
   for (const auto& p : j["capacitance"])
@@ -117,14 +114,15 @@ const CommandRegistrar kRegistrar("sensitivity", [](CLI::App& app) {
   sub->add_option("sensor", args->sensor, "Sensor file (TOML, see data-schema/sensor.md)")->required()
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--output", args->output, "Output HDF5 file (data-schema/sensitivity.md); omit to only print");
-  sub->add_option("--spacing-mm", args->spacing_mm, "Grid spacing at the electrode radius [mm]")
-      ->capture_default_str();
-  sub->add_option("--refinement", args->refinement, "Integer refinement factor of every mesh segment")
-      ->capture_default_str();
+  Binder bind(sub, "sensitivity::SensitivityOptions");
+  bind.scaled("--spacing-mm", args->opt.mesh.spacing_m, 1e-3, "mesh.spacing_m",
+              "Grid spacing at the electrode radius [mm]");
+  bind.value("--refinement", args->opt.mesh.refinement, "mesh.refinement",
+             "Integer refinement factor of every mesh segment");
   sub->add_option("--check", args->check,
                   "Pixels ROW:COL to verify against an explicit perturbation (re-solve and difference)");
-  sub->add_option("--check-delta", args->check_delta, "Permittivity step of the perturbation check")
-      ->capture_default_str();
+  Binder bind_check(sub, "sensitivity::PerturbationOptions");
+  bind_check.value("--check-delta", args->check_opt.delta, "delta", "Permittivity step of the perturbation check");
   sub->add_flag("--json", args->json, "Print a machine-readable JSON summary");
   return std::function<int()>([args] { return run(*args); });
 });

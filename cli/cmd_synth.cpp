@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "options.hpp"
 #include "ect/io/recording_file.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 
@@ -15,15 +16,13 @@ namespace {
 struct SynthArgs {
   std::string sensor;
   std::string out_dir;
-  sim::SyntheticRunOptions opt;
-  double spacing_mm = 4.0;
+  sim::SyntheticRunOptions opt;  // library defaults, bound to the options below
   bool json = false;
 };
 
 int run(SynthArgs a) {
   namespace fs = std::filesystem;
   const auto sensor = geometry::load_sensor(a.sensor);
-  a.opt.mesh.spacing_m = a.spacing_mm * 1e-3;
   const auto r = sim::make_synthetic_run(sensor, a.opt);
   fs::create_directories(a.out_dir);
   const std::string run_path = (fs::path(a.out_dir) / "run.h5").string();
@@ -72,25 +71,24 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   sub->add_option("--sensor", a->sensor, "Sensor file (TOML)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output-dir", a->out_dir, "Output directory")->required();
   auto& o = a->opt;
-  sub->add_option("--pressure-bar", o.pressure_bar, "Absolute operating pressure [bar]")->capture_default_str();
-  sub->add_option("--velocity", o.bubble_velocity_m_s, "Bubble rise velocity [m/s]")->capture_default_str();
-  sub->add_option("--interval", o.mean_bubble_interval_s, "Mean time between bubbles [s]")->capture_default_str();
-  sub->add_option("--emulsion-porosity", o.emulsion_porosity, "Porosity of the fluidised emulsion")
-      ->capture_default_str();
-  sub->add_option("--noise", o.noise_fraction, "Noise std as a fraction of C_H - C_L")->capture_default_str();
-  sub->add_option("--drift", o.drift_fraction, "Linear drift over the run, fraction of C_H - C_L")
-      ->capture_default_str();
-  sub->add_option("--jump", o.jump_fraction, "Step at --jump-time, fraction of C_H - C_L")->capture_default_str();
-  sub->add_option("--jump-time", o.jump_time_s, "Time of the jump [s]")->capture_default_str();
-  sub->add_option("--packed-start", o.packed_start_s, "Packed bed at the start [s]")->capture_default_str();
-  sub->add_option("--ramp", o.ramp_s, "Ramp duration [s]")->capture_default_str();
-  sub->add_option("--bubbling", o.bubbling_s, "Bubbling (analysis) duration [s]")->capture_default_str();
-  sub->add_option("--packed-end", o.packed_end_s, "Packed bed at the end [s]")->capture_default_str();
-  sub->add_option("--rate", o.frame_rate_hz, "Frame rate [Hz]")->capture_default_str();
-  sub->add_option("--shapes", o.bubble_shapes, "Distinct bubble shapes solved with FD")->capture_default_str();
-  sub->add_option("--spacing-mm", a->spacing_mm, "FD grid spacing for the synthetic capacitances [mm]")
-      ->capture_default_str();
-  sub->add_option("--seed", o.seed, "Random seed")->capture_default_str();
+  Binder bind(sub, "sim::SyntheticRunOptions");
+  bind.value("--pressure-bar", o.pressure_bar, "pressure_bar", "Absolute operating pressure [bar]");
+  bind.value("--velocity", o.bubble_velocity_m_s, "bubble_velocity_m_s", "Bubble rise velocity [m/s]");
+  bind.value("--interval", o.mean_bubble_interval_s, "mean_bubble_interval_s", "Mean time between bubbles [s]");
+  bind.value("--emulsion-porosity", o.emulsion_porosity, "emulsion_porosity", "Porosity of the fluidised emulsion");
+  bind.value("--noise", o.noise_fraction, "noise_fraction", "Noise std as a fraction of C_H - C_L");
+  bind.value("--drift", o.drift_fraction, "drift_fraction", "Linear drift over the run, fraction of C_H - C_L");
+  bind.value("--jump", o.jump_fraction, "jump_fraction", "Step at --jump-time, fraction of C_H - C_L");
+  bind.value("--jump-time", o.jump_time_s, "jump_time_s", "Time of the jump [s]");
+  bind.value("--packed-start", o.packed_start_s, "packed_start_s", "Packed bed at the start [s]");
+  bind.value("--ramp", o.ramp_s, "ramp_s", "Ramp duration [s]");
+  bind.value("--bubbling", o.bubbling_s, "bubbling_s", "Bubbling (analysis) duration [s]");
+  bind.value("--packed-end", o.packed_end_s, "packed_end_s", "Packed bed at the end [s]");
+  bind.value("--rate", o.frame_rate_hz, "frame_rate_hz", "Frame rate [Hz]");
+  bind.value("--shapes", o.bubble_shapes, "bubble_shapes", "Distinct bubble shapes solved with FD");
+  bind.scaled("--spacing-mm", o.mesh.spacing_m, 1e-3, "mesh.spacing_m",
+              "FD grid spacing for the synthetic capacitances [mm]");
+  bind.value("--seed", o.seed, "seed", "Random seed");
   sub->add_flag("--json", a->json, "Print a JSON summary");
   return std::function<int()>([a] { return run(*a); });
 });

@@ -1,49 +1,55 @@
-// ect validate REC.h5 --calibration CAL.h5 [--threshold 0.05]: the drift check of
-// thesis section 6.2.3. Exit 0 = pass, 3 = fail (kExitValidationFailed), 1 = error.
+// ect validate REC.h5 --calibration CAL.h5 [--sensitivity S.h5]: the drift check of
+// thesis section 6.2.3, prepared exactly as `ect reconstruct` prepares a run
+// (pipeline::prepare_run: median, pressure correction, drift check), so that both
+// commands give the same verdict and figures. Exit 0 = pass, 3 = fail
+// (kExitValidationFailed), 1 = error.
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 
 #include "command.hpp"
-#include "ect/calibration/gas.hpp"
-#include "ect/calibration/validation.hpp"
+#include "ect/core/error.hpp"
 #include "ect/io/calibration_file.hpp"
 #include "ect/io/recording_file.hpp"
 #include "ect/io/sensitivity_file.hpp"
+#include "ect/pipeline/reconstruct_run.hpp"
+#include "options.hpp"
 
 namespace ect::cli {
 namespace {
 
 struct ValidateArgs {
-  std::string recording, calibration, sensitivity, criterion = "plane-mean";
-  double threshold = 0.05;
+  std::string recording, calibration, sensitivity;
+  pipeline::RunPreparationOptions opt;  // library defaults, bound to the options below
   bool json = false;
 };
 
 int run(const ValidateArgs& a) {
+  a.opt.validate();
   const auto rec = io::read_recording(a.recording);
-  auto cal = io::read_calibration(a.calibration);
-  calibration::ValidationOptions opt;
-  opt.threshold = a.threshold;
-  opt.criterion = calibration::validation_criterion_from_string(a.criterion);
-  opt.validate();
-  if (!a.sensitivity.empty()) {
-    const auto s = io::read_sensitivity(a.sensitivity);
-    calibration::PressureCorrectionOptions po;
-    po.target_pressure_pa = rec.conditions.pressure_pa;
-    po.packing_fraction = s.sensor.packing_fraction;
-    cal = calibration::correct_for_pressure(cal, s.gas_derivative, po);
-  }
-  const auto report = calibration::validate_calibration(rec, cal, opt);
+  const auto cal = io::read_calibration(a.calibration);
+  std::optional<sensitivity::SensitivityMatrix> s;
+  if (!a.sensitivity.empty()) s = io::read_sensitivity(a.sensitivity);
+  const pipeline::PreparedRun prep = pipeline::prepare_run(rec, cal, s ? &*s : nullptr, a.opt);
+  if (!prep.validated)
+    throw DataError(a.recording + ": no drift check possible: the recording needs both a '" +
+                    std::string(data::kSegmentPackedStart) + "' and a '" + std::string(data::kSegmentPackedEnd) +
+                    "' segment (ect import --segment NAME:BEGIN:END)");
+  const auto& report = prep.validation;
   if (a.json) {
-    std::cout << report.to_json() << "\n";
+    auto j = nlohmann::json::parse(report.to_json());
+    j["notes"] = prep.notes;
+    std::cout << j.dump(2) << "\n";
   } else {
     std::printf("%s: %s (criterion %s, threshold %.3g)\n", a.recording.c_str(), report.passed ? "PASS" : "FAIL",
-                calibration::to_string(opt.criterion).c_str(), opt.threshold);
+                calibration::to_string(report.criterion).c_str(), report.threshold);
     for (const auto& p : report.planes)
       std::printf("  plane %s: packed bed end - start = %+.4f (plane mean), max |pair| %.4f on %s; start offset "
                   "vs calibration %+.4f -> %s\n",
                   p.name.c_str(), p.plane_mean_delta, p.max_abs_delta, p.worst_pair_label.c_str(), p.start_offset,
                   p.passed ? "pass" : "FAIL");
+    for (const auto& n : prep.notes) std::printf("  note: %s\n", n.c_str());
   }
   return report.passed ? kExitOk : kExitValidationFailed;
 }
@@ -52,16 +58,16 @@ const CommandRegistrar kRegistrar("validate", [](CLI::App& app) {
   auto a = std::make_shared<ValidateArgs>();
   auto* sub = app.add_subcommand(
       "validate",
-      "Drift check: compare the packed-bed frames at the start and end of a run in normalised units. "
-      "Exit code 0 = pass, 3 = fail, 1 = error");
+      "Drift check: compare the packed-bed frames at the start and end of a run in normalised units, "
+      "prepared as `ect reconstruct` prepares it. Exit code 0 = pass, 3 = fail, 1 = error");
   sub->add_option("recording", a->recording, "Recording (HDF5) with packed-start and packed-end segments")
       ->required()->check(CLI::ExistingFile);
   sub->add_option("--calibration", a->calibration, "Calibration file (HDF5)")->required()->check(CLI::ExistingFile);
-  sub->add_option("--threshold", a->threshold, "Largest allowed change in normalised capacitance")
-      ->capture_default_str();
-  sub->add_option("--criterion", a->criterion, "plane-mean (thesis) or pair-max")->capture_default_str();
   sub->add_option("--sensitivity", a->sensitivity,
-                  "Sensitivity file: move the calibration to the run's pressure with its gas derivative");
+                  "Sensitivity file: move the calibration to the run's pressure with its gas derivative "
+                  "(as `ect reconstruct` does)");
+  Binder bind(sub, "pipeline::RunPreparationOptions");
+  bind_preparation(bind, "", a->opt);
   sub->add_flag("--json", a->json, "Print the report as JSON");
   return std::function<int()>([a] { return run(*a); });
 });

@@ -12,6 +12,7 @@
 #include <iostream>
 
 #include "command.hpp"
+#include "options.hpp"
 #include "ect/core/error.hpp"
 #include "ect/version.hpp"
 
@@ -75,12 +76,18 @@ int main(int argc, char** argv) {
     auto subs = app.get_subcommands({});
     if (subs.size() > before) runners.emplace_back(subs.back(), std::move(run));
   }
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? kExitOk : kExitUsage;
+  // Developer aid (hidden from --help): every option of every subcommand with its default
+  // and the library field it is bound to (cli/options.hpp; tests/cli/test_cli_defaults.cpp).
+  if (argc == 2 && std::string(argv[1]) == "--options-json") {
+    std::cout << options_json(app) << "\n";
+    return kExitOk;
   }
   try {
+    try {
+      app.parse(argc, argv);  // bound options convert their values here (cli/options.hpp)
+    } catch (const CLI::ParseError& e) {
+      return app.exit(e) == 0 ? kExitOk : kExitUsage;
+    }
     for (auto& [sub, run] : runners)
       if (sub->parsed()) return run();
   } catch (const Interrupted& e) {

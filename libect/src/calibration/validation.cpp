@@ -12,7 +12,7 @@ namespace ect::calibration {
 
 void ValidationOptions::validate() const {
   require(std::isfinite(threshold) && threshold > 0.0, "validation options", "threshold", threshold,
-          "finite and > 0 (fraction of the normalised span, e.g. 0.05)");
+          "finite and > 0 (fraction of the normalised span; thesis: " + detail::to_text(kDriftThreshold) + ")");
 }
 
 std::string ValidationReport::to_json() const {

@@ -35,14 +35,18 @@ void reject_nonfinite(const Eigen::Ref<const Eigen::MatrixXd>& cn, const std::st
 }
 }  // namespace
 
+void RunPreparationOptions::validate() const {
+  validation.validate();
+  require(packing_fraction == 0.0 || (packing_fraction > 0.0 && packing_fraction < 1.0), "RunPreparationOptions",
+          "packing_fraction", packing_fraction, "0 (from the sensor file) or 0 < alpha < 1");
+  require(median_window >= 1 && median_window % 2 == 1, "RunPreparationOptions", "median_window", median_window,
+          "odd and >= 1 (1 = no median)");
+}
+
 void ReconstructRunOptions::validate() const {
   reconstruction.validate();
-  validation.validate();
-  require(packing_fraction == 0.0 || (packing_fraction > 0.0 && packing_fraction < 1.0), "ReconstructRunOptions",
-          "packing_fraction", packing_fraction, "0 (from the sensor file) or 0 < alpha < 1");
+  preparation.validate();
   require(stream_frames >= 1, "ReconstructRunOptions", "stream_frames", stream_frames, ">= 1");
-  require(median_window >= 1 && median_window % 2 == 1, "ReconstructRunOptions", "median_window", median_window,
-          "odd and >= 1 (1 = no median)");
 }
 
 long ReconstructRunSummary::clamped_pixels() const {
@@ -105,6 +109,15 @@ Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s, RowS
   return out;
 }
 
+namespace {
+void check_same_sensor(const data::Recording& rec, const data::Calibration& cal) {
+  if (!cal.sensor_sha256.empty() && !rec.sensor_sha256.empty() && cal.sensor_sha256 != rec.sensor_sha256)
+    throw DataError("sensor mismatch: the calibration was made with sensor '" + cal.sensor_name + "' (sha256 " +
+                    short_hash(cal.sensor_sha256) + "), the recording with '" + rec.sensor_name + "' (sha256 " +
+                    short_hash(rec.sensor_sha256) + ")");
+}
+}  // namespace
+
 void check_same_sensor(const data::Recording& rec, const data::Calibration& cal,
                        const sensitivity::SensitivityMatrix& s) {
   const auto& sh = s.sensor.source_sha256;
@@ -115,20 +128,93 @@ void check_same_sensor(const data::Recording& rec, const data::Calibration& cal,
     throw DataError("sensor mismatch: the recording was made with sensor '" + rec.sensor_name + "' (file sha256 " +
                     short_hash(rec.sensor_sha256) + "), the sensitivity matrix with '" + s.sensor.name + "' (sha256 " +
                     short_hash(sh) + "); rebuild the sensitivity with `ect sensitivity` from the recording's sensor file");
-  if (!cal.sensor_sha256.empty() && !rec.sensor_sha256.empty() && cal.sensor_sha256 != rec.sensor_sha256)
-    throw DataError("sensor mismatch: the calibration was made with sensor '" + cal.sensor_name + "' (sha256 " +
-                    short_hash(cal.sensor_sha256) + "), the recording with '" + rec.sensor_name + "' (sha256 " +
-                    short_hash(rec.sensor_sha256) + ")");
+  check_same_sensor(rec, cal);
+}
+
+calibration::Gas recording_gas(const data::Recording& rec) {
+  for (const auto& [gas, name] : calibration::kGasNames)
+    if (rec.conditions.gas == name) return gas;
+  std::string known;
+  for (const auto& [gas, name] : calibration::kGasNames) known += (known.empty() ? "" : ", ") + std::string(name);
+  throw DataError("recording: gas '" + rec.conditions.gas + "' has no permittivity model (known: " + known +
+                  "); re-import with --gas, or image with a constant gas permittivity "
+                  "(--constant-gas-permittivity)");
+}
+
+double concentration_gas_permittivity(const data::Recording& rec, bool constant_gas_permittivity) {
+  if (constant_gas_permittivity) return calibration::GasReference{}.permittivity;
+  return calibration::gas_permittivity(recording_gas(rec), rec.conditions.pressure_pa, rec.conditions.temperature_k);
+}
+
+PreparedRun prepare_run(const data::Recording& input, const data::Calibration& calibration_in,
+                        const sensitivity::SensitivityMatrix* s, const RunPreparationOptions& options) {
+  // 1. Consistency.
+  options.validate();
+  input.validate("recording");
+  calibration_in.validate("calibration");
+  if (s)
+    check_same_sensor(input, calibration_in, *s);
+  else
+    check_same_sensor(input, calibration_in);
+  calibration::check_compatible(input, calibration_in, "recording and calibration");
+  PreparedRun prep;
+  prep.input = &input;
+
+  // 2. Median filter (changes the time axis and the segments consistently).
+  if (options.median_window > 1) {
+    calibration::MedianOptions mo;
+    mo.window = options.median_window;
+    mo.mode = options.median_mode;
+    prep.filtered = calibration::median_filter(input, mo).recording;
+    prep.notes.push_back("median over " + std::to_string(mo.window) + " frames (" + calibration::to_string(mo.mode) +
+                         ")");
+  }
+  const data::Recording& rec = prep.recording();
+
+  // 3. Pressure correction of the calibration to the run's pressure and temperature.
+  prep.calibration = calibration_in;
+  prep.packing_fraction = options.packing_fraction > 0 ? options.packing_fraction
+                          : s                          ? s->sensor.packing_fraction
+                                                       : 0.0;
+  const double p_run = rec.conditions.pressure_pa;
+  const bool other_pressure =
+      std::abs(calibration_in.low_pressure_pa - p_run) > 1.0 || std::abs(calibration_in.high_pressure_pa - p_run) > 1.0;
+  if (options.pressure_correction && other_pressure) {
+    const std::string what = "calibration (C_L at " + detail::to_text(calibration_in.low_pressure_pa / 1e5) +
+                             " bar, C_H at " + detail::to_text(calibration_in.high_pressure_pa / 1e5) +
+                             " bar) and run (" + detail::to_text(p_run / 1e5) + " bar) differ in pressure";
+    if (!s) {
+      prep.notes.push_back(what + "; calibration NOT moved to the run's pressure: no sensitivity file (dC/deps_gas) given");
+    } else if (s->gas_derivative.size() != s->pair_count()) {
+      prep.notes.push_back(what + "; calibration NOT moved to the run's pressure: the sensitivity file has no gas "
+                                  "derivative dC/deps_gas (rebuild it with `ect sensitivity`)");
+    } else {
+      calibration::PressureCorrectionOptions po;
+      po.target_pressure_pa = p_run;
+      po.temperature_k = rec.conditions.temperature_k;
+      po.packing_fraction = prep.packing_fraction;
+      po.gas = calibration::gas_reference(recording_gas(rec));
+      prep.calibration = calibration::correct_for_pressure(calibration_in, s->gas_derivative, po);
+      prep.pressure_corrected = true;
+      prep.notes.push_back("calibration moved from " + detail::to_text(calibration_in.low_pressure_pa / 1e5) +
+                           " bar to the run's " + detail::to_text(p_run / 1e5) + " bar (gas permittivity)");
+    }
+  }
+
+  // 4. Drift check.
+  if (rec.has_segment(data::kSegmentPackedStart) && rec.has_segment(data::kSegmentPackedEnd)) {
+    prep.validation = calibration::validate_calibration(rec, prep.calibration, options.validation);
+    prep.validated = true;
+  } else {
+    prep.notes.push_back("no packed-start/packed-end segments: drift check and drift correction skipped");
+  }
+  return prep;
 }
 
 ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensitivity::SensitivityMatrix& s,
                                       const data::Calibration& calibration_in, const ReconstructRunOptions& options,
                                       data::TomogramSink& sink, const ProgressFn& progress) {
   options.validate();
-  input.validate("recording");
-  calibration_in.validate("calibration");
-  check_same_sensor(input, calibration_in, s);
-  calibration::check_compatible(input, calibration_in, "reconstruct");
   ReconstructRunSummary sum;
 
   // Planes to image, in recording order.
@@ -139,48 +225,25 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensit
       plane_index.push_back(pi);
   if (plane_index.empty()) throw OptionError("reconstruct: none of the requested planes is in the recording");
 
-  // 2. Median filter (changes the time axis and the segments consistently).
-  data::Recording filtered;
-  const data::Recording* rec = &input;
-  if (options.median_window > 1) {
-    calibration::MedianOptions mo;
-    mo.window = options.median_window;
-    mo.mode = options.median_mode;
-    filtered = calibration::median_filter(input, mo).recording;
-    rec = &filtered;
-    sum.notes.push_back("median over " + std::to_string(mo.window) + " frames (" + calibration::to_string(mo.mode) + ")");
-  }
-
-  // 3. Pressure correction of the calibration to the run's pressure.
-  data::Calibration cal = calibration_in;
-  const double alpha = options.packing_fraction > 0 ? options.packing_fraction : s.sensor.packing_fraction;
+  // 1.-4. Consistency, median, pressure correction, drift check: shared with `ect validate`.
+  PreparedRun prep = prepare_run(input, calibration_in, &s, options.preparation);
+  const data::Recording* rec = &prep.recording();
+  data::Calibration cal = std::move(prep.calibration);
+  const double alpha = prep.packing_fraction;
   const double p_run = rec->conditions.pressure_pa;
-  if (options.pressure_correction && s.gas_derivative.size() == s.pair_count() &&
-      (std::abs(cal.low_pressure_pa - p_run) > 1.0 || std::abs(cal.high_pressure_pa - p_run) > 1.0)) {
-    calibration::PressureCorrectionOptions po;
-    po.target_pressure_pa = p_run;
-    po.temperature_k = rec->conditions.temperature_k;
-    po.packing_fraction = alpha;
-    cal = calibration::correct_for_pressure(cal, s.gas_derivative, po);
-    sum.notes.push_back("calibration moved from " + detail::to_text(calibration_in.low_pressure_pa / 1e5) +
-                        " bar to the run's " + detail::to_text(p_run / 1e5) + " bar (gas permittivity)");
-  }
-
-  // 4. Drift check.
-  const bool have_segments =
-      rec->has_segment(data::kSegmentPackedStart) && rec->has_segment(data::kSegmentPackedEnd);
+  sum.notes = std::move(prep.notes);
+  const bool have_segments = prep.validated;
   if (have_segments) {
-    sum.validation = calibration::validate_calibration(*rec, cal, options.validation);
+    sum.validation = std::move(prep.validation);
     sum.validated = true;
     if (!sum.validation.passed && !options.force)
       throw ValidationFailed("calibration drift check failed: plane " + sum.validation.worst_plane + " changed by " +
                                  detail::to_text(sum.validation.worst_statistic) + " (normalised) between the packed "
                                  "bed at the start and at the end, threshold " +
-                                 detail::to_text(options.validation.threshold) + "; use --force to image it anyway",
+                                 detail::to_text(options.preparation.validation.threshold) +
+                                 "; use --force to image it anyway",
                              sum.validation);
     sum.forced = !sum.validation.passed;
-  } else {
-    sum.notes.push_back("no packed-start/packed-end segments: drift check and drift correction skipped");
   }
 
   // 5. Drift-corrected calibration from the packed bed at the start.
@@ -219,7 +282,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensit
   copt.model = options.model;
   copt.packing_fraction = alpha;
   copt.range_policy = options.range_policy;
-  const double eps_gas = calibration::gas_permittivity(1.00056, p_run, rec->conditions.temperature_k);
+  const double eps_gas = concentration_gas_permittivity(*rec, options.constant_gas_permittivity);
   copt.k_low = eps_gas;
   copt.k_high = concentration::packed_bed_permittivity(s.sensor.particle_permittivity, eps_gas, alpha);
   const concentration::ConcentrationConverter converter(copt);
@@ -248,7 +311,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensit
                            {"range_policy", concentration::to_string(options.range_policy)},
                            {"k_high", copt.k_high},
                            {"k_low", copt.k_low},
-                           {"median_window", options.median_window},
+                           {"median_window", options.preparation.median_window},
                            {"drift_correction", options.drift_correction && have_segments},
                            {"segment", options.segment}};
   if (!std::isfinite(recon.tikhonov_t())) params["tikhonov_t"] = nullptr;

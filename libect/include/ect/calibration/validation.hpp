@@ -35,8 +35,13 @@ inline ValidationCriterion validation_criterion_from_string(std::string_view s) 
   return enum_from_string(kValidationCriterionNames, s, "criterion");
 }
 
+// Largest allowed change of the packed bed between start and end of a run, in
+// normalised capacitance (fraction of C_H - C_L): the thesis's 5 % (section 6.2.3).
+// The one place this value is typed; the CLI shows it through its bound default.
+inline constexpr double kDriftThreshold = 0.05;
+
 struct ValidationOptions {
-  double threshold = 0.05;  // allowed change in normalised capacitance (thesis: 5 %)
+  double threshold = kDriftThreshold;  // allowed change in normalised capacitance
   ValidationCriterion criterion = ValidationCriterion::kPlaneMean;
   void validate() const;    // 0 < threshold, finite
 };
@@ -56,7 +61,7 @@ struct PlaneValidation {
 };
 
 struct ValidationReport {
-  double threshold = 0.05;
+  double threshold = kDriftThreshold;
   ValidationCriterion criterion = ValidationCriterion::kPlaneMean;
   long start_frames = 0;
   long end_frames = 0;

@@ -3,25 +3,33 @@
 // and a calibration in, porosity tomograms and a verdict out. `ect reconstruct`
 // is a thin layer over this.
 //
-// Steps, per plane (thesis chapter 3 and section 6.2.3):
+// Steps, per plane (thesis chapter 3 and section 6.2.3). Steps 1-4 are prepare_run(),
+// the one preparation shared by `ect validate` and `ect reconstruct`, so that the two
+// commands reach the same drift verdict with the same figures:
 //  1. consistency: recording, calibration and sensitivity belong to the same sensor
 //     (SHA-256 of the sensor file, electrode count) -> DataError otherwise;
 //  2. optional temporal median over N frames (thesis: 5 frames, 100 -> 20 Hz);
-//  3. calibration moved to the run's pressure (gas permittivity, ideal gas), if the
-//     calibration was measured at another pressure;
+//  3. calibration moved to the run's pressure and temperature (gas permittivity of the
+//     recording's gas, ideal gas, calibration/gas.hpp), if the calibration was measured at
+//     another pressure and the sensitivity file holds dC/deps_gas (else a note says why not);
 //  4. drift check: packed-bed frames at the start and end of the run compared in
 //     normalised units; a failing run throws ValidationFailed unless `force`;
 //  5. drift-corrected normalisation (eq. 3.7 with the sign derived in docs/calibration.md),
 //     C_H,1 from the packed-start frames;
 //  6. reconstruction with one precomputed operator for the whole block of frames;
-//  7. concentration model K_EN -> X -> porosity eps = 1 - alpha X.
+//  7. concentration model K_EN -> X -> porosity eps = 1 - alpha X, with the gas
+//     permittivity eps_g(P, T) of the recording's gas at the run's pressure and
+//     temperature (or held at 1.00056, `constant_gas_permittivity`);
 //  8. the images go to a TomogramSink block by block (a file writer, or memory).
 // Frames with non-finite or saturated inputs are flagged (Tomogram::frame_flags) and
 // imaged as NaN, never silently.
 #include <functional>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "ect/calibration/drift.hpp"
+#include "ect/calibration/gas.hpp"
 #include "ect/calibration/median.hpp"
 #include "ect/calibration/validation.hpp"
 #include "ect/concentration/concentration.hpp"
@@ -62,29 +70,53 @@ inline RowScaling row_scaling_from_string(std::string_view s) {
 
 // Product defaults for the reconstruction: the thesis method (SVD-Landweber, 50 steps)
 // regularised towards the normalised LBP image (prior = lbp), with secant row scaling.
-// Together they reconstruct uniform beds exactly and cut the image error on FD phantoms
-// by 30-60% against the textbook form (docs/reconstruction.md, "Reference image").
+// Together they reconstruct uniform beds exactly and cut the image error of the method
+// study's FD phantoms by 18-37% against the textbook form landweber N=50 L=0.5 (3 cases,
+// 13 phantoms, noise 0-5%: docs/benchmarks/reconstruction.md, "Product form against the
+// textbook form"; docs/reconstruction.md, "Reference image and row scaling").
+// Arithmetic float32 (the one default of the library's runs and of `ect reconstruct`):
+// measured on the synthetic one-minute run, it changes porosity by <= 1e-6 (linear
+// methods) and <= 1.3e-5 (iterative), 3-4 orders below the image error, and the
+// reconstruction step takes 1.4-1.9x less time; tomograms are stored as float32 anyway
+// (docs/reconstruction.md, "Precision of the run"). ReconstructionOptions itself keeps
+// float64 and the textbook prior, the reference forms the method tests compare against.
 inline reconstruct::ReconstructionOptions default_run_reconstruction() {
   reconstruct::ReconstructionOptions o;
   o.prior = reconstruct::StartImage::kLbp;
+  o.precision = reconstruct::Precision::kFloat32;
   return o;
 }
+
+// Steps 1-4 (see above): what `ect validate` and `ect reconstruct` share.
+struct RunPreparationOptions {
+  // Drift check: threshold calibration::kDriftThreshold (thesis 5 %), criterion plane-mean.
+  calibration::ValidationOptions validation;
+  bool pressure_correction = true;  // move the calibration to the run's pressure (step 3)
+  int median_window = 1;  // 1 = off; odd N > 1 = median over N frames
+  calibration::MedianMode median_mode = calibration::MedianMode::kDecimate;
+  double packing_fraction = 0.0;  // alpha; 0 = from the sensor file
+  void validate() const;  // throws OptionError naming the field
+};
 
 struct ReconstructRunOptions {
   reconstruct::ReconstructionOptions reconstruction = default_run_reconstruction();
   RowScaling row_scaling = RowScaling::kSecant;
   concentration::ConcentrationModel model = concentration::ConcentrationModel::kInvertedMaxwell;
-  double packing_fraction = 0.0;  // alpha; 0 = from the sensor file
   // K_EN outside [0,1]: extrapolate the model (thesis-comparable PDFs, porosity may
   // exceed 1) or clamp; counted either way (docs/concentration.md).
   concentration::RangePolicy range_policy = concentration::RangePolicy::kExtrapolate;
-  calibration::ValidationOptions validation;  // threshold 0.05
-  bool force = false;                         // image a run that fails validation
+  // Gas permittivity of the concentration model (K_L of the gas, eq. 3.25):
+  //   false: eps_g(P, T) of the recording's gas (OperatingConditions::gas) at the run's
+  //          pressure and temperature, calibration::gas_permittivity (thesis Table 3.1:
+  //          1.00056 at 1 bar, 1.0112 at 20 bar);
+  //   true:  held at calibration::GasReference{}.permittivity = 1.00056 (air/nitrogen at
+  //          1 bar, 293.15 K) whatever the gas, pressure and temperature, e.g. to compare
+  //          with results that ignored the pressure dependence.
+  bool constant_gas_permittivity = false;
+  RunPreparationOptions preparation;  // median, pressure correction, drift check, alpha
+  bool force = false;                 // image a run that fails validation
   bool drift_correction = true;
   calibration::DriftReference drift_reference = calibration::DriftReference::kStart;
-  bool pressure_correction = true;
-  int median_window = 1;  // 1 = off; odd N > 1 = median over N frames
-  calibration::MedianMode median_mode = calibration::MedianMode::kDecimate;
   std::string segment;    // "" = every frame; else only this segment
   std::vector<std::string> planes;  // "" = every plane of the recording
   // Frames normalised, reconstructed, converted and handed to the sink at once
@@ -128,6 +160,40 @@ struct ReconstructRunResult {
   data::Tomogram tomogram;
   ReconstructRunSummary summary;
 };
+
+// Steps 1-4 of a run, the recording and calibration as the reconstruction sees them.
+struct PreparedRun {
+  // The recording after the temporal median, if one ran; else recording() is the
+  // caller's recording, which must then outlive this object.
+  std::optional<data::Recording> filtered;
+  const data::Recording* input = nullptr;
+  const data::Recording& recording() const { return filtered ? *filtered : *input; }
+  data::Calibration calibration;  // moved to the run's pressure if step 3 ran
+  bool pressure_corrected = false;
+  // alpha used: options.packing_fraction, else the sensor file's; 0 if neither is known
+  // (no sensitivity given and no packing_fraction option).
+  double packing_fraction = 0.0;
+  bool validated = false;  // both packed-bed segments present: the drift check ran
+  calibration::ValidationReport validation;
+  std::vector<std::string> notes;  // what was corrected or skipped, and why
+};
+
+// Steps 1-4. `s` may be null (`ect validate` without --sensitivity): then the sensor
+// check covers recording and calibration only and the calibration cannot be moved to
+// the run's pressure (a note says so when the pressures differ). Runs without both
+// packed-bed segments are not validated (validated = false, with a note). Does NOT throw
+// for a failed drift check (reconstruct_run does, unless forced). Throws DataError for
+// inconsistent inputs or a gas without a permittivity model, OptionError for options.
+PreparedRun prepare_run(const data::Recording& recording, const data::Calibration& calibration,
+                        const sensitivity::SensitivityMatrix* s, const RunPreparationOptions& options);
+
+// The recording's gas (OperatingConditions::gas) as a calibration::Gas; DataError naming
+// the gas and the known names otherwise.
+calibration::Gas recording_gas(const data::Recording& recording);
+
+// eps_g used by the concentration model of reconstruct_run (see
+// ReconstructRunOptions::constant_gas_permittivity).
+double concentration_gas_permittivity(const data::Recording& recording, bool constant_gas_permittivity);
 
 using ProgressFn = std::function<void(double fraction)>;
 

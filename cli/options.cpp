@@ -1,0 +1,117 @@
+#include "options.hpp"
+
+#include <charconv>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+namespace ect::cli {
+
+std::string number_text(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
+  return std::string(buf, r.ptr);
+}
+
+std::string list_text(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ",") + s;
+  return out;
+}
+
+std::string to_string(BindingKind k) {
+  switch (k) {
+    case BindingKind::kValue: return "value";
+    case BindingKind::kFlag: return "flag";
+    case BindingKind::kFlagOff: return "flag-off";
+  }
+  return "?";
+}
+
+std::vector<Binding>& bindings() {
+  static std::vector<Binding> all;
+  return all;
+}
+
+const Binding* find_binding(const CLI::Option* option) {
+  for (const auto& b : bindings())
+    if (b.option == option) return &b;
+  return nullptr;
+}
+
+CLI::Option* Binder::record(CLI::Option* o, const std::string& field_name, std::string text, double unit,
+                            BindingKind kind) {
+  if (kind == BindingKind::kValue) o->default_str(text);  // what --help shows
+  bindings().push_back({command_, o, type_ + "." + field_name, std::move(text), unit, kind});
+  return o;
+}
+
+CLI::Option* Binder::scaled(const std::string& names, double& field, double unit, const std::string& field_name,
+                            const std::string& help) {
+  CLI::Option* o = command_->add_option_function<double>(
+      names, [&field, unit](double v) { field = v * unit; }, help);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.12g", field / unit);  // 2.3, not 2.2999999999999998
+  return record(o, field_name, buf, unit, BindingKind::kValue);
+}
+
+CLI::Option* Binder::flag(const std::string& names, bool& field, const std::string& field_name,
+                          const std::string& help) {
+  CLI::Option* o = command_->add_flag_callback(names, [&field] { field = true; }, help);
+  return record(o, field_name, default_text(field), 1.0, BindingKind::kFlag);
+}
+
+CLI::Option* Binder::flag_off(const std::string& names, bool& field, const std::string& field_name,
+                              const std::string& help) {
+  CLI::Option* o = command_->add_flag_callback(names, [&field] { field = false; }, help);
+  return record(o, field_name, default_text(field), 1.0, BindingKind::kFlagOff);
+}
+
+void bind_preparation(Binder& b, const std::string& prefix, pipeline::RunPreparationOptions& o) {
+  b.value("--threshold", o.validation.threshold, prefix + "validation.threshold",
+          "Drift check: largest allowed change of the packed bed between start and end (normalised units)");
+  b.choice("--criterion", o.validation.criterion, calibration::validation_criterion_from_string,
+           prefix + "validation.criterion", "Drift-check criterion: plane-mean (thesis) | pair-max");
+  b.value("--median", o.median_window, prefix + "median_window",
+          "Temporal median over N frames before the drift check and imaging (odd; 1 = off; thesis: 5)");
+  b.choice("--median-mode", o.median_mode, calibration::median_mode_from_string, prefix + "median_mode",
+           "decimate (100 -> 20 Hz for N = 5) | sliding");
+  b.value("--packing", o.packing_fraction, prefix + "packing_fraction",
+          "Packing solids fraction alpha (0 = from the sensor file)");
+}
+
+namespace {
+void describe(const CLI::App& app, const std::string& path, nlohmann::json& out) {
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    const std::string sub_path = path.empty() ? sub->get_name() : path + " " + sub->get_name();
+    nlohmann::json c;
+    c["command"] = sub_path;
+    c["options"] = nlohmann::json::array();
+    for (const CLI::Option* o : sub->get_options()) {
+      if (o == sub->get_help_ptr() || o == sub->get_help_all_ptr()) continue;
+      nlohmann::json j;
+      j["name"] = o->get_name();
+      j["positional"] = !o->nonpositional();
+      j["required"] = o->get_required();
+      j["flag"] = o->get_type_size() == 0;
+      j["default"] = o->get_default_str();
+      if (const Binding* b = find_binding(o)) {
+        j["field"] = b->field;
+        j["field_default"] = b->default_text;
+        j["unit"] = b->unit;
+        j["kind"] = to_string(b->kind);
+      }
+      c["options"].push_back(std::move(j));
+    }
+    out.push_back(std::move(c));
+    describe(*sub, sub_path, out);
+  }
+}
+}  // namespace
+
+std::string options_json(const CLI::App& app) {
+  nlohmann::json commands = nlohmann::json::array();
+  describe(app, "", commands);
+  return commands.dump(1);
+}
+
+}  // namespace ect::cli

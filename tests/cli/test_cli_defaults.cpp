@@ -1,0 +1,257 @@
+// Every option of every subcommand of `ect` shows the library's default: the options are
+// bound to fields of the library's Options structs (cli/options.hpp), and this test
+// compares each bound default with the library's value. `ect --options-json` walks the
+// CLI11 App tree, so a new subcommand or option is seen here: it must either be bound to
+// a field listed in library_defaults() (with the library's default) or be listed as
+// CLI-only in kCliOnly, else the test fails.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "ect/calibration/build.hpp"
+#include "ect/io/importer.hpp"
+#include "ect/io/tomogram_file.hpp"
+#include "ect/pipeline/reconstruct_run.hpp"
+#include "ect/sensitivity/sensitivity.hpp"
+#include "ect/sim/synthetic_recording.hpp"
+
+namespace fs = std::filesystem;
+using namespace ect;
+
+namespace {
+
+const std::string kEct = std::string(ECT_BINARY_DIR) + "/cli/ect";
+
+// Subcommands not yet bound to library Options, covered after their rewrite (analyze:
+// per-subcommand options bound to the analysis Options; bench: the studies move; umf:
+// its particle presets change). Remove an entry when its command binds its options, and
+// add its fields to library_defaults() and its file/format options to kCliOnly.
+const std::set<std::string> kExemptCommands = {"analyze", "bench", "umf"};
+
+// Options that are not a field of a library Options struct: inputs and outputs, output
+// format, and values whose default comes from a file rather than from the library. They
+// must not show a default (flags may show "false").
+const std::map<std::string, std::set<std::string>> kCliOnly = {
+    {"calibrate", {"--empty", "--full", "--output", "--json"}},
+    {"check", {"file", "--json"}},
+    // --units: required; --plane: argument of io::import_recording (default: the sensor's
+    // planes); --segment: parsed into ImportOptions::segments (default: none);
+    // --particles: default from the sensor file.
+    {"import", {"files", "--sensor", "--units", "--plane", "--segment", "--particles", "--output", "--json"}},
+    {"reconstruct", {"recording", "--sensitivity", "--calibration", "--output", "--json"}},
+    {"sensitivity", {"sensor", "--output", "--check", "--json"}},  // --check: pixels to verify, none by default
+    {"synth", {"--sensor", "--output-dir", "--json"}},
+    {"validate", {"recording", "--calibration", "--sensitivity", "--json"}},
+};
+
+// A library default as the CLI must show it: a number (compared by value) or a text.
+struct Expected {
+  bool is_number = false;
+  double number = 0.0;
+  std::string text;
+};
+Expected num(double v) { return {true, v, {}}; }
+Expected txt(std::string v) { return {false, 0.0, std::move(v)}; }
+Expected flag(bool v) { return txt(v ? "true" : "false"); }
+std::string join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "" : ",") + s;
+  return out;
+}
+
+// Field (as named by the CLI binding) -> the library's default, read from a
+// default-constructed Options struct.
+std::map<std::string, Expected> library_defaults() {
+  std::map<std::string, Expected> t;
+  {
+    const pipeline::ReconstructRunOptions o;
+    const auto& r = o.reconstruction;
+    const std::string p = "pipeline::ReconstructRunOptions.";
+    t[p + "reconstruction.method"] = txt(reconstruct::to_string(r.method));
+    t[p + "reconstruction.iterations"] = num(r.iterations);
+    t[p + "reconstruction.relaxation"] = num(r.relaxation);
+    t[p + "reconstruction.relaxation_mode"] = txt(reconstruct::to_string(r.relaxation_mode));
+    t[p + "reconstruction.tikhonov_t"] = num(r.tikhonov_t);
+    t[p + "reconstruction.tikhonov_mode"] = txt(reconstruct::to_string(r.tikhonov_mode));
+    t[p + "reconstruction.ilbp_gain"] = num(r.ilbp_gain);
+    t[p + "reconstruction.ilbp_gain_mode"] = txt(reconstruct::to_string(r.ilbp_gain_mode));
+    t[p + "reconstruction.stopping"] = txt(reconstruct::to_string(r.stopping));
+    t[p + "reconstruction.noise_level"] = num(r.noise_level);
+    t[p + "reconstruction.prior"] = txt(reconstruct::to_string(r.prior));
+    t[p + "reconstruction.precision"] = txt(reconstruct::to_string(r.precision));
+    t[p + "reconstruction.threads"] = num(r.threads);
+    t[p + "model"] = txt(concentration::to_string(o.model));
+    t[p + "range_policy"] = txt(concentration::to_string(o.range_policy));
+    t[p + "row_scaling"] = txt(pipeline::to_string(o.row_scaling));
+    t[p + "constant_gas_permittivity"] = flag(o.constant_gas_permittivity);
+    t[p + "force"] = flag(o.force);
+    t[p + "drift_correction"] = flag(o.drift_correction);
+    t[p + "segment"] = txt(o.segment);
+    t[p + "planes"] = txt(join(o.planes));
+    const auto& q = o.preparation;
+    t[p + "preparation.validation.threshold"] = num(q.validation.threshold);
+    t[p + "preparation.validation.criterion"] = txt(calibration::to_string(q.validation.criterion));
+    t[p + "preparation.median_window"] = num(q.median_window);
+    t[p + "preparation.median_mode"] = txt(calibration::to_string(q.median_mode));
+    t[p + "preparation.packing_fraction"] = num(q.packing_fraction);
+  }
+  {
+    const pipeline::RunPreparationOptions q;
+    const std::string p = "pipeline::RunPreparationOptions.";
+    t[p + "validation.threshold"] = num(q.validation.threshold);
+    t[p + "validation.criterion"] = txt(calibration::to_string(q.validation.criterion));
+    t[p + "median_window"] = num(q.median_window);
+    t[p + "median_mode"] = txt(calibration::to_string(q.median_mode));
+    t[p + "packing_fraction"] = num(q.packing_fraction);
+  }
+  {
+    const io::TomogramWriteOptions o;
+    t["io::TomogramWriteOptions.compression"] = txt(io::to_string(o.compression));
+    t["io::TomogramWriteOptions.threads"] = num(o.threads);
+  }
+  t["calibration::CalibrationBuildOptions.segment"] = txt(calibration::CalibrationBuildOptions{}.segment);
+  {
+    const sensitivity::SensitivityOptions o;
+    t["sensitivity::SensitivityOptions.mesh.spacing_m"] = num(o.mesh.spacing_m);
+    t["sensitivity::SensitivityOptions.mesh.refinement"] = num(o.mesh.refinement);
+    t["sensitivity::PerturbationOptions.delta"] = num(sensitivity::PerturbationOptions{}.delta);
+  }
+  {
+    const sim::SyntheticRunOptions o;
+    const std::string p = "sim::SyntheticRunOptions.";
+    t[p + "pressure_bar"] = num(o.pressure_bar);
+    t[p + "bubble_velocity_m_s"] = num(o.bubble_velocity_m_s);
+    t[p + "mean_bubble_interval_s"] = num(o.mean_bubble_interval_s);
+    t[p + "emulsion_porosity"] = num(o.emulsion_porosity);
+    t[p + "noise_fraction"] = num(o.noise_fraction);
+    t[p + "drift_fraction"] = num(o.drift_fraction);
+    t[p + "jump_fraction"] = num(o.jump_fraction);
+    t[p + "jump_time_s"] = num(o.jump_time_s);
+    t[p + "packed_start_s"] = num(o.packed_start_s);
+    t[p + "ramp_s"] = num(o.ramp_s);
+    t[p + "bubbling_s"] = num(o.bubbling_s);
+    t[p + "packed_end_s"] = num(o.packed_end_s);
+    t[p + "frame_rate_hz"] = num(o.frame_rate_hz);
+    t[p + "bubble_shapes"] = num(o.bubble_shapes);
+    t[p + "mesh.spacing_m"] = num(o.mesh.spacing_m);
+    t[p + "seed"] = num(static_cast<double>(o.seed));
+  }
+  {
+    const io::ImportOptions o;
+    const std::string p = "io::ImportOptions.";
+    t[p + "rate_hz"] = num(o.rate_hz);
+    t[p + "conditions.pressure_pa"] = num(o.conditions.pressure_pa);
+    t[p + "conditions.temperature_k"] = num(o.conditions.temperature_k);
+    t[p + "conditions.gas"] = txt(o.conditions.gas);
+    t[p + "conditions.superficial_velocity_m_s"] = num(o.conditions.superficial_velocity_m_s);
+    t[p + "description"] = txt(o.description);
+    // The CLI names the delimiter; '\0' (detect) is "auto".
+    t[p + "delimiter"] = txt(o.delimiter == '\0' ? "auto" : std::string(1, o.delimiter));
+    t[p + "header"] = txt(io::to_string(o.header));
+    t[p + "time_column"] = txt(io::to_string(o.time_column));
+    t[p + "importer"] = txt(o.importer);
+  }
+  return t;
+}
+
+nlohmann::json options_dump() {
+  const fs::path out = fs::temp_directory_path() / ("ect-options-" + std::to_string(::getpid()) + ".json");
+  const int status = std::system((kEct + " --options-json >" + out.string()).c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  std::ifstream in(out);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  fs::remove(out);
+  return nlohmann::json::parse(ss.str());
+}
+
+}  // namespace
+
+TEST(InvariantCliDefaults, EveryOptionOfEverySubcommandShowsTheLibraryDefault) {
+  const auto dump = options_dump();
+  const auto lib = library_defaults();
+  std::set<std::string> commands, fields_used;
+  for (const auto& cmd : dump) {
+    const std::string name = cmd["command"];  // "analyze pdf" for nested subcommands
+    commands.insert(name);
+    if (kExemptCommands.count(name.substr(0, name.find(' ')))) continue;
+    SCOPED_TRACE("ect " + name);
+    const auto cli_only = kCliOnly.find(name);
+    ASSERT_NE(cli_only, kCliOnly.end()) << "new subcommand: bind its options (cli/options.hpp) and list its "
+                                           "CLI-only options in kCliOnly";
+    for (const auto& opt : cmd["options"]) {
+      const std::string o = opt["name"];
+      SCOPED_TRACE(o);
+      const std::string shown = opt["default"];
+      if (!opt.contains("field")) {
+        EXPECT_TRUE(cli_only->second.count(o)) << "option is neither bound to a library Options field nor listed "
+                                                  "as CLI-only; its default would be typed twice";
+        EXPECT_TRUE(shown.empty() || (opt["flag"] && shown == "false")) << "CLI-only option shows a default: "
+                                                                        << shown;
+        continue;
+      }
+      EXPECT_FALSE(cli_only->second.count(o)) << "bound option listed as CLI-only";
+      const std::string field = opt["field"];
+      fields_used.insert(field);
+      const auto it = lib.find(field);
+      ASSERT_NE(it, lib.end()) << "field " << field << " has no library default in library_defaults()";
+      const std::string kind = opt["kind"];
+      const std::string text = opt["field_default"];
+      if (kind == "value") EXPECT_EQ(shown, text) << "--help does not show the bound default";
+      // A flag only makes sense against the library default it changes.
+      if (kind == "flag") EXPECT_EQ(text, "false");
+      if (kind == "flag-off") EXPECT_EQ(text, "true");
+      const Expected& e = it->second;
+      if (!e.is_number) {
+        EXPECT_EQ(text, e.text) << field;
+        continue;
+      }
+      const double unit = opt["unit"];
+      double v = 0.0;
+      ASSERT_EQ(std::sscanf(text.c_str(), "%lf", &v), 1) << text;
+      if (unit == 1.0)
+        EXPECT_EQ(v, e.number) << field << ": CLI shows " << text;  // shortest round-trip text: exact
+      else
+        EXPECT_NEAR(v * unit, e.number, 1e-12 * std::abs(e.number)) << field << ": CLI shows " << text;
+    }
+  }
+  // The walk saw the whole app, and the exemptions name real commands.
+  for (const auto& c : kExemptCommands) EXPECT_TRUE(commands.count(c)) << "exempt command " << c << " not found";
+  for (const auto& [c, names] : kCliOnly) EXPECT_TRUE(commands.count(c)) << "kCliOnly names unknown command " << c;
+  // The shared preparation options are bound in both commands.
+  EXPECT_TRUE(fields_used.count("pipeline::RunPreparationOptions.validation.threshold"));
+  EXPECT_TRUE(fields_used.count("pipeline::ReconstructRunOptions.preparation.validation.threshold"));
+}
+
+TEST(InvariantCliDefaults, DriftThresholdIsTheNamedConstant) {
+  EXPECT_EQ(calibration::ValidationOptions{}.threshold, calibration::kDriftThreshold);
+  EXPECT_EQ(calibration::ValidationReport{}.threshold, calibration::kDriftThreshold);
+  EXPECT_EQ(pipeline::ReconstructRunOptions{}.preparation.validation.threshold, calibration::kDriftThreshold);
+}
+
+TEST(BadInputCliDefaults, InvalidChoiceIsAnErrorNamingTheValue) {
+  // Bound choices convert while parsing; an unknown name is the library's OptionError:
+  // one line on stderr and exit code 1, as when the commands converted names themselves.
+  const std::string any_file = std::string(ECT_SOURCE_DIR) + "/sensors/pvc300-12e.toml";  // passes ExistingFile
+  const fs::path err = fs::temp_directory_path() / ("ect-choice-" + std::to_string(::getpid()));
+  const int status = std::system((kEct + " validate " + any_file + " --calibration " + any_file +
+                                  " --criterion bogus 2>" + err.string() + " >/dev/null").c_str());
+  std::ifstream in(err);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  fs::remove(err);
+  const std::string msg = ss.str();
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_NE(msg.find("criterion = 'bogus' is not one of plane-mean|pair-max"), std::string::npos) << msg;
+  EXPECT_EQ(std::count(msg.begin(), msg.end(), '\n'), 1) << msg;
+}
