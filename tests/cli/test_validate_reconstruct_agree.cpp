@@ -2,8 +2,10 @@
 // preparation (pipeline::prepare_run), so they must give the same verdict (exit code)
 // and the same figures (the validation report, bit for bit) on passing, failing and
 // edge-case runs: median filter on, a run at another temperature and pressure than the
-// calibration, other criterion and threshold, packing fraction given, and a broken gas
-// derivative (both refuse with the same message).
+// calibration, other criterion and threshold, packing fraction given, and a sensitivity
+// file with a broken gas derivative (both refuse with the same message). A sensitivity
+// without any gas derivative cannot be written to a file; that case is covered in
+// tests/pipeline/test_prepare_run.cpp.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -234,18 +236,19 @@ TEST(InvariantCliAgree, OtherCriterionAndThresholdAgree) {
 }
 
 TEST(BadInputCliAgree, BrokenGasDerivativeIsRefusedAlikeByBoth) {
-  // A non-finite dC/deps_gas cannot move the calibration to the run's pressure: both
-  // commands stop with the same one-line message and exit code 1.
+  // A sensitivity file with a non-finite dC/deps_gas: both commands refuse it with the
+  // same one-line message and exit code 1, whether or not the pressures differ.
   const auto& f = files();
-  const auto v = both(f.warm, f.s_nan, "");
-  EXPECT_EQ(v.validate.code, 1) << v.validate.out;
-  EXPECT_EQ(v.reconstruct.code, 1) << v.reconstruct.out;
-  EXPECT_NE(v.validate.err.find("dC/deps_gas = nan is not finite"), std::string::npos) << v.validate.err;
-  auto message = [](const std::string& err) {
-    const auto at = err.find(": error: ");
-    return at == std::string::npos ? "(no error line) " + err : err.substr(at);
-  };
-  EXPECT_EQ(message(v.validate.err), message(v.reconstruct.err));
-  // At the calibration's pressure the derivative is not needed: both pass.
-  expect_same(both(f.pass, f.s_nan, ""), 0);
+  for (const std::string& rec : {f.warm, f.pass}) {
+    SCOPED_TRACE(rec);
+    const auto v = both(rec, f.s_nan, "");
+    EXPECT_EQ(v.validate.code, 1) << v.validate.out;
+    EXPECT_EQ(v.reconstruct.code, 1) << v.reconstruct.out;
+    EXPECT_NE(v.validate.err.find("gas_derivative: element 3 = nan"), std::string::npos) << v.validate.err;
+    auto message = [](const std::string& err) {
+      const auto at = err.find(": error: ");
+      return at == std::string::npos ? "(no error line) " + err : err.substr(at);
+    };
+    EXPECT_EQ(message(v.validate.err), message(v.reconstruct.err));
+  }
 }
