@@ -75,9 +75,9 @@ inline RowScaling row_scaling_from_string(std::string_view s) {
 // 13 phantoms, noise 0-5%: docs/benchmarks/reconstruction.md, "Product form against the
 // textbook form"; docs/reconstruction.md, "Reference image and row scaling").
 // Arithmetic float32 (the one default of the library's runs and of `ect reconstruct`):
-// measured on the synthetic one-minute run, it changes porosity by <= 1e-6 (linear
-// methods) and <= 1.3e-5 (iterative), 3-4 orders below the image error, and the
-// reconstruction step takes 1.4-1.9x less time; tomograms are stored as float32 anyway
+// measured on the synthetic one-minute run, it changes porosity by <= 1.2e-6 (linear
+// methods) and <= 1.3e-5 (iterative), 3-4 orders below the image error, and makes the
+// reconstruction step 1.2-1.9x faster (1.8x for the default Landweber); tomograms are stored as float32 anyway
 // (docs/reconstruction.md, "Precision of the run"). ReconstructionOptions itself keeps
 // float64 and the textbook prior, the reference forms the method tests compare against.
 inline reconstruct::ReconstructionOptions default_run_reconstruction() {
