@@ -1,7 +1,15 @@
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# `ect bench` is the method study (studies/): without it (no plot module) the
+# subcommand is left out.
+if(NOT TARGET ect_studies)
+  list(FILTER cli_srcs EXCLUDE REGEX "/cmd_bench\\.cpp$")
+endif()
 add_executable(ect ${cli_srcs})
 target_link_libraries(ect PRIVATE ect::ect CLI11::CLI11)
 if(TARGET ect_sim)
   target_link_libraries(ect PRIVATE ect_sim)
+endif()
+if(TARGET ect_studies)
+  target_link_libraries(ect PRIVATE ect_studies)
 endif()
 target_compile_options(ect PRIVATE ${ECT_WARNINGS})

@@ -1,13 +1,15 @@
 // ect bench: the reconstruction method study (accuracy against speed, failure
 // modes, concentration models, linear model against the FD solver) and its report.
-// All logic is in ect::sim::run_method_study / write_study (sim/include/ect/sim/method_study.hpp).
+// All logic is in ect::studies::run_method_study / write_study (studies/include/ect/studies/).
+// How the study is built: docs/method-study.md.
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 
 #include "command.hpp"
-#include "ect/sim/method_study.hpp"
+#include "ect/studies/method_study.hpp"
+#include "ect/studies/study_output.hpp"
 
 namespace ect::cli {
 namespace {
@@ -26,28 +28,31 @@ struct BenchArgs {
 
 int run(const BenchArgs& a) {
   namespace fs = std::filesystem;
-  auto opt = a.quick ? sim::quick_study_options(a.sensor_dir) : sim::full_study_options(a.sensor_dir);
+  auto opt = a.quick ? studies::quick_study_options(a.sensor_dir) : studies::full_study_options(a.sensor_dir);
   if (a.realisations > 0) opt.noise_realisations = a.realisations;
   if (!a.threads.empty()) opt.thread_counts = a.threads;
   if (a.timing_seconds >= 0) opt.timing_seconds = a.timing_seconds;
   const bool tty = stderr_is_terminal();
   std::string last_stage;
-  const auto result = sim::run_method_study(opt, [&](double f, const std::string& stage) {
+  const auto result = studies::run_method_study(opt, [&](double f, const std::string& stage) {
     if (stage == last_stage) return;
     last_stage = stage;
     if (tty) std::fprintf(stderr, "\r[%3.0f%%] %-70.70s", 100.0 * f, stage.c_str());
   });
   if (tty) std::fprintf(stderr, "\n");
-  sim::StudyWriteOptions w;
+  studies::StudyWriteOptions w;
   w.output_dir = a.out_dir;
   w.command = a.command;
+  // The method description the report links: docs/ beside the sensor directory (both at
+  // the repository root; "sensors" -> "docs/method-study.md").
+  w.method_doc = ((fs::path(a.sensor_dir) / "..").lexically_normal() / "docs" / "method-study.md").string();
   if (!a.no_report) {
     if (!a.report.empty())
       w.report_path = a.report;
     else
       w.report_path = (fs::path(a.out_dir) / "reconstruction.md").string();
   }
-  const auto files = sim::write_study(result, w);
+  const auto files = studies::write_study(result, w);
   std::cout << "method study: " << result.cases.size() << " cases, " << result.points.size() << " settings x noise, "
             << result.total_seconds << " s; wrote " << files.size() << " files under " << a.out_dir << "\n";
   if (!w.report_path.empty()) std::cout << "report: " << w.report_path << "\n";

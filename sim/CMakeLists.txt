@@ -1,11 +1,8 @@
-# Simulation core: synthetic recordings now; DPM and TFM later. May use the ECT
-# library (forward solver), never the other way round.
+# Simulation core: phantoms and synthetic recordings now; DPM, TFM and synthetic
+# tomograms later. May use the ECT library, never the other way round. Links exactly
+# the modules its sources include (studies of the toolkit live in studies/).
 file(GLOB sim_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(ect_sim STATIC ${sim_srcs})
 target_include_directories(ect_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(ect_sim PRIVATE ${ECT_WARNINGS})
-target_link_libraries(ect_sim PUBLIC ect_forward ect_data ect_calibration ect_sensitivity ect_reconstruct
-  ect_concentration ect_pipeline)
-if(TARGET ect_plot)
-  target_link_libraries(ect_sim PUBLIC ect_plot)
-endif()
+target_link_libraries(ect_sim PUBLIC ect_core ect_geometry ect_forward ect_data ect_calibration ect_metrics)

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "ect/core/error.hpp"
+#include "ect/metrics/metrics.hpp"
 
 namespace ect::sim {
 namespace {
@@ -422,12 +423,9 @@ ImageMetrics compare_images(const Eigen::VectorXd& k, const Eigen::VectorXd& t, 
                     std::to_string(t.size()) + " values, the grid's mask " + std::to_string(nm));
   if (!k.allFinite() || !t.allFinite()) throw DataError("compare_images: non-finite pixel value");
   ImageMetrics out;
-  const double tm = t.mean(), km = k.mean();
-  const double diff = (k - t).norm();
-  out.relative_error = diff / (t.array() - tm).matrix().norm();
-  out.error_vs_norm = diff / t.norm();
-  const Eigen::ArrayXd dk = k.array() - km, dt = t.array() - tm;
-  out.correlation = (dk * dt).sum() / std::sqrt(dk.square().sum() * dt.square().sum());
+  out.relative_error = metrics::relative_image_error(k, t);
+  out.error_vs_norm = (k - t).norm() / t.norm();
+  out.correlation = metrics::correlation(k, t);
   const auto& px = grid.masked_pixels();
   const double r = grid.radius();
   auto centroid = [&](const Eigen::VectorXd& img, double& cx, double& cy) {

@@ -9,11 +9,13 @@
 
 #include "ect/core/error.hpp"
 #include "ect/plot/png.hpp"
-#include "ect/sim/method_study.hpp"
+#include "ect/studies/method_study.hpp"
+#include "ect/studies/study_output.hpp"
 #include "study_fixtures.hpp"
 
 using namespace ect;
 using namespace ect::sim;
+using namespace ect::studies;
 namespace rc = ect::reconstruct;
 namespace fs = std::filesystem;
 
@@ -155,6 +157,7 @@ TEST(InvariantMethodStudy, WritesTablesChartsGridAndReport) {
   w.output_dir = dir.string();
   w.report_path = (dir / "report" / "reconstruction.md").string();
   w.command = "test";
+  w.method_doc = study_test::source_path("docs/method-study.md");
   const auto files = write_study(r, w);
   for (const auto& f : files) EXPECT_TRUE(fs::exists(f)) << f;
   const std::string points = slurp(dir / "points.csv");
@@ -181,15 +184,18 @@ TEST(InvariantMethodStudy, WritesTablesChartsGridAndReport) {
   // Figure links are relative to the report and resolve.
   const std::string link = "](../figures/grid-pvc-lldpe-noise-0pct.png)";
   EXPECT_NE(md.find(link), std::string::npos);
+  // So does the link to the method description (the static prose of the report).
+  const std::string doc = "[docs/method-study.md](";
+  const auto at = md.find(doc);
+  ASSERT_NE(at, std::string::npos);
+  const auto target = md.substr(at + doc.size(), md.find(')', at) - at - doc.size());
+  EXPECT_TRUE(fs::exists(dir / "report" / target)) << target;
+  EXPECT_EQ(md.find("## How the study is built"), std::string::npos);  // prose lives in docs/
   fs::remove_all(dir);
 }
 
-TEST(UnitMethodStudy, HistogramDistanceAndParetoFront) {
-  Eigen::VectorXd a(4), b(4);
-  a << 0.41, 0.43, 0.95, 0.97;
-  b << 0.11, 0.13, 0.15, 0.17;
-  EXPECT_DOUBLE_EQ(histogram_l1_distance(a, a, 0.02), 0.0);
-  EXPECT_DOUBLE_EQ(histogram_l1_distance(a, b, 0.02), 2.0);
+// The PDF distance of the study is metrics::sample_pdfs + metrics::pdf_l1 (tests/metrics).
+TEST(UnitMethodStudy, ParetoFront) {
   const auto f = pareto_front({100, 50, 10, 5, 80}, {0.5, 0.4, 0.1, 0.2, 0.6});
   ASSERT_EQ(f.size(), 3u);  // 100 (0.5), 50 (0.4), 10 (0.1); 80 and 5 are dominated
   EXPECT_EQ(f[0], 0u);

@@ -8,11 +8,12 @@
 
 #include "ect/core/error.hpp"
 #include "ect/pipeline/reconstruct_run.hpp"
-#include "ect/sim/method_study.hpp"
+#include "ect/studies/method_study.hpp"
 #include "study_fixtures.hpp"
 
 using namespace ect;
 using namespace ect::sim;
+using namespace ect::studies;
 namespace rc = ect::reconstruct;
 
 namespace {

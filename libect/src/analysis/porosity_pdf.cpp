@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "ect/core/error.hpp"
+#include "ect/metrics/metrics.hpp"
 #include "internal.hpp"
 
 namespace ect::analysis {
@@ -171,14 +172,13 @@ double pdf_l1_distance(const PorosityPdf& a, const PorosityPdf& b) {
           "lower_edge", b.lower_edge, "a whole multiple of bin_width (aligned bins)");
   const long a0 = std::lround(ia), b0 = std::lround(ib);
   const long lo = std::min(a0, b0), hi = std::max(a0 + a.bin_count(), b0 + b.bin_count());
-  double d = 0.0;
-  for (long i = lo; i < hi; ++i) {
-    const long ka = i - a0, kb = i - b0;
-    const double pa = (ka >= 0 && ka < a.bin_count()) ? a.density[ka] : 0.0;
-    const double pb = (kb >= 0 && kb < b.bin_count()) ? b.density[kb] : 0.0;
-    d += std::abs(pa - pb);
-  }
-  return d * w;
+  if (hi == lo) return 0.0;  // two PDFs without bins
+  // Both densities on the union of their bins (missing bins: density 0).
+  Eigen::VectorXd pa = Eigen::VectorXd::Zero(hi - lo), pb = Eigen::VectorXd::Zero(hi - lo);
+  pa.segment(a0 - lo, a.bin_count()) = a.density;
+  pb.segment(b0 - lo, b.bin_count()) = b.density;
+  // D_1 of densities times w = D_1 of the masses (metrics.hpp).
+  return metrics::pdf_l1(pa, pb) * w;
 }
 
 }  // namespace ect::analysis

@@ -209,9 +209,11 @@ Eigen::MatrixXd add_noise(const Eigen::MatrixXd& c, const Eigen::VectorXd& c_low
 
 // Image quality of a reconstruction K against the truth T, both on the masked pixels
 // (ascending flat order), docs/phantoms.md:
-//   relative_error  = ||K - T||_2 / ||T - mean(T)||_2   (1 for the constant image mean(T))
+//   relative_error  = ||K - T||_2 / ||T - mean(T)||_2   (1 for the constant image mean(T);
+//                     metrics::relative_image_error)
 //   error_vs_norm   = ||K - T||_2 / ||T||_2
-//   correlation     = Pearson correlation coefficient of K and T
+//   correlation     = Pearson correlation coefficient of K and T (metrics::correlation;
+//                     NaN for a constant K)
 //   gas centroid    = sum w_p (x_p, y_p) / sum w_p [units of R], w_p = g_p where
 //                     g_p = clamp(1 - K_p, 0, 1) >= half of max_p g_p, else 0;
 //                     NaN if no pixel has g_p > 0. The same rule is applied to T.
@@ -223,7 +225,8 @@ struct ImageMetrics {
   double truth_centroid_x = 0.0, truth_centroid_y = 0.0;
   double centroid_distance = 0.0;  // |centroid - truth centroid| [units of R]
 };
-// Throws DataError if the sizes differ from grid.mask_count(), or a value is non-finite.
+// Throws DataError if the sizes differ from grid.mask_count(), a value is non-finite, or T
+// is constant.
 ImageMetrics compare_images(const Eigen::VectorXd& k_masked, const Eigen::VectorXd& truth_masked,
                             const geometry::PixelGrid& grid);
 

@@ -2,7 +2,10 @@
 // Reconstruction method study (project issue 5, `ect bench`): accuracy against speed
 // of every reconstruction method over its parameter, on phantoms whose capacitances
 // come from the full finite-volume solver, and where methods and models fail.
-// The report docs/benchmarks/reconstruction.md is written from a StudyResult.
+// This header: settings, options, the computation and its result. Output from a
+// StudyResult: study_tables.hpp (CSV), study_charts.hpp (figures), study_report.hpp
+// (markdown) and study_output.hpp (all of them, as `ect bench` writes them). Method and
+// measures in prose: docs/method-study.md.
 //
 // Chain per case (sensor + packed-bed material):
 //   FD solve of each phantom on the DATA mesh (spacing data_spacing_pixels * pixel size)
@@ -16,16 +19,16 @@
 // Truth: sim::truth_masked, the area fraction X of packed bed in the in-pipe part of each
 // pixel. Porosity: eps = 1 - alpha X (alpha = packing fraction of the sensor file).
 // Measures of one frame (K reconstructed, T truth, both on the masked pixels):
-//   relative error     ||K - T||_2 / ||T - mean(T)||_2        (sim::compare_images)
+//   relative error     ||K - T||_2 / ||T - mean(T)||_2        (metrics::relative_image_error)
 //   truncated error    the same for P(K) = K clamped to [0, 1] (what the thesis images
 //                      show; identical for the projected methods ilbp and projected-landweber)
-//   correlation        Pearson correlation of K and T
+//   correlation        Pearson correlation of K and T         (metrics::correlation)
 //   porosity           eps_K = 1 - alpha X(K) with the parallel model X = K_EN
 //                      (extrapolated, so values outside [0, 1] are kept, not clipped)
 //   mean-porosity error |mean(eps_K) - mean(eps_T)|           (plane-averaged porosity)
 //   PDF error          L1 distance sum_b |p_b - q_b| of the porosity histograms of eps_K
 //                      and eps_T (bin width pdf_bin_width, edges at multiples of it;
-//                      0 = identical, 2 = disjoint)
+//                      0 = identical, 2 = disjoint; metrics::sample_pdfs, metrics::pdf_l1)
 // Frames per second: reconstruct() on a block of timing_frames noisy frames, best
 // of repeated calls lasting at least timing_seconds, for each entry of thread_counts.
 // Set-up time: the Reconstructor constructor (SVD and operator compilation).
@@ -56,7 +59,7 @@
 #include "ect/reconstruct/reconstructor.hpp"
 #include "ect/sim/phantoms.hpp"
 
-namespace ect::sim {
+namespace ect::studies {
 
 // One sensor with one packed-bed material.
 struct StudyCase {
@@ -92,7 +95,7 @@ struct MethodSetting {
 
 struct StudyOptions {
   std::vector<StudyCase> cases;
-  std::vector<Phantom> phantoms = standard_suite();
+  std::vector<sim::Phantom> phantoms = sim::standard_suite();
   std::vector<double> noise_levels{0.0, 0.01, 0.05};  // noise std in normalised units
   int noise_realisations = 4;  // noisy frames per phantom and noise level > 0 (noise 0: one)
   std::uint64_t seed = 20240601;
@@ -294,7 +297,7 @@ struct StudyResult {
 
 // Unique labels of the phantoms of a study, in order: Phantom::name(), with "#2", "#3", ...
 // appended to repeated names (e.g. several seeds of random-smooth). Used in every table.
-std::vector<std::string> phantom_labels(const std::vector<Phantom>& phantoms);
+std::vector<std::string> phantom_labels(const std::vector<sim::Phantom>& phantoms);
 
 using StudyProgress = std::function<void(double fraction, const std::string& stage)>;
 
@@ -302,35 +305,9 @@ using StudyProgress = std::function<void(double fraction, const std::string& sta
 // unreadable sensor files. Never prints.
 StudyResult run_method_study(const StudyOptions& options, const StudyProgress& progress = {});
 
-// --- Output (study_writers.cpp) ---
-
-struct StudyWriteOptions {
-  std::string output_dir;   // CSV tables, and charts under <output_dir>/figures/
-  std::string report_path;  // markdown report ("" = none); figure links are relative to it
-  std::string command;      // the command line, quoted in the report
-};
-
-// Writes, under output_dir:
-//   points.csv, phantoms.csv, discrepancy.csv, concentration.csv, linearity.csv, cases.csv
-//   figures/pareto-<case>-noise<level>.{png,svg,csv}   accuracy vs frames/s, Pareto front
-//   figures/pareto-truncated-<case>-noise<level>.*     the same for the truncated error
-//   figures/semiconvergence-<case>.{png,svg,csv}       error vs iterations per noise level
-//   figures/grid-<case>-noise<level>.{png,svg}         methods x phantoms (thesis Fig. 3.10)
-//   figures/linearity.{png,svg,csv}                    S*K error vs contrast
-// and the report if report_path is set. Returns every path written.
-std::vector<std::string> write_study(const StudyResult& result, const StudyWriteOptions& options);
-
-// The markdown report (conclusions computed from the measured numbers).
-// `figure_prefix` is the path of output_dir/figures relative to the report.
-std::string study_report(const StudyResult& result, const std::string& command, const std::string& figure_prefix);
-
-// L1 distance between the histograms (bin width w, edges at multiples of w, each
-// normalised to unit mass) of two samples; non-finite values are ignored. In [0, 2].
-double histogram_l1_distance(const Eigen::VectorXd& a, const Eigen::VectorXd& b, double bin_width);
-
 // Indices of the non-dominated points of (cost, error) pairs: minimal error for the
 // speed, i.e. no other point is at least as fast and at least as accurate and strictly
 // better in one. `speed` larger is better, `error` smaller is better; non-finite skipped.
 std::vector<std::size_t> pareto_front(const std::vector<double>& speed, const std::vector<double>& error);
 
-}  // namespace ect::sim
+}  // namespace ect::studies
