@@ -17,5 +17,4 @@ target_link_libraries(ect_studies PUBLIC ect_sim ect_metrics ect_forward ect_sen
 # Resolution study of the FD solver (docs/forward-solver.md).
 add_executable(forward_convergence_study forward_convergence_study.cpp)
 target_link_libraries(forward_convergence_study PRIVATE ect_sensitivity ect_plot)
-target_compile_options(forward_convergence_study PRIVATE ${ECT_WARNINGS})
 target_compile_definitions(forward_convergence_study PRIVATE ECT_SOURCE_DIR="${ECT_SOURCE_DIR}")
