@@ -138,10 +138,10 @@ TEST(KnownAnswerGasPermittivity, ConcentrationModelUsesTheRecordingsGasPressureA
   data::Recording rec = runs().ok.run;
   rec.conditions.gas = "nitrogen";
   rec.conditions.pressure_pa = 20e5;
-  rec.conditions.temperature_k = calibration::kReferenceTemperatureK;
+  rec.conditions.temperature_k = ect::kReferenceTemperatureK;
   // Thesis Table 3.1: 20 bar -> 1.0112 = 20 (1.00056 - 1) + 1.
   EXPECT_NEAR(pipeline::concentration_gas_permittivity(rec, false), 1.0112, 1e-12);
-  rec.conditions.temperature_k = 2 * calibration::kReferenceTemperatureK;  // half the number density
+  rec.conditions.temperature_k = 2 * ect::kReferenceTemperatureK;  // half the number density
   EXPECT_NEAR(pipeline::concentration_gas_permittivity(rec, false), 1.0056, 1e-12);
   EXPECT_EQ(pipeline::concentration_gas_permittivity(rec, true), calibration::GasReference{}.permittivity);
   rec.conditions.gas = "argon";
@@ -158,7 +158,7 @@ TEST(KnownAnswerGasPermittivity, ConcentrationModelUsesTheRecordingsGasPressureA
 
 TEST(InvariantGasPermittivity, ConstantSwitchHoldsTheConcentrationModelAt1Bar) {
   // At 3 bar the default model uses eps_g(3 bar); the switch holds it at the 1 bar value.
-  const data::Recording rec = at(runs().ok.run, 3e5, calibration::kReferenceTemperatureK);
+  const data::Recording rec = at(runs().ok.run, 3e5, ect::kReferenceTemperatureK);
   pipeline::ReconstructRunOptions o;
   o.segment = data::kSegmentPackedStart;
   const auto from_conditions = pipeline::reconstruct_run(rec, world().s, runs().calibration, o);
