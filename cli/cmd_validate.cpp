@@ -29,7 +29,7 @@ int run(const ValidateArgs& a) {
   a.opt.validate();
   const auto rec = io::read_recording(a.recording);
   const auto cal = io::read_calibration(a.calibration);
-  std::optional<sensitivity::SensitivityMatrix> s;
+  std::optional<data::SensitivityMatrix> s;
   if (!a.sensitivity.empty()) s = io::read_sensitivity(a.sensitivity);
   const pipeline::PreparedRun prep = pipeline::prepare_run(rec, cal, s ? &*s : nullptr, a.opt);
   if (!prep.validated)

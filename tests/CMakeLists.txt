@@ -38,14 +38,21 @@ endforeach()
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script})
 endfunction()
 
+# Helpers every test executable shares (tests/support/).
+add_library(ect_test_support STATIC support/support.cpp)
+target_include_directories(ect_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ect_test_support PUBLIC ect::ect)
+target_compile_definitions(ect_test_support PRIVATE
+  ECT_SOURCE_DIR="${ECT_SOURCE_DIR}" ECT_BINARY_DIR="${CMAKE_BINARY_DIR}")
+
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir IN LISTS test_dirs)
   if(IS_DIRECTORY ${dir})
     get_filename_component(mod ${dir} NAME)
     file(GLOB srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
-    if(srcs AND NOT mod STREQUAL "data")
+    if(srcs AND NOT mod STREQUAL "data" AND NOT mod STREQUAL "support")
       add_executable(test_${mod} ${srcs})
-      target_link_libraries(test_${mod} PRIVATE ect::ect GTest::gtest_main)
+      target_link_libraries(test_${mod} PRIVATE ect::ect ect_test_support GTest::gtest_main)
       if(TARGET ect_sim)
         target_link_libraries(test_${mod} PRIVATE ect_sim)
       endif()

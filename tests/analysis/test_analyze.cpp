@@ -11,6 +11,7 @@
 #include "ect/analysis/format.hpp"
 #include "ect/core/error.hpp"
 #include "ect/geometry/sensor.hpp"
+#include "support/support.hpp"
 #include "twin_plane.hpp"
 
 namespace ea = ect::analysis;
@@ -18,7 +19,7 @@ using nlohmann::json;
 
 namespace {
 
-const std::string kSensor = std::string(ECT_SOURCE_DIR) + "/sensors/pvc300-12e.toml";
+const std::string kSensor = ect::test::sensor_path("pvc300-12e.toml");
 
 // Through text, as a file reader sees it.
 json round_trip(const json& j) { return json::parse(j.dump()); }

@@ -10,6 +10,7 @@
 #include "ect/analysis/spectrum.hpp"
 #include "ect/core/error.hpp"
 #include "ect/geometry/sensor.hpp"
+#include "support/support.hpp"
 #include "synthetic.hpp"
 
 namespace ea = ect::analysis;
@@ -223,7 +224,7 @@ TEST(BadInputVelocity, SinglePlaneSamePlaneAndBadSpacing) {
 }
 
 TEST(UnitVelocity, PlaneSpacingFromTheSensorFile) {
-  const auto sensor = ect::geometry::load_sensor(std::string(ECT_SOURCE_DIR) + "/sensors/pvc300-12e.toml");
+  const auto sensor = ect::test::thesis_sensor();
   EXPECT_NEAR(ea::plane_spacing(sensor, "P2", "P3"), 0.05, 1e-12);
   EXPECT_NEAR(ea::plane_spacing(sensor, "P1", "P4"), 0.15, 1e-12);
   EXPECT_THROW(ea::plane_spacing(sensor, "P1", "P9"), ect::DataError);

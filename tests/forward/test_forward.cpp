@@ -5,6 +5,7 @@
 
 #include "ect/core/error.hpp"
 #include "ect/forward/solver.hpp"
+#include "support/support.hpp"
 
 using namespace ect;
 using forward::ForwardSolver;
@@ -12,7 +13,6 @@ using forward::Medium;
 using forward::MeshOptions;
 
 namespace {
-std::string path(const std::string& rel) { return std::string(ECT_SOURCE_DIR) + "/" + rel; }
 
 MeshOptions coarse() {
   MeshOptions m;
@@ -28,7 +28,7 @@ double phantom(double x, double y) {
 }  // namespace
 
 TEST(VerificationCoaxial, TiedRingMatchesExactCapacitanceWithSecondOrder) {
-  const auto s = geometry::load_sensor(path("tests/data/coaxial-verification.toml"));
+  const auto s = geometry::load_sensor(test::source_path("tests/data/coaxial-verification.toml"));
   const double exact = 2 * std::numbers::pi * forward::kEpsilon0 /
                        (std::log(0.160 / 0.150) / 4.5 + std::log(0.200 / 0.160) / 1.3);
   std::vector<double> err;
@@ -49,7 +49,7 @@ TEST(VerificationCoaxial, TiedRingMatchesExactCapacitanceWithSecondOrder) {
 }
 
 TEST(InvariantForward, ReciprocityFromChargesOnAsymmetricPhantom) {
-  const auto s = geometry::load_sensor(path("sensors/pvc300-12e.toml"));
+  const auto s = geometry::load_sensor(test::source_path("sensors/pvc300-12e.toml"));
   ForwardSolver solver(s, coarse());
   const auto sol = solver.solve(Medium::function(phantom));
   const auto q = solver.charge_matrix(sol.potential, sol.cell_permittivity);
@@ -73,7 +73,7 @@ TEST(InvariantForward, ReciprocityFromChargesOnAsymmetricPhantom) {
 TEST(InvariantForward, RotationSymmetryOfTheEmptySensor) {
   for (const char* file : {"sensors/pvc300-12e.toml", "sensors/lab100-8e-guarded.toml"}) {
     SCOPED_TRACE(file);
-    const auto s = geometry::load_sensor(path(file));
+    const auto s = geometry::load_sensor(test::source_path(file));
     MeshOptions m = coarse();
     m.spacing_m = s.electrode_radius_m * 0.03;
     ForwardSolver solver(s, m);
@@ -93,7 +93,7 @@ TEST(InvariantForward, RotationSymmetryOfTheEmptySensor) {
 }
 
 TEST(InvariantForward, FullAboveEmptyAndAdjacentAboveOpposite) {
-  const auto s = geometry::load_sensor(path("sensors/pvc300-12e.toml"));
+  const auto s = geometry::load_sensor(test::source_path("sensors/pvc300-12e.toml"));
   ForwardSolver solver(s, coarse());
   const auto empty = solver.solve(Medium::uniform(s.empty_permittivity), false);
   const auto full = solver.solve(Medium::uniform(s.full_permittivity()), false);
@@ -108,7 +108,7 @@ TEST(InvariantForward, FullAboveEmptyAndAdjacentAboveOpposite) {
 TEST(InvariantForward, MirrorSymmetryOfNumbering) {
   // Clockwise numbering of the same sensor mirrors the geometry: a phantom mirrored
   // in x gives the same capacitances.
-  auto ccw = geometry::load_sensor(path("sensors/pvc300-12e.toml"));
+  auto ccw = geometry::load_sensor(test::source_path("sensors/pvc300-12e.toml"));
   auto cw = ccw;
   cw.numbering = geometry::Numbering::kClockwise;
   ForwardSolver a(ccw, coarse()), b(cw, coarse());
@@ -118,7 +118,7 @@ TEST(InvariantForward, MirrorSymmetryOfNumbering) {
 }
 
 TEST(InvariantForward, BatchEqualsSingleSolves) {
-  const auto s = geometry::load_sensor(path("sensors/pvc300-12e.toml"));
+  const auto s = geometry::load_sensor(test::source_path("sensors/pvc300-12e.toml"));
   ForwardSolver solver(s, coarse());
   std::vector<Eigen::VectorXd> media = {solver.cell_permittivity(Medium::function(phantom)),
                                         solver.cell_permittivity(Medium::uniform(1.5))};
@@ -131,7 +131,7 @@ TEST(InvariantForward, BatchEqualsSingleSolves) {
 }
 
 TEST(UnitForward, MeshHasGridLinesAtInterfacesAndEqualElectrodes) {
-  const auto s = geometry::load_sensor(path("sensors/lab100-8e-guarded.toml"));
+  const auto s = geometry::load_sensor(test::source_path("sensors/lab100-8e-guarded.toml"));
   forward::PolarMesh mesh(s, coarse());
   std::vector<int> count(s.electrode_count + 1, 0);
   for (int c : mesh.conductor())
@@ -145,7 +145,7 @@ TEST(UnitForward, MeshHasGridLinesAtInterfacesAndEqualElectrodes) {
 }
 
 TEST(BadInputForward, InvalidMediaAndOptions) {
-  const auto s = geometry::load_sensor(path("sensors/pvc300-12e.toml"));
+  const auto s = geometry::load_sensor(test::source_path("sensors/pvc300-12e.toml"));
   EXPECT_THROW(Medium::uniform(-0.5), OptionError);
   EXPECT_THROW(Medium::uniform(std::nan("")), OptionError);
   geometry::PixelGrid grid(s);

@@ -8,11 +8,12 @@
 #include "ect/core/error.hpp"
 #include "ect/geometry/pixel_grid.hpp"
 #include "ect/geometry/sensor.hpp"
+#include "support/support.hpp"
 
 using namespace ect::geometry;
 
 namespace {
-std::string sensor_path(const std::string& name) { return std::string(ECT_SOURCE_DIR) + "/sensors/" + name; }
+using ect::test::sensor_path;
 }  // namespace
 
 TEST(UnitSensor, LoadsThesisRig) {

@@ -20,13 +20,14 @@
 #include "ect/geometry/pixel_grid.hpp"
 #include "ect/geometry/sensor.hpp"
 #include "io/hdf5.hpp"  // private to the io module (libect/src)
-#include "ect/sensitivity/sensitivity_matrix.hpp"
+#include "ect/data/sensitivity_matrix.hpp"
+#include "support/support.hpp"
 
 namespace ect::io::test {
 
-inline std::string source_path(const std::string& rel) { return std::string(ECT_SOURCE_DIR) + "/" + rel; }
+using ect::test::source_path;
 
-inline geometry::Sensor thesis_sensor() { return geometry::load_sensor(source_path("sensors/pvc300-12e.toml")); }
+using ect::test::thesis_sensor;
 
 // A fresh directory, removed with its contents at the end of the test.
 class ScratchDir {
@@ -112,8 +113,8 @@ inline data::Calibration make_calibration(const geometry::Sensor& s, int planes)
   return c;
 }
 
-inline sensitivity::SensitivityMatrix make_sensitivity(const geometry::Sensor& s) {
-  sensitivity::SensitivityMatrix m;
+inline data::SensitivityMatrix make_sensitivity(const geometry::Sensor& s) {
+  data::SensitivityMatrix m;
   m.sensor = s;
   m.resolution = {0.00123, 2, 123456, 96, 1286};
   m.toolkit_version = "0.0.9-test";

@@ -21,7 +21,7 @@ forward::MeshOptions coarse_mesh() {
 // S_m(p) = s_m(p) (eps_high - eps_low) / (C_m,high - C_m,low) (sensitivity_matrix.hpp):
 // only the per-row factor depends on the contrast, so the library's matrix (with
 // whatever rim attribution it applies) is rescaled row by row.
-Eigen::MatrixXd normalised_for(const sensitivity::SensitivityMatrix& s, double eps_low, double eps_high,
+Eigen::MatrixXd normalised_for(const data::SensitivityMatrix& s, double eps_low, double eps_high,
                                const Eigen::VectorXd& c_low, const Eigen::VectorXd& c_high) {
   Eigen::MatrixXd out = pipeline::masked_sensitivity(s);
   const double d_file = s.sensor.full_permittivity() - s.sensor.empty_permittivity;

@@ -12,10 +12,11 @@
 #include "ect/reconstruct/reconstructor.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
 #include "ect/sim/phantoms.hpp"
+#include "support/support.hpp"
 
 namespace ect::known_answer {
 
-inline std::string source_path(const std::string& rel) { return std::string(ECT_SOURCE_DIR) + "/" + rel; }
+using ect::test::source_path;
 
 // FD mesh spacing of the known-answer tests [m] (coarse, to keep the suite fast).
 inline constexpr double kKnownAnswerSpacing = 4.5e-3;
@@ -44,7 +45,7 @@ struct CaseResult {
 struct World {
   geometry::Sensor sensor;
   forward::ForwardSolver solver;
-  sensitivity::SensitivityMatrix s;
+  data::SensitivityMatrix s;
   geometry::PixelGrid grid;
   std::vector<sim::Phantom> suite;
   std::vector<Eigen::VectorXd> truth;  // masked truth per phantom

@@ -47,7 +47,7 @@ data::Recording at(data::Recording r, double pressure_pa, double temperature_k) 
 }
 
 // The validation reconstruct_run reaches (from its summary, or from the refusal).
-calibration::ValidationReport reconstruct_validation(const data::Recording& rec, const sensitivity::SensitivityMatrix& s,
+calibration::ValidationReport reconstruct_validation(const data::Recording& rec, const data::SensitivityMatrix& s,
                                                      const pipeline::ReconstructRunOptions& o) {
   try {
     return pipeline::reconstruct_run(rec, s, runs().calibration, o).summary.validation;
@@ -59,12 +59,12 @@ calibration::ValidationReport reconstruct_validation(const data::Recording& rec,
 }  // namespace
 
 TEST(InvariantPrepareRun, ReconstructRunReachesThePreparedVerdict) {
-  sensitivity::SensitivityMatrix no_gas = world().s;
+  data::SensitivityMatrix no_gas = world().s;
   no_gas.gas_derivative.resize(0);  // a sensitivity without dC/deps_gas
   struct Case {
     const char* name;
     data::Recording rec;
-    const sensitivity::SensitivityMatrix* s;
+    const data::SensitivityMatrix* s;
     int median;
     bool expect_pass;
   };
@@ -111,7 +111,7 @@ TEST(InvariantPrepareRun, TemperatureMedianAndPressureChangeTheFigures) {
 TEST(InvariantPrepareRun, MissingGasDerivativeOrSensitivityIsANoteNotAnError) {
   const auto& r = runs();
   const data::Recording rec = at(r.ok.run, 3e5, 293.15);
-  sensitivity::SensitivityMatrix no_gas = world().s;
+  data::SensitivityMatrix no_gas = world().s;
   no_gas.gas_derivative.resize(0);
   const auto a = pipeline::prepare_run(rec, r.calibration, &no_gas, {});
   const auto b = pipeline::prepare_run(rec, r.calibration, nullptr, {});

@@ -170,7 +170,7 @@ TEST(KnownAnswerPipeline, SensitivityOfAnotherSensorIsRejected) {
                      "[screen]\nradius_m = 0.200\ngap_permittivity = 1.0\n"
                      "[[planes]]\nname = \"P1\"\nz_m = 0.025\n[[planes]]\nname = \"P2\"\nz_m = 0.075\n"
                      "[image]\ngrid_size = 32\npixel_rule = \"centre-inside\"\n";
-  sensitivity::SensitivityMatrix other = world().s;
+  data::SensitivityMatrix other = world().s;
   other.sensor = geometry::parse_sensor(toml, "modified-pvc300");
   ASSERT_NE(other.sensor.source_sha256, r.synth.run.sensor_sha256);
   try {

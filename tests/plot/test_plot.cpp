@@ -11,6 +11,7 @@
 #include "ect/plot/chart.hpp"
 #include "ect/plot/heatmap.hpp"
 #include "ect/plot/png.hpp"
+#include "support/support.hpp"
 
 namespace ep = ect::plot;
 namespace fs = std::filesystem;
@@ -18,8 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 fs::path out_dir() {
-  const fs::path d = fs::path(ECT_BINARY_DIR) / "test-output" / "plot";
-  fs::create_directories(d);
+  static const fs::path d = ect::test::fresh_output_dir("plot");
   return d;
 }
 

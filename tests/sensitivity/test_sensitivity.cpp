@@ -3,18 +3,18 @@
 #include <cmath>
 
 #include "ect/sensitivity/sensitivity.hpp"
+#include "support/support.hpp"
 
 using namespace ect;
 
 namespace {
-std::string path(const std::string& rel) { return std::string(ECT_SOURCE_DIR) + "/" + rel; }
 
 struct Fixture {
   geometry::Sensor sensor;
   forward::ForwardSolver solver;
-  sensitivity::SensitivityMatrix s;
+  data::SensitivityMatrix s;
   explicit Fixture(const std::string& file)
-      : sensor(geometry::load_sensor(path(file))),
+      : sensor(geometry::load_sensor(test::source_path(file))),
         solver(sensor, [] {
           forward::MeshOptions m;
           m.spacing_m = 5e-3;

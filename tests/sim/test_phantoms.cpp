@@ -7,16 +7,16 @@
 #include "ect/calibration/normalise.hpp"
 #include "ect/core/error.hpp"
 #include "ect/sim/phantoms.hpp"
+#include "support/support.hpp"
 
 using namespace ect;
 using namespace ect::sim;
 
 namespace {
 
-std::string path(const std::string& rel) { return std::string(ECT_SOURCE_DIR) + "/" + rel; }
 
 const geometry::Sensor& pvc() {
-  static const geometry::Sensor s = geometry::load_sensor(path("sensors/pvc300-12e.toml"));
+  static const geometry::Sensor s = geometry::load_sensor(test::source_path("sensors/pvc300-12e.toml"));
   return s;
 }
 

@@ -6,15 +6,15 @@
 
 #include "ect/core/error.hpp"
 #include "ect/sim/synthetic_recording.hpp"
+#include "support/support.hpp"
 
 using namespace ect;
 
 namespace {
 
-std::string path(const std::string& rel) { return std::string(ECT_SOURCE_DIR) + "/" + rel; }
 
 const geometry::Sensor& pvc() {
-  static const geometry::Sensor s = geometry::load_sensor(path("sensors/pvc300-12e.toml"));
+  static const geometry::Sensor s = geometry::load_sensor(test::source_path("sensors/pvc300-12e.toml"));
   return s;
 }
 

@@ -12,18 +12,19 @@
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
 #include "ect/sim/phantoms.hpp"
+#include "support/support.hpp"
 
 namespace ect::study_test {
 
-inline std::string source_path(const std::string& rel) { return std::string(ECT_SOURCE_DIR) + "/" + rel; }
+using ect::test::source_path;
 
 inline const geometry::Sensor& pvc() {
   static const geometry::Sensor s = geometry::load_sensor(source_path("sensors/pvc300-12e.toml"));
   return s;
 }
 
-inline const sensitivity::SensitivityMatrix& pvc_sensitivity() {
-  static const sensitivity::SensitivityMatrix s = [] {
+inline const data::SensitivityMatrix& pvc_sensitivity() {
+  static const data::SensitivityMatrix s = [] {
     sensitivity::SensitivityOptions o;
     o.mesh.spacing_m = 6e-3;
     return sensitivity::build_sensitivity(pvc(), o);

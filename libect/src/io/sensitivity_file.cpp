@@ -49,7 +49,7 @@ Eigen::VectorXd read_vector(const h5::Node& g, const std::string& name, Eigen::I
 
 }  // namespace
 
-void write_sensitivity(const std::string& path, const sensitivity::SensitivityMatrix& s) {
+void write_sensitivity(const std::string& path, const data::SensitivityMatrix& s) {
   s.sensor.validate();
   const int e = s.sensor.electrode_count;
   const int m = s.sensor.pair_count();
@@ -98,10 +98,10 @@ void write_sensitivity(const std::string& path, const sensitivity::SensitivityMa
   });
 }
 
-sensitivity::SensitivityMatrix read_sensitivity(const std::string& path) {
+data::SensitivityMatrix read_sensitivity(const std::string& path) {
   const h5::Node root = h5::open_file(path);
   h5::check_format_header(root, kSensitivityFormat, kSensitivityFormatVersion, "sensitivity file");
-  sensitivity::SensitivityMatrix s;
+  data::SensitivityMatrix s;
   s.toolkit_version = root.attr_string("toolkit_version");
   s.sensor = detail::read_sensor_attrs(root.open_group("sensor"));
   const int e = s.sensor.electrode_count;

@@ -85,7 +85,7 @@ std::string ReconstructRunSummary::to_json() const {
   return j.dump(2);
 }
 
-Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s) {
+Eigen::MatrixXd masked_sensitivity(const data::SensitivityMatrix& s) {
   const geometry::PixelGrid grid(s.sensor);
   if (s.normalised.cols() != grid.pixel_count())
     throw DataError("sensitivity matrix has " + std::to_string(s.normalised.cols()) + " pixels, the sensor's grid " +
@@ -96,7 +96,7 @@ Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s) {
   return out;
 }
 
-Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s, RowScaling scaling) {
+Eigen::MatrixXd masked_sensitivity(const data::SensitivityMatrix& s, RowScaling scaling) {
   Eigen::MatrixXd out = masked_sensitivity(s);
   if (scaling == RowScaling::kSecant)
     for (Eigen::Index m = 0; m < out.rows(); ++m) {
@@ -119,7 +119,7 @@ void check_same_sensor(const data::Recording& rec, const data::Calibration& cal)
 }  // namespace
 
 void check_same_sensor(const data::Recording& rec, const data::Calibration& cal,
-                       const sensitivity::SensitivityMatrix& s) {
+                       const data::SensitivityMatrix& s) {
   const auto& sh = s.sensor.source_sha256;
   if (rec.electrode_count != s.sensor.electrode_count)
     throw DataError("sensor mismatch: the recording has " + std::to_string(rec.electrode_count) + " electrodes, the sensitivity matrix (" +
@@ -147,7 +147,7 @@ double concentration_gas_permittivity(const data::Recording& rec, bool constant_
 }
 
 PreparedRun prepare_run(const data::Recording& input, const data::Calibration& calibration_in,
-                        const sensitivity::SensitivityMatrix* s, const RunPreparationOptions& options) {
+                        const data::SensitivityMatrix* s, const RunPreparationOptions& options) {
   // 1. Consistency.
   options.validate();
   input.validate("recording");
@@ -211,7 +211,7 @@ PreparedRun prepare_run(const data::Recording& input, const data::Calibration& c
   return prep;
 }
 
-ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensitivity::SensitivityMatrix& s,
+ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::SensitivityMatrix& s,
                                       const data::Calibration& calibration_in, const ReconstructRunOptions& options,
                                       data::TomogramSink& sink, const ProgressFn& progress) {
   options.validate();
@@ -399,7 +399,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const sensit
   return sum;
 }
 
-ReconstructRunResult reconstruct_run(const data::Recording& recording, const sensitivity::SensitivityMatrix& s,
+ReconstructRunResult reconstruct_run(const data::Recording& recording, const data::SensitivityMatrix& s,
                                      const data::Calibration& calibration, const ReconstructRunOptions& options,
                                      const ProgressFn& progress) {
   data::TomogramCollector collector;

@@ -21,14 +21,14 @@ Eigen::MatrixXd integrate_pixels(const forward::ForwardSolver& solver, const Eig
 }
 }  // namespace
 
-SensitivityMatrix build_sensitivity(const geometry::Sensor& sensor, const SensitivityOptions& options,
+data::SensitivityMatrix build_sensitivity(const geometry::Sensor& sensor, const SensitivityOptions& options,
                                     SensitivitySummary* summary, const ProgressFn& progress) {
   options.validate();
   const auto t0 = Clock::now();
   if (progress) progress(0.0, "mesh");
   forward::ForwardSolver solver(sensor, options.mesh);
   const double setup = seconds_since(t0);
-  SensitivityMatrix s = build_sensitivity(solver, summary, progress, options.rim);
+  data::SensitivityMatrix s = build_sensitivity(solver, summary, progress, options.rim);
   if (summary) {
     summary->setup_seconds += setup;
     summary->total_seconds = seconds_since(t0);
@@ -36,12 +36,12 @@ SensitivityMatrix build_sensitivity(const geometry::Sensor& sensor, const Sensit
   return s;
 }
 
-SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, SensitivitySummary* summary,
+data::SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, SensitivitySummary* summary,
                                     const ProgressFn& progress, RimAttribution rim) {
   const auto t0 = Clock::now();
   const auto& sensor = solver.sensor();
   const auto& mesh = solver.mesh();
-  SensitivityMatrix out;
+  data::SensitivityMatrix out;
   out.sensor = sensor;
   out.toolkit_version = kVersion;
   out.resolution.spacing_m = mesh.options().spacing_m;
@@ -127,7 +127,7 @@ void PerturbationOptions::validate() const {
 }
 
 std::vector<PerturbationResult> check_perturbation(const forward::ForwardSolver& solver,
-                                                   const SensitivityMatrix& s, const std::vector<int>& pixels,
+                                                   const data::SensitivityMatrix& s, const std::vector<int>& pixels,
                                                    const PerturbationOptions& options) {
   options.validate();
   const geometry::PixelGrid& grid = solver.grid();

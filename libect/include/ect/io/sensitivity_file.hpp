@@ -10,21 +10,21 @@
 //   /sensitivity/raw         M x n x n f64 [F]  s_m(p)   (row m, pixel p = row*n + col)
 //   /sensitivity/normalised  M x n x n f64 [1]  S_m(p), zero outside the mask
 //   /solver           attributes spacing_m, refinement, nodes, radial_nodes, angular_nodes
-// The equations for s_m(p) and S_m(p) are in ect/sensitivity/sensitivity_matrix.hpp.
+// The equations for s_m(p) and S_m(p) are in ect/data/sensitivity_matrix.hpp.
 #include <string>
 
-#include "ect/sensitivity/sensitivity_matrix.hpp"
+#include "ect/data/sensitivity_matrix.hpp"
 
 namespace ect::io {
 
 // Writes atomically (temporary + rename). Throws ect::Error if the matrix
 // shapes do not match the sensor (E x E, M, M x n*n) or the sensor is invalid.
-void write_sensitivity(const std::string& path, const sensitivity::SensitivityMatrix& matrix);
+void write_sensitivity(const std::string& path, const data::SensitivityMatrix& matrix);
 
 // Reads and validates: format, version, every dataset's presence and shape,
 // the stored sensor, /pairs and /mask against it, finite values, and a zero
 // normalised sensitivity outside the mask. Throws ect::DataError naming the
 // file and dataset.
-sensitivity::SensitivityMatrix read_sensitivity(const std::string& path);
+data::SensitivityMatrix read_sensitivity(const std::string& path);
 
 }  // namespace ect::io

@@ -38,7 +38,7 @@
 #include "ect/data/recording.hpp"
 #include "ect/data/tomogram.hpp"
 #include "ect/reconstruct/reconstructor.hpp"
-#include "ect/sensitivity/sensitivity_matrix.hpp"
+#include "ect/data/sensitivity_matrix.hpp"
 
 namespace ect::pipeline {
 
@@ -185,7 +185,7 @@ struct PreparedRun {
 // for a failed drift check (reconstruct_run does, unless forced). Throws DataError for
 // inconsistent inputs or a gas without a permittivity model, OptionError for options.
 PreparedRun prepare_run(const data::Recording& recording, const data::Calibration& calibration,
-                        const sensitivity::SensitivityMatrix* s, const RunPreparationOptions& options);
+                        const data::SensitivityMatrix* s, const RunPreparationOptions& options);
 
 // The recording's gas (OperatingConditions::gas) as a calibration::Gas; DataError naming
 // the gas and the known names otherwise.
@@ -201,23 +201,23 @@ using ProgressFn = std::function<void(double fraction)>;
 // memory does not grow with the run's length. Nothing reaches the sink before the
 // checks and the drift verdict have passed. Throws DataError for inconsistent
 // inputs, ValidationFailed for a drifted run, and whatever the sink throws.
-ReconstructRunSummary reconstruct_run(const data::Recording& recording, const sensitivity::SensitivityMatrix& s,
+ReconstructRunSummary reconstruct_run(const data::Recording& recording, const data::SensitivityMatrix& s,
                                       const data::Calibration& calibration, const ReconstructRunOptions& options,
                                       data::TomogramSink& sink, const ProgressFn& progress = {});
 
 // The same, collecting the tomogram in memory (data::TomogramCollector).
-ReconstructRunResult reconstruct_run(const data::Recording& recording, const sensitivity::SensitivityMatrix& s,
+ReconstructRunResult reconstruct_run(const data::Recording& recording, const data::SensitivityMatrix& s,
                                      const data::Calibration& calibration, const ReconstructRunOptions& options,
                                      const ProgressFn& progress = {});
 
 // Masked columns of the normalised sensitivity matrix (M x mask count): what the
 // reconstructors take. Pixel order: ascending flat index of the masked pixels.
-Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s);
+Eigen::MatrixXd masked_sensitivity(const data::SensitivityMatrix& s);
 // The same with the given row scaling (kSecant: every row divided by its sum).
-Eigen::MatrixXd masked_sensitivity(const sensitivity::SensitivityMatrix& s, RowScaling scaling);
+Eigen::MatrixXd masked_sensitivity(const data::SensitivityMatrix& s, RowScaling scaling);
 
 // Throws DataError unless recording/calibration/sensitivity name the same sensor file hash.
 void check_same_sensor(const data::Recording& recording, const data::Calibration& calibration,
-                       const sensitivity::SensitivityMatrix& s);
+                       const data::SensitivityMatrix& s);
 
 }  // namespace ect::pipeline

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "ect/forward/solver.hpp"
-#include "ect/sensitivity/sensitivity_matrix.hpp"
+#include "ect/data/sensitivity_matrix.hpp"
 
 namespace ect::sensitivity {
 
@@ -51,11 +51,11 @@ struct SensitivitySummary {
 using ProgressFn = std::function<void(double, const char*)>;
 
 // Solves the empty and the full sensor and integrates the field products per pixel.
-SensitivityMatrix build_sensitivity(const geometry::Sensor& sensor, const SensitivityOptions& options,
+data::SensitivityMatrix build_sensitivity(const geometry::Sensor& sensor, const SensitivityOptions& options,
                                     SensitivitySummary* summary = nullptr, const ProgressFn& progress = {});
 
 // Same, reusing an existing solver (its mesh options are used).
-SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, SensitivitySummary* summary = nullptr,
+data::SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, SensitivitySummary* summary = nullptr,
                                     const ProgressFn& progress = {},
                                     RimAttribution rim = RimAttribution::kNearest);
 
@@ -76,7 +76,7 @@ struct PerturbationOptions {
 };
 
 std::vector<PerturbationResult> check_perturbation(const forward::ForwardSolver& solver,
-                                                   const SensitivityMatrix& s, const std::vector<int>& pixels,
+                                                   const data::SensitivityMatrix& s, const std::vector<int>& pixels,
                                                    const PerturbationOptions& options = {});
 
 }  // namespace ect::sensitivity

@@ -1,8 +1,9 @@
 #pragma once
 // A finished sensitivity matrix with everything needed to use it safely:
 // the sensor it was made for, the standing capacitances, and the solver
-// resolution. Built by ect::sensitivity::build_sensitivity (sensitivity.hpp),
-// stored by ect::io (data-schema/sensitivity.md).
+// resolution. A plain data type: built by ect::sensitivity::build_sensitivity
+// (ect/sensitivity/sensitivity.hpp, the FD solver), stored and read by ect::io
+// (data-schema/sensitivity.md) without linking the solver.
 //
 // Field-product sensitivity of pair m = (a, b) to pixel p on the empty sensor:
 //   s_m(p) = -eps0 * L * integral_{pixel p ∩ pipe interior} grad(phi_a) . grad(phi_b) dA
@@ -20,7 +21,7 @@
 
 #include "ect/geometry/sensor.hpp"
 
-namespace ect::sensitivity {
+namespace ect::data {
 
 // Finite-difference resolution that produced a result (stored as provenance).
 struct SolverResolution {
@@ -49,4 +50,4 @@ struct SensitivityMatrix {
   int pixel_count() const { return static_cast<int>(raw.cols()); }
 };
 
-}  // namespace ect::sensitivity
+}  // namespace ect::data
