@@ -1,7 +1,8 @@
 # Simulation core: synthetic recordings now; DPM and TFM later. May use the ECT
 # library (forward solver), never the other way round.
 file(GLOB sim_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(ect_sim STATIC ${sim_srcs})
+file(GLOB sim_dpm_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/dpm/*.cpp)
+add_library(ect_sim STATIC ${sim_srcs} ${sim_dpm_srcs})
 target_include_directories(ect_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(ect_sim PRIVATE ${ECT_WARNINGS})
 target_link_libraries(ect_sim PUBLIC ect_forward ect_data ect_calibration ect_sensitivity ect_reconstruct
