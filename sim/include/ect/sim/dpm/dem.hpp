@@ -1,0 +1,244 @@
+#pragma once
+// Soft-sphere discrete element model: the particle half of the DPM (thesis section 2.2.1,
+// eq. 2.4-2.6 and 2.11-2.27). FP64 structure-of-arrays state, linked cells + half Verlet list
+// with skin, tangential history carried across list rebuilds, analytic plane and cylinder walls.
+//
+// Conventions (docs/dpm.md): for a contact of particle a with b (another particle or a wall)
+//   n_ab  = (r_b - r_a) / |r_b - r_a|  (from a to b; the thesis's eq. 2.11 prints r_a - r_b,
+//           which contradicts its own eq. 2.17 and the repulsive sign of eq. 2.18),
+//   delta_n = R_a + R_b - |r_b - r_a|                                              (eq. 2.19)
+//   v_ab  = v_a - v_b + (R_a w_a + R_b w_b) x n_ab       (relative velocity of the contact point)
+//   v_ab,n = (v_ab . n_ab) n_ab,  v_ab,t = v_ab - v_ab,n                    (eq. 2.20, 2.23)
+//   walls: b has infinite mass, R_b = 0, v_b = 0, so m_ab = m_a.
+//
+// ContactModel::kThesis (Van der Hoef et al. 2006 as in the thesis):
+//   F_n = -kn delta_n n_ab - eta_n v_ab,n,  eta_n = -2 ln(en) sqrt(m_ab kn) / sqrt(pi^2 + ln^2 en)
+//                                                                              (eq. 2.18, 2.21)
+//   m_ab = (1/m_a + 1/m_b)^-1                                                         (eq. 2.15)
+//   trial F_t = -kt delta_t - eta_t v_ab,t, eta_t = -2 ln(et) sqrt(2/7 m_ab kt)/sqrt(pi^2+ln^2 et)
+//                                                                              (eq. 2.22, 2.24)
+//   kt = 2/7 kn (pi^2 + ln^2 et) / (pi^2 + ln^2 en): equal normal and tangential contact times
+//        (the thesis does not print kt; this is the choice that makes et the tangential
+//        restitution of a sticking contact).
+//   Coulomb: if |F_t| > mu |F_n|:  F_t <- mu |F_n| F_t / |F_t|,  delta_t = -F_t / kt  (eq. 2.25)
+//        with |F_n| the magnitude of the total normal force (eq. 2.22 as printed; the small
+//        attractive dashpot force at the end of a contact keeps a sticking contact sticking).
+//   History: delta_t <- H delta_t + v_ab,t dt, H the rotation taking the previous n_ab into the
+//        current one (Rodrigues, eq. 2.26 with its two misprinted entries corrected).
+//   Torque on a: T_a = R_a n_ab x F_t (eq. 2.17); on b: R_b n_ab x F_t (same sense).
+// ContactModel::kLammpsHookeHistory (LAMMPS pair gran/hooke/history + fix wall/gran):
+//   damping per unit effective mass: F_n = -(kn delta_n + m_ab gamma_n v_n) n_ab,
+//   F_t = -(kt s + m_ab gamma_t v_ab,t), shear s += v_ab,t dt then projected onto the tangent
+//   plane; at the Coulomb limit mu |F_n| (absolute value of the total normal force) the force
+//   is scaled and s rescaled to match it. kt defaults to 2/7 kn, gamma_t to gamma_n / 2.
+// limit_normal_force (both models) clips the attractive end-of-contact dashpot force to zero.
+//
+// Integrators: kEuler = thesis eq. 2.27 (symplectic Euler: v += dt F/m, x += dt v_new,
+//   w += dt T/I); kVelocityVerlet = LAMMPS nve/sphere (half kick, drift, forces, half kick).
+//   I = 2/5 m R^2 (eq. 2.6).
+//
+// Determinism: pair forces go into a per-pair array; each particle then gathers its pairs in a
+// fixed order (pairs with higher-index partners, then lower-index partners, then walls, gravity,
+// external force). Results are bit-identical for any thread count, and (because non-touching
+// list entries add exact zeros and history is reset the moment a contact opens) also for any skin.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "ect/core/enum_names.hpp"
+
+namespace ect::sim::dpm {
+
+enum class ContactModel { kThesis, kLammpsHookeHistory };
+inline constexpr std::array<std::pair<ContactModel, std::string_view>, 2> kContactModelNames{{
+    {ContactModel::kThesis, "thesis"},
+    {ContactModel::kLammpsHookeHistory, "lammps-hooke-history"},
+}};
+inline std::string to_string(ContactModel m) { return enum_to_string(kContactModelNames, m); }
+inline ContactModel contact_model_from_string(std::string_view s) {
+  return enum_from_string(kContactModelNames, s, "contact");
+}
+
+enum class Integrator { kEuler, kVelocityVerlet };
+inline constexpr std::array<std::pair<Integrator, std::string_view>, 2> kIntegratorNames{{
+    {Integrator::kEuler, "euler"},
+    {Integrator::kVelocityVerlet, "velocity-verlet"},
+}};
+inline std::string to_string(Integrator m) { return enum_to_string(kIntegratorNames, m); }
+inline Integrator integrator_from_string(std::string_view s) {
+  return enum_from_string(kIntegratorNames, s, "integrator");
+}
+
+// Particle state, one array per component (SoA, FP64, SI units).
+struct ParticleStore {
+  std::vector<double> x, y, z;     // centre [m]
+  std::vector<double> vx, vy, vz;  // velocity [m/s]
+  std::vector<double> wx, wy, wz;  // angular velocity [rad/s]
+  std::vector<double> radius;      // [m]
+  std::vector<double> mass;        // [kg]
+  std::vector<double> fx, fy, fz;  // total force of the last evaluation [N]
+  std::vector<double> tx, ty, tz;  // total torque of the last evaluation [N m]
+  std::vector<std::int64_t> id;    // user label (kept with the particle; error messages use it)
+
+  std::size_t size() const { return x.size(); }
+  // Appends a sphere of diameter d_m and density rho_kg_m3 at rest (velocity optional).
+  void add_sphere(double px, double py, double pz, double d_m, double rho_kg_m3, double pvx = 0.0,
+                  double pvy = 0.0, double pvz = 0.0, std::int64_t label = -1);
+};
+
+// Infinite plane through `point`; `normal` points into the domain (normalised by the model).
+struct PlaneWall {
+  std::array<double, 3> point{0, 0, 0};
+  std::array<double, 3> normal{0, 0, 1};
+};
+
+// Cylinder with axis parallel to z through (cx, cy); particles live inside.
+struct CylinderWall {
+  double cx_m = 0, cy_m = 0, radius_m = 0;
+};
+
+struct ContactOptions {
+  ContactModel model = ContactModel::kThesis;
+  double kn_n_m = 200.0;  // normal spring stiffness [N/m] (both models)
+  double mu = 0.1;        // Coulomb friction coefficient (both models, walls too)
+  // kThesis (Table 4.1 values):
+  double en = 0.8;  // normal restitution, 0 < en <= 1
+  double et = 0.6;  // tangential restitution of a sticking contact, 0 < et <= 1
+  // kLammpsHookeHistory:
+  double kt_n_m = 0.0;        // tangential stiffness [N/m]; <= 0 means 2/7 kn
+  double gamma_n_1_s = 0.0;   // normal damping per unit effective mass [1/s]
+  double gamma_t_1_s = -1.0;  // tangential damping per unit effective mass [1/s]; < 0 means gamma_n / 2
+  bool limit_normal_force = false;  // clip attractive normal force at the end of a contact
+};
+
+struct DemOptions {
+  ContactOptions contact;
+  Integrator integrator = Integrator::kEuler;
+  double dt_s = 1e-6;        // collision time step (thesis dt_coll)
+  double skin_m = 1e-4;      // Verlet skin; the list is rebuilt when a particle moved > skin/2
+  std::array<double, 3> gravity_m_s2{0.0, 0.0, -9.81};
+  std::array<double, 3> box_lo_m{0, 0, 0};      // neighbour-search box; centres must stay inside
+  std::array<double, 3> box_hi_m{0.025, 0.025, 0.1};
+  std::vector<PlaneWall> planes;
+  std::optional<CylinderWall> cylinder;
+  int threads = 0;                      // OpenMP threads; 0 = the OpenMP default
+  double max_dt_over_contact_time = 0.1;  // dt_s must not exceed this fraction of the shortest t_c
+  double initial_overlap_tolerance = 0.0;  // allowed initial overlap / smaller diameter
+
+  // The six faces of the box as frictional plane walls.
+  void add_box_walls();
+  // Checks the options alone (message names the field, value and constraint).
+  void validate() const;
+  // Checks options and particles together: finite state, inside the box and walls, no initial
+  // overlaps beyond the tolerance, dt against the shortest contact time.
+  void validate(const ParticleStore& particles) const;
+};
+
+// Derived contact parameters (for documentation, tests and validation).
+struct ContactDerived {
+  double kt_n_m = 0;                  // tangential stiffness
+  double eta_n_factor = 0;            // thesis: eta_n = factor * sqrt(m_ab kn)
+  double eta_t_factor = 0;            // thesis: eta_t = factor * sqrt(2/7 m_ab kt)
+  double gamma_t_1_s = 0;             // LAMMPS tangential damping per unit mass
+};
+ContactDerived derive_contact(const ContactOptions& contact);
+// Duration of a normal contact with reduced mass m_ab [s] (undamped spring with the model's
+// dashpot); throws OptionError if the contact is overdamped.
+double contact_time(const ContactOptions& contact, double m_ab_kg);
+
+struct DemSummary {
+  long steps = 0;
+  double wall_seconds = 0;
+  double particle_steps_per_s = 0;
+  long list_rebuilds = 0;
+  double max_overlap_m = 0;         // largest pair or wall overlap during the run
+  double max_overlap_fraction = 0;  // the same / smallest particle diameter
+  double kinetic_energy_j = 0;      // translational, at the end
+  double rotational_energy_j = 0;   // at the end
+  long contacts = 0;                // touching particle pairs at the end (walls not counted)
+  long list_pairs = 0;              // pairs in the Verlet list at the end
+  long contact_events = 0;          // particle pairs that came into contact during the run
+};
+
+// External per-particle force (drag coupling): called at every force evaluation with the time
+// and state of that evaluation; writes fx, fy, fz [N] (sized to the particle count, and kept
+// between calls, so a constant force may also be set once through external_force()).
+struct ExternalForce {
+  std::vector<double> fx, fy, fz;
+};
+using ExternalForceHook = std::function<void(double time_s, const ParticleStore& state, ExternalForce& out)>;
+
+class DemSystem {
+ public:
+  DemSystem(DemOptions options, ParticleStore particles);
+
+  // Advances `steps` collision steps.
+  DemSummary run(long steps);
+
+  void set_external_force_hook(ExternalForceHook hook) { hook_ = std::move(hook); }
+  ExternalForce& external_force() { return external_; }
+
+  const ParticleStore& particles() const { return p_; }
+  const DemOptions& options() const { return options_; }
+  double time_s() const { return time_s_; }
+  long step_count() const { return steps_; }
+  long list_rebuilds() const { return rebuilds_; }
+  double kinetic_energy() const;     // translational [J]
+  double rotational_energy() const;  // [J]
+  long contact_count() const;        // touching particle pairs now
+  double max_z() const;              // highest particle centre [m]
+
+ private:
+  void build_list();
+  bool needs_rebuild() const;
+  void pair_forces(bool update_history);
+  void gather_particle(std::size_t i, bool update_history, double& fx, double& fy, double& fz, double& tx,
+                       double& ty, double& tz);
+  void evaluate_forces(bool update_history);  // VV: fills p_.f/t
+  void step_euler();
+  void step_velocity_verlet();
+  int threads() const;
+
+  DemOptions options_;
+  ParticleStore p_;
+  ContactDerived derived_;
+  ExternalForce external_;
+  ExternalForceHook hook_;
+  std::vector<double> inv_mass_, inv_inertia_;
+  std::vector<std::array<double, 3>> plane_normals_;
+
+  // Cells (bins) for the list build.
+  std::array<int, 3> ncell_{1, 1, 1};
+  std::array<double, 3> cell_width_{1, 1, 1};
+
+  // Half Verlet list in CSR form: pairs (i, j), i < j, rows sorted by j.
+  std::vector<std::int64_t> row_start_;
+  std::vector<std::int32_t> pair_i_, pair_j_;
+  std::vector<std::int64_t> col_start_;  // transpose: pairs k with pair_j_[k] == j, ascending k
+  std::vector<std::int64_t> col_pair_;
+  // Per-pair history (tangential displacement / shear and, thesis model, the previous normal).
+  std::vector<double> hist_x_, hist_y_, hist_z_, n0_x_, n0_y_, n0_z_;
+  // Per-pair force on i and c = n_ab x F_t (torque on i is R_i c, on j R_j c).
+  std::vector<double> pf_x_, pf_y_, pf_z_, pc_x_, pc_y_, pc_z_;
+  std::vector<double> pair_overlap_;  // per-pair overlap of the last evaluation (0 if apart)
+  // Per-wall, per-particle history: [wall][3 * i + k] (and the previous normal for the cylinder).
+  std::vector<std::vector<double>> wall_hist_;
+  std::vector<double> cyl_n0_;
+  std::vector<double> wall_overlap_;  // per particle, largest wall overlap of the last evaluation
+  std::vector<double> x_build_, y_build_, z_build_;
+
+  double time_s_ = 0;
+  long steps_ = 0;
+  long rebuilds_ = 0;
+  long contact_events_ = 0;
+  bool forces_valid_ = false;
+  bool parallel_ = true;  // false for small systems, where thread start-up costs more than it saves
+  double run_max_overlap_ = 0;
+};
+
+}  // namespace ect::sim::dpm

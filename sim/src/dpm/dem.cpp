@@ -1,0 +1,727 @@
+#include "ect/sim/dpm/dem.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "ect/core/error.hpp"
+
+namespace ect::sim::dpm {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kTwoSevenths = 2.0 / 7.0;
+
+// -2 ln(e) / sqrt(pi^2 + ln^2 e): eta = factor * sqrt(m k)   (thesis eq. 2.21, 2.24)
+double damping_factor(double e) {
+  const double l = std::log(e);
+  return -2.0 * l / std::sqrt(kPi * kPi + l * l);
+}
+
+bool finite3(const std::array<double, 3>& a) {
+  return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]);
+}
+
+std::string particle_label(const ParticleStore& p, std::size_t i) {
+  std::ostringstream os;
+  os << "particle " << i;
+  if (i < p.id.size()) os << " (id " << p.id[i] << ")";
+  return os.str();
+}
+
+// Parameters of the contact kernels, fixed for a run.
+struct Kernel {
+  bool thesis = true;
+  bool limit = false;
+  double kn = 0, kt = 0, mu = 0, dt = 0;
+  double cn = 0, ct = 0;  // thesis damping factors
+  double gn = 0, gt = 0;  // LAMMPS damping per unit mass
+};
+
+struct ContactResult {
+  double fx, fy, fz;  // force on a
+  double cx, cy, cz;  // n_ab x F_t (torque on a is R_a c)
+};
+
+// One contact of a with b. n: unit normal from a to b; overlap > 0; vr = v_a - v_b;
+// W = R_a w_a + R_b w_b; h = tangential history; n0 = previous normal (thesis model; all zero
+// at the first touch); rotate = false when the normal cannot change (plane walls).
+inline ContactResult contact(const Kernel& K, double nx, double ny, double nz, double overlap, double vrx,
+                             double vry, double vrz, double Wx, double Wy, double Wz, double m_ab, double& hx,
+                             double& hy, double& hz, double* n0, bool rotate, bool update) {
+  // Contact-point relative velocity v_ab = vr + W x n.
+  const double vax = vrx + (Wy * nz - Wz * ny);
+  const double vay = vry + (Wz * nx - Wx * nz);
+  const double vaz = vrz + (Wx * ny - Wy * nx);
+  const double vn = vax * nx + vay * ny + vaz * nz;
+  const double vtx = vax - vn * nx, vty = vay - vn * ny, vtz = vaz - vn * nz;
+  ContactResult out;
+  double ftx, fty, ftz, fn;
+  if (K.thesis) {
+    const double eta_n = K.cn * std::sqrt(m_ab * K.kn);
+    fn = -(K.kn * overlap + eta_n * vn);  // component of F_n along n_ab (negative = repulsive)
+    if (K.limit && fn > 0.0) fn = 0.0;
+    const double fn_mag = std::abs(fn);  // |F_ab,n| of eq. 2.22 (the attractive end-of-contact force included)
+    double dx = hx, dy = hy, dz = hz;
+    if (rotate && (n0[0] != 0.0 || n0[1] != 0.0 || n0[2] != 0.0)) {
+      // Rodrigues rotation taking n0 into n: d' = c d + k x d + (k.d) k / (1 + c), k = n0 x n.
+      const double kx = n0[1] * nz - n0[2] * ny, ky = n0[2] * nx - n0[0] * nz, kz = n0[0] * ny - n0[1] * nx;
+      const double c = n0[0] * nx + n0[1] * ny + n0[2] * nz;
+      if (c > -0.5) {
+        const double kd = (kx * dx + ky * dy + kz * dz) / (1.0 + c);
+        const double rx = c * dx + (ky * dz - kz * dy) + kd * kx;
+        const double ry = c * dy + (kz * dx - kx * dz) + kd * ky;
+        const double rz = c * dz + (kx * dy - ky * dx) + kd * kz;
+        dx = rx, dy = ry, dz = rz;
+      }
+    }
+    dx += vtx * K.dt, dy += vty * K.dt, dz += vtz * K.dt;
+    const double eta_t = K.ct * std::sqrt(kTwoSevenths * m_ab * K.kt);
+    ftx = -K.kt * dx - eta_t * vtx;
+    fty = -K.kt * dy - eta_t * vty;
+    ftz = -K.kt * dz - eta_t * vtz;
+    const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
+    const double lim = K.mu * fn_mag;
+    if (ft2 > lim * lim) {
+      const double s = lim / std::sqrt(ft2);
+      ftx *= s, fty *= s, ftz *= s;
+      dx = -ftx / K.kt, dy = -fty / K.kt, dz = -ftz / K.kt;  // eq. 2.25, second line
+    }
+    if (update) {
+      hx = dx, hy = dy, hz = dz;
+      if (rotate) n0[0] = nx, n0[1] = ny, n0[2] = nz;
+    }
+  } else {
+    fn = -(K.kn * overlap + m_ab * K.gn * vn);
+    if (K.limit && fn > 0.0) fn = 0.0;
+    double sx = hx, sy = hy, sz = hz;
+    if (update) {
+      sx += vtx * K.dt, sy += vty * K.dt, sz += vtz * K.dt;
+    }
+    const double shrmag2 = sx * sx + sy * sy + sz * sz;
+    if (update) {
+      const double sn = sx * nx + sy * ny + sz * nz;
+      sx -= sn * nx, sy -= sn * ny, sz -= sn * nz;
+    }
+    const double damp = m_ab * K.gt;
+    ftx = -(K.kt * sx + damp * vtx);
+    fty = -(K.kt * sy + damp * vty);
+    ftz = -(K.kt * sz + damp * vtz);
+    const double fs = std::sqrt(ftx * ftx + fty * fty + ftz * ftz);
+    const double lim = K.mu * std::abs(fn);
+    if (fs > lim) {
+      if (shrmag2 != 0.0) {
+        const double r = lim / fs, a = damp / K.kt;
+        sx = r * (sx + a * vtx) - a * vtx;
+        sy = r * (sy + a * vty) - a * vty;
+        sz = r * (sz + a * vtz) - a * vtz;
+        ftx *= r, fty *= r, ftz *= r;
+      } else {
+        ftx = fty = ftz = 0.0;
+      }
+    }
+    if (update) hx = sx, hy = sy, hz = sz;
+  }
+  out.fx = fn * nx + ftx;
+  out.fy = fn * ny + fty;
+  out.fz = fn * nz + ftz;
+  out.cx = ny * ftz - nz * fty;
+  out.cy = nz * ftx - nx * ftz;
+  out.cz = nx * fty - ny * ftx;
+  return out;
+}
+
+Kernel make_kernel(const DemOptions& o, const ContactDerived& d) {
+  Kernel K;
+  K.thesis = o.contact.model == ContactModel::kThesis;
+  K.limit = o.contact.limit_normal_force;
+  K.kn = o.contact.kn_n_m;
+  K.kt = d.kt_n_m;
+  K.mu = o.contact.mu;
+  K.dt = o.dt_s;
+  K.cn = d.eta_n_factor;
+  K.ct = d.eta_t_factor;
+  K.gn = o.contact.gamma_n_1_s;
+  K.gt = d.gamma_t_1_s;
+  return K;
+}
+
+}  // namespace
+
+void ParticleStore::add_sphere(double px, double py, double pz, double d_m, double rho_kg_m3, double pvx,
+                               double pvy, double pvz, std::int64_t label) {
+  x.push_back(px), y.push_back(py), z.push_back(pz);
+  vx.push_back(pvx), vy.push_back(pvy), vz.push_back(pvz);
+  wx.push_back(0), wy.push_back(0), wz.push_back(0);
+  radius.push_back(0.5 * d_m);
+  mass.push_back(rho_kg_m3 * kPi / 6.0 * d_m * d_m * d_m);
+  fx.push_back(0), fy.push_back(0), fz.push_back(0);
+  tx.push_back(0), ty.push_back(0), tz.push_back(0);
+  id.push_back(label >= 0 ? label : static_cast<std::int64_t>(id.size()));
+}
+
+ContactDerived derive_contact(const ContactOptions& c) {
+  ContactDerived d;
+  if (c.model == ContactModel::kThesis) {
+    const double ln_en = std::log(c.en), ln_et = std::log(c.et);
+    d.kt_n_m = kTwoSevenths * c.kn_n_m * (kPi * kPi + ln_et * ln_et) / (kPi * kPi + ln_en * ln_en);
+    d.eta_n_factor = damping_factor(c.en);
+    d.eta_t_factor = damping_factor(c.et);
+  } else {
+    d.kt_n_m = c.kt_n_m > 0.0 ? c.kt_n_m : kTwoSevenths * c.kn_n_m;
+    d.gamma_t_1_s = c.gamma_t_1_s >= 0.0 ? c.gamma_t_1_s : 0.5 * c.gamma_n_1_s;
+  }
+  return d;
+}
+
+double contact_time(const ContactOptions& c, double m_ab_kg) {
+  const ContactDerived d = derive_contact(c);
+  const double eta = c.model == ContactModel::kThesis ? d.eta_n_factor * std::sqrt(m_ab_kg * c.kn_n_m)
+                                                      : m_ab_kg * c.gamma_n_1_s;
+  const double w2 = c.kn_n_m / m_ab_kg - std::pow(eta / (2.0 * m_ab_kg), 2);
+  require(w2 > 0.0, "contact", "gamma_n_1_s", c.gamma_n_1_s,
+          "an underdamped contact (gamma_n^2 / 4 < kn / m_ab for every pair and wall contact)");
+  return kPi / std::sqrt(w2);
+}
+
+void DemOptions::add_box_walls() {
+  for (int a = 0; a < 3; ++a) {
+    PlaneWall lo, hi;
+    lo.point = box_lo_m;
+    lo.normal = {0, 0, 0};
+    lo.normal[a] = 1.0;
+    hi.point = box_hi_m;
+    hi.normal = {0, 0, 0};
+    hi.normal[a] = -1.0;
+    planes.push_back(lo);
+    planes.push_back(hi);
+  }
+}
+
+void DemOptions::validate() const {
+  const std::string w = "dem options";
+  const ContactOptions& c = contact;
+  require(std::isfinite(c.kn_n_m) && c.kn_n_m > 0.0, w, "contact.kn_n_m", c.kn_n_m, "finite and > 0");
+  require(std::isfinite(c.mu) && c.mu >= 0.0, w, "contact.mu", c.mu, "finite and >= 0");
+  if (c.model == ContactModel::kThesis) {
+    require(std::isfinite(c.en) && c.en > 0.0 && c.en <= 1.0, w, "contact.en", c.en, "0 < en <= 1");
+    require(std::isfinite(c.et) && c.et > 0.0 && c.et <= 1.0, w, "contact.et", c.et, "0 < et <= 1");
+  } else {
+    require(std::isfinite(c.kt_n_m), w, "contact.kt_n_m", c.kt_n_m, "finite (<= 0 selects 2/7 kn)");
+    require(std::isfinite(c.gamma_n_1_s) && c.gamma_n_1_s >= 0.0, w, "contact.gamma_n_1_s", c.gamma_n_1_s,
+            "finite and >= 0");
+    require(std::isfinite(c.gamma_t_1_s), w, "contact.gamma_t_1_s", c.gamma_t_1_s,
+            "finite (< 0 selects gamma_n / 2)");
+  }
+  require(std::isfinite(dt_s) && dt_s > 0.0, w, "dt_s", dt_s, "finite and > 0");
+  require(std::isfinite(skin_m) && skin_m >= 0.0, w, "skin_m", skin_m, "finite and >= 0");
+  require(finite3(gravity_m_s2), w, "gravity_m_s2[z]", gravity_m_s2[2], "all components finite");
+  for (int a = 0; a < 3; ++a) {
+    const std::string ax = std::string(1, "xyz"[a]);
+    require(std::isfinite(box_lo_m[a]) && std::isfinite(box_hi_m[a]) && box_hi_m[a] > box_lo_m[a], w,
+            "box_hi_m[" + ax + "]", box_hi_m[a], "finite and > box_lo_m[" + ax + "]");
+  }
+  for (std::size_t k = 0; k < planes.size(); ++k) {
+    const auto& n = planes[k].normal;
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    require(finite3(planes[k].point) && finite3(n) && len > 0.0, w, "planes[" + std::to_string(k) + "].normal",
+            len, "finite point and normal of non-zero length");
+  }
+  if (cylinder)
+    require(std::isfinite(cylinder->cx_m) && std::isfinite(cylinder->cy_m) && std::isfinite(cylinder->radius_m) &&
+                cylinder->radius_m > 0.0,
+            w, "cylinder.radius_m", cylinder->radius_m, "finite centre and radius > 0");
+  require(threads >= 0, w, "threads", threads, ">= 0 (0 = OpenMP default)");
+  require(std::isfinite(max_dt_over_contact_time) && max_dt_over_contact_time > 0.0, w,
+          "max_dt_over_contact_time", max_dt_over_contact_time, "finite and > 0");
+  require(std::isfinite(initial_overlap_tolerance) && initial_overlap_tolerance >= 0.0, w,
+          "initial_overlap_tolerance", initial_overlap_tolerance, "finite and >= 0");
+}
+
+void DemOptions::validate(const ParticleStore& p) const {
+  validate();
+  const std::string w = "dem particles";
+  const std::size_t n = p.size();
+  require(n > 0, w, "particle count", n, "> 0");
+  for (const auto* v : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.radius, &p.mass})
+    require(v->size() == n, w, "array size", v->size(), "equal to x.size() = " + std::to_string(n));
+  double r_min = 1e300, r_max = 0, m_min = 1e300;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string who = particle_label(p, i);
+    const double pos[3] = {p.x[i], p.y[i], p.z[i]};
+    for (int a = 0; a < 3; ++a) {
+      const std::string ax = std::string(1, "xyz"[a]);
+      require(std::isfinite(pos[a]), w, who + " " + ax, pos[a], "finite");
+      require(pos[a] >= box_lo_m[a] && pos[a] <= box_hi_m[a], w, who + " " + ax, pos[a],
+              "inside the box [" + detail::to_text(box_lo_m[a]) + ", " + detail::to_text(box_hi_m[a]) + "] m");
+    }
+    for (const auto& [v, name] : {std::pair{p.vx[i], "vx"}, {p.vy[i], "vy"}, {p.vz[i], "vz"}, {p.wx[i], "wx"},
+                                  {p.wy[i], "wy"}, {p.wz[i], "wz"}})
+      require(std::isfinite(v), w, who + " " + name, v, "finite");
+    require(std::isfinite(p.radius[i]) && p.radius[i] > 0.0, w, who + " radius", p.radius[i], "finite and > 0");
+    require(std::isfinite(p.mass[i]) && p.mass[i] > 0.0, w, who + " mass", p.mass[i], "finite and > 0");
+    r_min = std::min(r_min, p.radius[i]);
+    r_max = std::max(r_max, p.radius[i]);
+    m_min = std::min(m_min, p.mass[i]);
+    for (std::size_t k = 0; k < planes.size(); ++k) {
+      const auto& pl = planes[k];
+      const double len = std::sqrt(pl.normal[0] * pl.normal[0] + pl.normal[1] * pl.normal[1] +
+                                   pl.normal[2] * pl.normal[2]);
+      const double dist = ((p.x[i] - pl.point[0]) * pl.normal[0] + (p.y[i] - pl.point[1]) * pl.normal[1] +
+                           (p.z[i] - pl.point[2]) * pl.normal[2]) /
+                          len;
+      require(dist >= p.radius[i] * (1.0 - 2.0 * initial_overlap_tolerance), w,
+              who + " distance to planes[" + std::to_string(k) + "]", dist,
+              ">= radius " + detail::to_text(p.radius[i]) + " m (no initial wall overlap)");
+    }
+    if (cylinder) {
+      const double gap = cylinder->radius_m - std::hypot(p.x[i] - cylinder->cx_m, p.y[i] - cylinder->cy_m);
+      require(gap >= p.radius[i] * (1.0 - 2.0 * initial_overlap_tolerance), w, who + " gap to the cylinder", gap,
+              ">= radius " + detail::to_text(p.radius[i]) + " m (inside, no initial wall overlap)");
+    }
+  }
+  // dt against the shortest contact time (lightest pair and lightest particle on a wall).
+  const double tc = std::min(contact_time(contact, 0.5 * m_min), contact_time(contact, m_min));
+  require(dt_s <= max_dt_over_contact_time * tc, w, "dt_s", dt_s,
+          "dt_s <= max_dt_over_contact_time * t_c = " + detail::to_text(max_dt_over_contact_time) + " * " +
+              detail::to_text(tc) + " s");
+  (void)r_min;
+  // Initial overlaps: bin with cells >= the largest diameter.
+  std::array<int, 3> nc{};
+  std::array<double, 3> width{};
+  for (int a = 0; a < 3; ++a) {
+    const double len = box_hi_m[a] - box_lo_m[a];
+    nc[a] = std::max(1, std::min(1024, static_cast<int>(len / (2.0 * r_max))));
+    width[a] = len / nc[a];
+  }
+  auto cell_of = [&](std::size_t i, int a) {
+    const double pos = a == 0 ? p.x[i] : a == 1 ? p.y[i] : p.z[i];
+    return std::clamp(static_cast<int>((pos - box_lo_m[a]) / width[a]), 0, nc[a] - 1);
+  };
+  const std::size_t ncells = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
+  std::vector<std::int64_t> start(ncells + 1, 0);
+  std::vector<std::size_t> cell(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = (static_cast<std::size_t>(cell_of(i, 2)) * nc[1] + cell_of(i, 1)) * nc[0] + cell_of(i, 0);
+    ++start[cell[i] + 1];
+  }
+  for (std::size_t c = 0; c < ncells; ++c) start[c + 1] += start[c];
+  std::vector<std::size_t> members(n);
+  {
+    std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) members[fill[cell[i]]++] = i;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const int ci[3] = {cell_of(i, 0), cell_of(i, 1), cell_of(i, 2)};
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int cx = ci[0] + dx, cy = ci[1] + dy, cz = ci[2] + dz;
+          if (cx < 0 || cy < 0 || cz < 0 || cx >= nc[0] || cy >= nc[1] || cz >= nc[2]) continue;
+          const std::size_t c = (static_cast<std::size_t>(cz) * nc[1] + cy) * nc[0] + cx;
+          for (std::int64_t m = start[c]; m < start[c + 1]; ++m) {
+            const std::size_t j = members[m];
+            if (j <= i) continue;
+            const double rx = p.x[j] - p.x[i], ry = p.y[j] - p.y[i], rz = p.z[j] - p.z[i];
+            const double dist = std::sqrt(rx * rx + ry * ry + rz * rz);
+            const double overlap = p.radius[i] + p.radius[j] - dist;
+            const double allowed = initial_overlap_tolerance * 2.0 * std::min(p.radius[i], p.radius[j]);
+            require(overlap <= allowed, w, "overlap of " + particle_label(p, i) + " and " + particle_label(p, j),
+                    overlap,
+                    "<= initial_overlap_tolerance * smaller diameter = " + detail::to_text(allowed) + " m");
+          }
+        }
+  }
+}
+
+DemSystem::DemSystem(DemOptions options, ParticleStore particles)
+    : options_(std::move(options)), p_(std::move(particles)) {
+  const std::size_t n = p_.size();
+  if (p_.id.size() != n) {
+    p_.id.resize(n);
+    for (std::size_t i = 0; i < n; ++i) p_.id[i] = static_cast<std::int64_t>(i);
+  }
+  options_.validate(p_);
+  require(n < static_cast<std::size_t>(INT32_MAX), "dem particles", "particle count", n, "< 2^31");
+  for (auto* v : {&p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz}) v->assign(n, 0.0);
+  derived_ = derive_contact(options_.contact);
+  inv_mass_.resize(n);
+  inv_inertia_.resize(n);
+  double r_max = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    inv_mass_[i] = 1.0 / p_.mass[i];
+    inv_inertia_[i] = 1.0 / (0.4 * p_.mass[i] * p_.radius[i] * p_.radius[i]);
+    r_max = std::max(r_max, p_.radius[i]);
+  }
+  for (const auto& pl : options_.planes) {
+    const double len = std::sqrt(pl.normal[0] * pl.normal[0] + pl.normal[1] * pl.normal[1] + pl.normal[2] * pl.normal[2]);
+    plane_normals_.push_back({pl.normal[0] / len, pl.normal[1] / len, pl.normal[2] / len});
+  }
+  wall_hist_.assign(options_.planes.size() + (options_.cylinder ? 1 : 0), std::vector<double>(3 * n, 0.0));
+  if (options_.cylinder) cyl_n0_.assign(3 * n, 0.0);
+  wall_overlap_.assign(n, 0.0);
+  external_.fx.assign(n, 0.0);
+  external_.fy.assign(n, 0.0);
+  external_.fz.assign(n, 0.0);
+  const double cmin = 2.0 * r_max + options_.skin_m;
+  for (int a = 0; a < 3; ++a) {
+    const double len = options_.box_hi_m[a] - options_.box_lo_m[a];
+    ncell_[a] = std::max(1, std::min(4096, static_cast<int>(len / cmin)));
+    cell_width_[a] = len / ncell_[a];
+  }
+  parallel_ = n >= 512;
+  row_start_.assign(n + 1, 0);
+  col_start_.assign(n + 1, 0);
+  build_list();
+}
+
+int DemSystem::threads() const { return options_.threads > 0 ? options_.threads : omp_get_max_threads(); }
+
+void DemSystem::build_list() {
+  const std::size_t n = p_.size();
+  const auto& lo = options_.box_lo_m;
+  const auto& hi = options_.box_hi_m;
+  const double skin = options_.skin_m;
+  // Bin (serial counting sort: members of a cell in index order).
+  const std::size_t ncells = static_cast<std::size_t>(ncell_[0]) * ncell_[1] * ncell_[2];
+  std::vector<std::int32_t> cell(n);
+  std::vector<std::int64_t> start(ncells + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double pos[3] = {p_.x[i], p_.y[i], p_.z[i]};
+    int c[3];
+    for (int a = 0; a < 3; ++a) {
+      if (!(pos[a] >= lo[a] && pos[a] <= hi[a])) {
+        std::ostringstream os;
+        os << "dem: " << particle_label(p_, i) << " left the neighbour-search box at t = " << time_s_ << " s (step "
+           << steps_ << "): " << "xyz"[a] << " = " << pos[a] << " m outside [" << lo[a] << ", " << hi[a]
+           << "]; check walls, dt_s and the forces";
+        throw Error(os.str());
+      }
+      c[a] = std::min(static_cast<int>((pos[a] - lo[a]) / cell_width_[a]), ncell_[a] - 1);
+    }
+    cell[i] = static_cast<std::int32_t>((static_cast<std::size_t>(c[2]) * ncell_[1] + c[1]) * ncell_[0] + c[0]);
+    ++start[cell[i] + 1];
+  }
+  for (std::size_t c = 0; c < ncells; ++c) start[c + 1] += start[c];
+  std::vector<std::int32_t> members(n);
+  {
+    std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) members[fill[cell[i]]++] = static_cast<std::int32_t>(i);
+  }
+  const int nx = ncell_[0], ny = ncell_[1], nz = ncell_[2];
+  // Visits the candidates j > i of particle i within R_i + R_j + skin, in cell order.
+  auto visit = [&](std::size_t i, auto&& emit) {
+    const int c = cell[i];
+    const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+    const double xi = p_.x[i], yi = p_.y[i], zi = p_.z[i], ri = p_.radius[i];
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int z = cz + dz;
+      if (z < 0 || z >= nz) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = cy + dy;
+        if (y < 0 || y >= ny) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = cx + dx;
+          if (x < 0 || x >= nx) continue;
+          const std::size_t cc = (static_cast<std::size_t>(z) * ny + y) * nx + x;
+          for (std::int64_t m = start[cc]; m < start[cc + 1]; ++m) {
+            const std::int32_t j = members[m];
+            if (static_cast<std::size_t>(j) <= i) continue;
+            const double rx = p_.x[j] - xi, ry = p_.y[j] - yi, rz = p_.z[j] - zi;
+            const double cut = ri + p_.radius[j] + skin;
+            if (rx * rx + ry * ry + rz * rz < cut * cut) emit(j);
+          }
+        }
+      }
+    }
+  };
+  std::vector<std::int64_t> new_start(n + 1, 0);
+#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::int64_t count = 0;
+    visit(i, [&](std::int32_t) { ++count; });
+    new_start[i + 1] = count;
+  }
+  for (std::size_t i = 0; i < n; ++i) new_start[i + 1] += new_start[i];
+  const std::size_t m = static_cast<std::size_t>(new_start[n]);
+  std::vector<std::int32_t> new_i(m), new_j(m);
+  std::vector<double> hx(m), hy(m), hz(m), nx0(m), ny0(m), nz0(m), ov(m);
+#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::int64_t k = new_start[i];
+    visit(i, [&](std::int32_t j) { new_j[k++] = j; });
+    std::sort(new_j.begin() + new_start[i], new_j.begin() + new_start[i + 1]);
+    // Carry the history over: the old row i is sorted by j too.
+    const auto old_begin = pair_j_.begin() + row_start_[i], old_end = pair_j_.begin() + row_start_[i + 1];
+    for (std::int64_t q = new_start[i]; q < new_start[i + 1]; ++q) {
+      new_i[q] = static_cast<std::int32_t>(i);
+      const auto it = std::lower_bound(old_begin, old_end, new_j[q]);
+      if (it != old_end && *it == new_j[q]) {
+        const std::size_t o = static_cast<std::size_t>(it - pair_j_.begin());
+        hx[q] = hist_x_[o], hy[q] = hist_y_[o], hz[q] = hist_z_[o];
+        nx0[q] = n0_x_[o], ny0[q] = n0_y_[o], nz0[q] = n0_z_[o];
+        ov[q] = pair_overlap_[o];
+      } else {
+        hx[q] = hy[q] = hz[q] = nx0[q] = ny0[q] = nz0[q] = ov[q] = 0.0;
+      }
+    }
+  }
+  row_start_.swap(new_start);
+  pair_i_.swap(new_i);
+  pair_j_.swap(new_j);
+  hist_x_.swap(hx), hist_y_.swap(hy), hist_z_.swap(hz);
+  n0_x_.swap(nx0), n0_y_.swap(ny0), n0_z_.swap(nz0);
+  pair_overlap_.swap(ov);
+  // Transpose (pairs by their second particle, ascending pair index).
+  col_start_.assign(n + 1, 0);
+  for (std::size_t k = 0; k < m; ++k) ++col_start_[pair_j_[k] + 1];
+  for (std::size_t i = 0; i < n; ++i) col_start_[i + 1] += col_start_[i];
+  col_pair_.resize(m);
+  {
+    std::vector<std::int64_t> fill(col_start_.begin(), col_start_.end() - 1);
+    for (std::size_t k = 0; k < m; ++k) col_pair_[fill[pair_j_[k]]++] = static_cast<std::int64_t>(k);
+  }
+  for (auto* v : {&pf_x_, &pf_y_, &pf_z_, &pc_x_, &pc_y_, &pc_z_}) v->assign(m, 0.0);
+  x_build_ = p_.x;
+  y_build_ = p_.y;
+  z_build_ = p_.z;
+  ++rebuilds_;
+}
+
+bool DemSystem::needs_rebuild() const {
+  const std::size_t n = p_.size();
+  const double limit = 0.25 * options_.skin_m * options_.skin_m;
+  int flag = 0;
+#pragma omp parallel for schedule(static) reduction(max : flag) num_threads(threads()) if (parallel_)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = p_.x[i] - x_build_[i], dy = p_.y[i] - y_build_[i], dz = p_.z[i] - z_build_[i];
+    if (dx * dx + dy * dy + dz * dz > limit) flag = 1;
+  }
+  return flag != 0;
+}
+
+void DemSystem::pair_forces(bool update_history) {
+  const Kernel K = make_kernel(options_, derived_);
+  const std::size_t m = pair_i_.size();
+  const double* x = p_.x.data();
+  const double* y = p_.y.data();
+  const double* z = p_.z.data();
+  long events = 0;
+#pragma omp parallel for schedule(static) reduction(+ : events) num_threads(threads()) if (parallel_)
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::size_t i = pair_i_[k], j = pair_j_[k];
+    const double rx = x[j] - x[i], ry = y[j] - y[i], rz = z[j] - z[i];
+    const double rsq = rx * rx + ry * ry + rz * rz;
+    const double ri = p_.radius[i], rj = p_.radius[j];
+    const double radsum = ri + rj;
+    if (rsq >= radsum * radsum) {
+      pf_x_[k] = pf_y_[k] = pf_z_[k] = pc_x_[k] = pc_y_[k] = pc_z_[k] = 0.0;
+      pair_overlap_[k] = 0.0;
+      if (update_history) hist_x_[k] = hist_y_[k] = hist_z_[k] = n0_x_[k] = n0_y_[k] = n0_z_[k] = 0.0;
+      continue;
+    }
+    const double r = std::sqrt(rsq);
+    const double inv_r = 1.0 / r;
+    const double nx = rx * inv_r, ny = ry * inv_r, nz = rz * inv_r;
+    const double mi = p_.mass[i], mj = p_.mass[j];
+    const double m_ab = mi * mj / (mi + mj);
+    double n0[3] = {n0_x_[k], n0_y_[k], n0_z_[k]};
+    const ContactResult c =
+        contact(K, nx, ny, nz, radsum - r, p_.vx[i] - p_.vx[j], p_.vy[i] - p_.vy[j], p_.vz[i] - p_.vz[j],
+                ri * p_.wx[i] + rj * p_.wx[j], ri * p_.wy[i] + rj * p_.wy[j], ri * p_.wz[i] + rj * p_.wz[j], m_ab,
+                hist_x_[k], hist_y_[k], hist_z_[k], n0, true, update_history);
+    if (update_history) n0_x_[k] = n0[0], n0_y_[k] = n0[1], n0_z_[k] = n0[2];
+    pf_x_[k] = c.fx, pf_y_[k] = c.fy, pf_z_[k] = c.fz;
+    pc_x_[k] = c.cx, pc_y_[k] = c.cy, pc_z_[k] = c.cz;
+    if (update_history && pair_overlap_[k] == 0.0) ++events;
+    pair_overlap_[k] = radsum - r;
+  }
+  contact_events_ += events;
+}
+
+// Total force and torque on particle i: pairs (fixed order), walls, gravity, external force.
+void DemSystem::gather_particle(std::size_t i, bool update_history, double& fx, double& fy, double& fz,
+                                double& tx, double& ty, double& tz) {
+  const Kernel K = make_kernel(options_, derived_);
+  double sx = 0, sy = 0, sz = 0, cx = 0, cy = 0, cz = 0;
+  for (std::int64_t k = row_start_[i]; k < row_start_[i + 1]; ++k) {
+    sx += pf_x_[k], sy += pf_y_[k], sz += pf_z_[k];
+    cx += pc_x_[k], cy += pc_y_[k], cz += pc_z_[k];
+  }
+  for (std::int64_t q = col_start_[i]; q < col_start_[i + 1]; ++q) {
+    const std::int64_t k = col_pair_[q];
+    sx -= pf_x_[k], sy -= pf_y_[k], sz -= pf_z_[k];
+    cx += pc_x_[k], cy += pc_y_[k], cz += pc_z_[k];
+  }
+  const double ri = p_.radius[i], mi = p_.mass[i];
+  const double xi = p_.x[i], yi = p_.y[i], zi = p_.z[i];
+  const double wxr = ri * p_.wx[i], wyr = ri * p_.wy[i], wzr = ri * p_.wz[i];
+  double wall_overlap = 0.0;
+  for (std::size_t w = 0; w < plane_normals_.size(); ++w) {
+    const auto& N = plane_normals_[w];
+    const auto& P = options_.planes[w].point;
+    const double dist = (xi - P[0]) * N[0] + (yi - P[1]) * N[1] + (zi - P[2]) * N[2];
+    double* h = &wall_hist_[w][3 * i];
+    if (dist >= ri) {
+      if (update_history) h[0] = h[1] = h[2] = 0.0;
+      continue;
+    }
+    const ContactResult c = contact(K, -N[0], -N[1], -N[2], ri - dist, p_.vx[i], p_.vy[i], p_.vz[i], wxr, wyr, wzr,
+                                    mi, h[0], h[1], h[2], nullptr, false, update_history);
+    wall_overlap = std::max(wall_overlap, ri - dist);
+    sx += c.fx, sy += c.fy, sz += c.fz;
+    cx += c.cx, cy += c.cy, cz += c.cz;
+  }
+  if (options_.cylinder) {
+    const auto& C = *options_.cylinder;
+    const double ex = xi - C.cx_m, ey = yi - C.cy_m;
+    const double rho = std::sqrt(ex * ex + ey * ey);
+    const double gap = C.radius_m - rho;
+    double* h = &wall_hist_.back()[3 * i];
+    double* n0 = &cyl_n0_[3 * i];
+    if (gap >= ri || rho == 0.0) {
+      if (update_history) h[0] = h[1] = h[2] = n0[0] = n0[1] = n0[2] = 0.0;
+    } else {
+      const ContactResult c = contact(K, ex / rho, ey / rho, 0.0, ri - gap, p_.vx[i], p_.vy[i], p_.vz[i], wxr, wyr,
+                                      wzr, mi, h[0], h[1], h[2], n0, true, update_history);
+      wall_overlap = std::max(wall_overlap, ri - gap);
+      sx += c.fx, sy += c.fy, sz += c.fz;
+      cx += c.cx, cy += c.cy, cz += c.cz;
+    }
+  }
+  wall_overlap_[i] = wall_overlap;
+  const auto& g = options_.gravity_m_s2;
+  fx = sx + mi * g[0] + external_.fx[i];
+  fy = sy + mi * g[1] + external_.fy[i];
+  fz = sz + mi * g[2] + external_.fz[i];
+  tx = ri * cx, ty = ri * cy, tz = ri * cz;
+}
+
+void DemSystem::evaluate_forces(bool update_history) {
+  if (hook_) hook_(time_s_, p_, external_);
+  pair_forces(update_history);
+  const std::size_t n = p_.size();
+#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
+  for (std::size_t i = 0; i < n; ++i)
+    gather_particle(i, update_history, p_.fx[i], p_.fy[i], p_.fz[i], p_.tx[i], p_.ty[i], p_.tz[i]);
+  forces_valid_ = true;
+}
+
+void DemSystem::step_euler() {
+  if (needs_rebuild()) build_list();
+  if (hook_) hook_(time_s_, p_, external_);
+  pair_forces(true);
+  const std::size_t n = p_.size();
+  const double dt = options_.dt_s;
+#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
+  for (std::size_t i = 0; i < n; ++i) {
+    double fx, fy, fz, tx, ty, tz;
+    gather_particle(i, true, fx, fy, fz, tx, ty, tz);
+    p_.fx[i] = fx, p_.fy[i] = fy, p_.fz[i] = fz, p_.tx[i] = tx, p_.ty[i] = ty, p_.tz[i] = tz;
+    const double im = inv_mass_[i], ii = inv_inertia_[i];
+    p_.vx[i] += dt * fx * im, p_.vy[i] += dt * fy * im, p_.vz[i] += dt * fz * im;   // eq. 2.27
+    p_.x[i] += dt * p_.vx[i], p_.y[i] += dt * p_.vy[i], p_.z[i] += dt * p_.vz[i];
+    p_.wx[i] += dt * tx * ii, p_.wy[i] += dt * ty * ii, p_.wz[i] += dt * tz * ii;
+  }
+  time_s_ += dt;
+}
+
+void DemSystem::step_velocity_verlet() {
+  if (!forces_valid_) evaluate_forces(false);
+  const std::size_t n = p_.size();
+  const double dt = options_.dt_s, h = 0.5 * options_.dt_s;
+#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double hm = h * inv_mass_[i], hi = h * inv_inertia_[i];
+    p_.vx[i] += hm * p_.fx[i], p_.vy[i] += hm * p_.fy[i], p_.vz[i] += hm * p_.fz[i];
+    p_.x[i] += dt * p_.vx[i], p_.y[i] += dt * p_.vy[i], p_.z[i] += dt * p_.vz[i];
+    p_.wx[i] += hi * p_.tx[i], p_.wy[i] += hi * p_.ty[i], p_.wz[i] += hi * p_.tz[i];
+  }
+  time_s_ += dt;
+  if (needs_rebuild()) build_list();
+  if (hook_) hook_(time_s_, p_, external_);
+  pair_forces(true);
+#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
+  for (std::size_t i = 0; i < n; ++i) {
+    double fx, fy, fz, tx, ty, tz;
+    gather_particle(i, true, fx, fy, fz, tx, ty, tz);
+    p_.fx[i] = fx, p_.fy[i] = fy, p_.fz[i] = fz, p_.tx[i] = tx, p_.ty[i] = ty, p_.tz[i] = tz;
+    const double hm = h * inv_mass_[i], hi = h * inv_inertia_[i];
+    p_.vx[i] += hm * fx, p_.vy[i] += hm * fy, p_.vz[i] += hm * fz;
+    p_.wx[i] += hi * tx, p_.wy[i] += hi * ty, p_.wz[i] += hi * tz;
+  }
+}
+
+DemSummary DemSystem::run(long steps) {
+  require(steps >= 0, "dem run", "steps", steps, ">= 0");
+  const auto t0 = std::chrono::steady_clock::now();
+  const long rebuilds0 = rebuilds_;
+  const long events0 = contact_events_;
+  double max_overlap = 0;
+  for (long s = 0; s < steps; ++s) {
+    if (options_.integrator == Integrator::kEuler)
+      step_euler();
+    else
+      step_velocity_verlet();
+    ++steps_;
+    // Largest overlap of this step (pairs and walls); max is exact, so thread-independent.
+    double mo = max_overlap;
+    const std::size_t m = pair_overlap_.size();
+#pragma omp parallel for schedule(static) reduction(max : mo) num_threads(threads()) if (parallel_)
+    for (std::size_t k = 0; k < m; ++k) mo = std::max(mo, pair_overlap_[k]);
+    const std::size_t n = wall_overlap_.size();
+#pragma omp parallel for schedule(static) reduction(max : mo) num_threads(threads()) if (parallel_)
+    for (std::size_t i = 0; i < n; ++i) mo = std::max(mo, wall_overlap_[i]);
+    max_overlap = mo;
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  run_max_overlap_ = std::max(run_max_overlap_, max_overlap);
+  DemSummary s;
+  s.steps = steps;
+  s.wall_seconds = std::chrono::duration<double>(t1 - t0).count();
+  s.particle_steps_per_s = s.wall_seconds > 0 ? static_cast<double>(p_.size()) * steps / s.wall_seconds : 0.0;
+  s.list_rebuilds = rebuilds_ - rebuilds0;
+  s.max_overlap_m = max_overlap;
+  double d_min = 1e300;
+  for (double r : p_.radius) d_min = std::min(d_min, 2.0 * r);
+  s.max_overlap_fraction = max_overlap / d_min;
+  s.kinetic_energy_j = kinetic_energy();
+  s.rotational_energy_j = rotational_energy();
+  s.contacts = contact_count();
+  s.list_pairs = static_cast<long>(pair_i_.size());
+  s.contact_events = contact_events_ - events0;
+  return s;
+}
+
+double DemSystem::kinetic_energy() const {
+  double e = 0;  // serial: the sum order is fixed
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    e += 0.5 * p_.mass[i] * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+  return e;
+}
+
+double DemSystem::rotational_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    e += 0.5 / inv_inertia_[i] * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]);
+  return e;
+}
+
+long DemSystem::contact_count() const {
+  long c = 0;
+  for (std::size_t k = 0; k < pair_i_.size(); ++k) {
+    const std::size_t i = pair_i_[k], j = pair_j_[k];
+    const double rx = p_.x[j] - p_.x[i], ry = p_.y[j] - p_.y[i], rz = p_.z[j] - p_.z[i];
+    const double rs = p_.radius[i] + p_.radius[j];
+    if (rx * rx + ry * ry + rz * rz < rs * rs) ++c;
+  }
+  return c;
+}
+
+double DemSystem::max_z() const { return *std::max_element(p_.z.begin(), p_.z.end()); }
+
+}  // namespace ect::sim::dpm
