@@ -31,4 +31,21 @@ inline ect::sim::dpm::ParticleStore jittered_lattice(int n, double side, double 
   return p;
 }
 
+// A column stack resting on the floor z = 0: nx * ny columns at lateral spacing `spacing`,
+// layers one diameter apart (touching, no overlap), lateral jitter so the columns buckle into a
+// packed bed with enduring, frictional contacts; random velocities of std sigma_v.
+inline ect::sim::dpm::ParticleStore jittered_stack(int nx, int ny, int nz, double spacing, double sigma_v,
+                                                   std::uint32_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> jit(0.0, 0.5 * (spacing - kD));
+  std::normal_distribution<double> vel(0.0, sigma_v);
+  ect::sim::dpm::ParticleStore p;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        p.add_sphere(kR + 1e-6 + i * spacing + jit(rng), kR + 1e-6 + j * spacing + jit(rng), kR * (1.0 + 1e-9) + k * kD * (1.0 + 1e-9),
+                     kD, kRho, vel(rng), vel(rng), vel(rng));
+  return p;
+}
+
 }  // namespace dem_test

@@ -722,6 +722,31 @@ long DemSystem::contact_count() const {
   return c;
 }
 
+double DemSystem::elastic_energy() const {
+  const double kn = options_.contact.kn_n_m;
+  double e = 0;
+  for (std::size_t k = 0; k < pair_i_.size(); ++k) {
+    const std::size_t i = pair_i_[k], j = pair_j_[k];
+    const double rx = p_.x[j] - p_.x[i], ry = p_.y[j] - p_.y[i], rz = p_.z[j] - p_.z[i];
+    const double d = p_.radius[i] + p_.radius[j] - std::sqrt(rx * rx + ry * ry + rz * rz);
+    if (d > 0) e += 0.5 * kn * d * d;
+  }
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    for (std::size_t w = 0; w < plane_normals_.size(); ++w) {
+      const auto& N = plane_normals_[w];
+      const auto& P = options_.planes[w].point;
+      const double d = p_.radius[i] - ((p_.x[i] - P[0]) * N[0] + (p_.y[i] - P[1]) * N[1] + (p_.z[i] - P[2]) * N[2]);
+      if (d > 0) e += 0.5 * kn * d * d;
+    }
+    if (options_.cylinder) {
+      const auto& C = *options_.cylinder;
+      const double d = p_.radius[i] - (C.radius_m - std::hypot(p_.x[i] - C.cx_m, p_.y[i] - C.cy_m));
+      if (d > 0) e += 0.5 * kn * d * d;
+    }
+  }
+  return e;
+}
+
 double DemSystem::max_z() const { return *std::max_element(p_.z.begin(), p_.z.end()); }
 
 }  // namespace ect::sim::dpm

@@ -191,6 +191,7 @@ class DemSystem {
   double kinetic_energy() const;     // translational [J]
   double rotational_energy() const;  // [J]
   long contact_count() const;        // touching particle pairs now
+  double elastic_energy() const;     // normal springs of pair and wall contacts, sum kn delta^2 / 2 [J]
   double max_z() const;              // highest particle centre [m]
 
  private:
