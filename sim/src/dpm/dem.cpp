@@ -11,6 +11,16 @@
 #include "ect/core/error.hpp"
 
 namespace ect::sim::dpm {
+
+// Parameters of the contact kernels, fixed for a run.
+struct ContactKernel {
+  bool thesis = true;
+  bool limit = false;
+  double kn = 0, kt = 0, mu = 0, dt = 0;
+  double cn = 0, ct = 0;  // thesis damping factors
+  double gn = 0, gt = 0;  // LAMMPS damping per unit mass
+};
+
 namespace {
 
 constexpr double kPi = std::numbers::pi;
@@ -33,14 +43,6 @@ std::string particle_label(const ParticleStore& p, std::size_t i) {
   return os.str();
 }
 
-// Parameters of the contact kernels, fixed for a run.
-struct Kernel {
-  bool thesis = true;
-  bool limit = false;
-  double kn = 0, kt = 0, mu = 0, dt = 0;
-  double cn = 0, ct = 0;  // thesis damping factors
-  double gn = 0, gt = 0;  // LAMMPS damping per unit mass
-};
 
 struct ContactResult {
   double fx, fy, fz;  // force on a
@@ -50,7 +52,7 @@ struct ContactResult {
 // One contact of a with b. n: unit normal from a to b; overlap > 0; vr = v_a - v_b;
 // W = R_a w_a + R_b w_b; h = tangential history; n0 = previous normal (thesis model; all zero
 // at the first touch); rotate = false when the normal cannot change (plane walls).
-inline ContactResult contact(const Kernel& K, double nx, double ny, double nz, double overlap, double vrx,
+inline ContactResult contact(const ContactKernel& K, double nx, double ny, double nz, double overlap, double vrx,
                              double vry, double vrz, double Wx, double Wy, double Wz, double m_ab, double& hx,
                              double& hy, double& hz, double* n0, bool rotate, bool update) {
   // Contact-point relative velocity v_ab = vr + W x n.
@@ -135,8 +137,8 @@ inline ContactResult contact(const Kernel& K, double nx, double ny, double nz, d
   return out;
 }
 
-Kernel make_kernel(const DemOptions& o, const ContactDerived& d) {
-  Kernel K;
+ContactKernel make_kernel(const DemOptions& o, const ContactDerived& d) {
+  ContactKernel K;
   K.thesis = o.contact.model == ContactModel::kThesis;
   K.limit = o.contact.limit_normal_force;
   K.kn = o.contact.kn_n_m;
@@ -363,7 +365,6 @@ DemSystem::DemSystem(DemOptions options, ParticleStore particles)
   }
   wall_hist_.assign(options_.planes.size() + (options_.cylinder ? 1 : 0), std::vector<double>(3 * n, 0.0));
   if (options_.cylinder) cyl_n0_.assign(3 * n, 0.0);
-  wall_overlap_.assign(n, 0.0);
   external_.fx.assign(n, 0.0);
   external_.fy.assign(n, 0.0);
   external_.fz.assign(n, 0.0);
@@ -485,43 +486,39 @@ void DemSystem::build_list() {
     std::vector<std::int64_t> fill(col_start_.begin(), col_start_.end() - 1);
     for (std::size_t k = 0; k < m; ++k) col_pair_[fill[pair_j_[k]]++] = static_cast<std::int64_t>(k);
   }
-  for (auto* v : {&pf_x_, &pf_y_, &pf_z_, &pc_x_, &pc_y_, &pc_z_}) v->assign(m, 0.0);
+  pout_.assign(kPairStride * m, 0.0);
   x_build_ = p_.x;
   y_build_ = p_.y;
   z_build_ = p_.z;
+  rebuild_pending_ = false;
   ++rebuilds_;
 }
 
-bool DemSystem::needs_rebuild() const {
-  const std::size_t n = p_.size();
-  const double limit = 0.25 * options_.skin_m * options_.skin_m;
-  int flag = 0;
-#pragma omp parallel for schedule(static) reduction(max : flag) num_threads(threads()) if (parallel_)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double dx = p_.x[i] - x_build_[i], dy = p_.y[i] - y_build_[i], dz = p_.z[i] - z_build_[i];
-    if (dx * dx + dy * dy + dz * dz > limit) flag = 1;
-  }
-  return flag != 0;
-}
-
 void DemSystem::pair_forces(bool update_history) {
-  const Kernel K = make_kernel(options_, derived_);
+  const ContactKernel K = make_kernel(options_, derived_);
   const std::size_t m = pair_i_.size();
   const double* x = p_.x.data();
   const double* y = p_.y.data();
   const double* z = p_.z.data();
   long events = 0;
-#pragma omp parallel for schedule(static) reduction(+ : events) num_threads(threads()) if (parallel_)
+  double mo = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : events) reduction(max : mo) num_threads(threads()) if (parallel_)
   for (std::size_t k = 0; k < m; ++k) {
     const std::size_t i = pair_i_[k], j = pair_j_[k];
     const double rx = x[j] - x[i], ry = y[j] - y[i], rz = z[j] - z[i];
     const double rsq = rx * rx + ry * ry + rz * rz;
     const double ri = p_.radius[i], rj = p_.radius[j];
     const double radsum = ri + rj;
+    double* out = &pout_[kPairStride * k];
     if (rsq >= radsum * radsum) {
-      pf_x_[k] = pf_y_[k] = pf_z_[k] = pc_x_[k] = pc_y_[k] = pc_z_[k] = 0.0;
-      pair_overlap_[k] = 0.0;
-      if (update_history) hist_x_[k] = hist_y_[k] = hist_z_[k] = n0_x_[k] = n0_y_[k] = n0_z_[k] = 0.0;
+      // Apart: an exact zero contribution (the gather skips it) and no history.
+      if (pair_overlap_[k] != 0.0 || out[6] != 0.0) {
+        for (int q = 0; q < 7; ++q) out[q] = 0.0;
+        pair_overlap_[k] = 0.0;
+      }
+      if (update_history && (hist_x_[k] != 0.0 || hist_y_[k] != 0.0 || hist_z_[k] != 0.0 || n0_x_[k] != 0.0 ||
+                             n0_y_[k] != 0.0 || n0_z_[k] != 0.0))
+        hist_x_[k] = hist_y_[k] = hist_z_[k] = n0_x_[k] = n0_y_[k] = n0_z_[k] = 0.0;
       continue;
     }
     const double r = std::sqrt(rsq);
@@ -535,27 +532,33 @@ void DemSystem::pair_forces(bool update_history) {
                 ri * p_.wx[i] + rj * p_.wx[j], ri * p_.wy[i] + rj * p_.wy[j], ri * p_.wz[i] + rj * p_.wz[j], m_ab,
                 hist_x_[k], hist_y_[k], hist_z_[k], n0, true, update_history);
     if (update_history) n0_x_[k] = n0[0], n0_y_[k] = n0[1], n0_z_[k] = n0[2];
-    pf_x_[k] = c.fx, pf_y_[k] = c.fy, pf_z_[k] = c.fz;
-    pc_x_[k] = c.cx, pc_y_[k] = c.cy, pc_z_[k] = c.cz;
+    out[0] = c.fx, out[1] = c.fy, out[2] = c.fz;
+    out[3] = c.cx, out[4] = c.cy, out[5] = c.cz;
+    out[6] = 1.0;  // touching
     if (update_history && pair_overlap_[k] == 0.0) ++events;
     pair_overlap_[k] = radsum - r;
+    mo = std::max(mo, radsum - r);
   }
   contact_events_ += events;
+  step_max_overlap_ = mo;
 }
 
 // Total force and torque on particle i: pairs (fixed order), walls, gravity, external force.
-void DemSystem::gather_particle(std::size_t i, bool update_history, double& fx, double& fy, double& fz,
-                                double& tx, double& ty, double& tz) {
-  const Kernel K = make_kernel(options_, derived_);
+void DemSystem::gather_particle(const ContactKernel& K, std::size_t i, bool update_history, double& fx, double& fy,
+                                double& fz, double& tx, double& ty, double& tz, double& wall_overlap_out) {
   double sx = 0, sy = 0, sz = 0, cx = 0, cy = 0, cz = 0;
+  // Touching pairs only: skipping an apart pair is adding an exact zero.
   for (std::int64_t k = row_start_[i]; k < row_start_[i + 1]; ++k) {
-    sx += pf_x_[k], sy += pf_y_[k], sz += pf_z_[k];
-    cx += pc_x_[k], cy += pc_y_[k], cz += pc_z_[k];
+    const double* o = &pout_[kPairStride * k];
+    if (o[6] == 0.0) continue;
+    sx += o[0], sy += o[1], sz += o[2];
+    cx += o[3], cy += o[4], cz += o[5];
   }
   for (std::int64_t q = col_start_[i]; q < col_start_[i + 1]; ++q) {
-    const std::int64_t k = col_pair_[q];
-    sx -= pf_x_[k], sy -= pf_y_[k], sz -= pf_z_[k];
-    cx += pc_x_[k], cy += pc_y_[k], cz += pc_z_[k];
+    const double* o = &pout_[kPairStride * col_pair_[q]];
+    if (o[6] == 0.0) continue;
+    sx -= o[0], sy -= o[1], sz -= o[2];
+    cx += o[3], cy += o[4], cz += o[5];
   }
   const double ri = p_.radius[i], mi = p_.mass[i];
   const double xi = p_.x[i], yi = p_.y[i], zi = p_.z[i];
@@ -593,7 +596,7 @@ void DemSystem::gather_particle(std::size_t i, bool update_history, double& fx, 
       cx += c.cx, cy += c.cy, cz += c.cz;
     }
   }
-  wall_overlap_[i] = wall_overlap;
+  wall_overlap_out = wall_overlap;
   const auto& g = options_.gravity_m_s2;
   fx = sx + mi * g[0] + external_.fx[i];
   fy = sy + mi * g[1] + external_.fy[i];
@@ -605,28 +608,43 @@ void DemSystem::evaluate_forces(bool update_history) {
   if (hook_) hook_(time_s_, p_, external_);
   pair_forces(update_history);
   const std::size_t n = p_.size();
-#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
-  for (std::size_t i = 0; i < n; ++i)
-    gather_particle(i, update_history, p_.fx[i], p_.fy[i], p_.fz[i], p_.tx[i], p_.ty[i], p_.tz[i]);
+  const ContactKernel K = make_kernel(options_, derived_);
+  double mo = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : mo) num_threads(threads()) if (parallel_)
+  for (std::size_t i = 0; i < n; ++i) {
+    double w;
+    gather_particle(K, i, update_history, p_.fx[i], p_.fy[i], p_.fz[i], p_.tx[i], p_.ty[i], p_.tz[i], w);
+    mo = std::max(mo, w);
+  }
+  step_max_wall_overlap_ = mo;
   forces_valid_ = true;
 }
 
 void DemSystem::step_euler() {
-  if (needs_rebuild()) build_list();
+  if (rebuild_pending_) build_list();
   if (hook_) hook_(time_s_, p_, external_);
   pair_forces(true);
   const std::size_t n = p_.size();
   const double dt = options_.dt_s;
-#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
+  const ContactKernel K = make_kernel(options_, derived_);
+  const double limit = 0.25 * options_.skin_m * options_.skin_m;
+  double mo = 0.0;
+  int moved = 0;
+#pragma omp parallel for schedule(static) reduction(max : mo, moved) num_threads(threads()) if (parallel_)
   for (std::size_t i = 0; i < n; ++i) {
-    double fx, fy, fz, tx, ty, tz;
-    gather_particle(i, true, fx, fy, fz, tx, ty, tz);
+    double fx, fy, fz, tx, ty, tz, w;
+    gather_particle(K, i, true, fx, fy, fz, tx, ty, tz, w);
+    mo = std::max(mo, w);
     p_.fx[i] = fx, p_.fy[i] = fy, p_.fz[i] = fz, p_.tx[i] = tx, p_.ty[i] = ty, p_.tz[i] = tz;
     const double im = inv_mass_[i], ii = inv_inertia_[i];
     p_.vx[i] += dt * fx * im, p_.vy[i] += dt * fy * im, p_.vz[i] += dt * fz * im;   // eq. 2.27
     p_.x[i] += dt * p_.vx[i], p_.y[i] += dt * p_.vy[i], p_.z[i] += dt * p_.vz[i];
     p_.wx[i] += dt * tx * ii, p_.wy[i] += dt * ty * ii, p_.wz[i] += dt * tz * ii;
+    const double dx = p_.x[i] - x_build_[i], dy = p_.y[i] - y_build_[i], dz = p_.z[i] - z_build_[i];
+    if (dx * dx + dy * dy + dz * dz > limit) moved = 1;
   }
+  step_max_wall_overlap_ = mo;
+  rebuild_pending_ = moved != 0;
   time_s_ += dt;
 }
 
@@ -634,26 +652,34 @@ void DemSystem::step_velocity_verlet() {
   if (!forces_valid_) evaluate_forces(false);
   const std::size_t n = p_.size();
   const double dt = options_.dt_s, h = 0.5 * options_.dt_s;
-#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
+  const double limit = 0.25 * options_.skin_m * options_.skin_m;
+  int moved = 0;
+#pragma omp parallel for schedule(static) reduction(max : moved) num_threads(threads()) if (parallel_)
   for (std::size_t i = 0; i < n; ++i) {
     const double hm = h * inv_mass_[i], hi = h * inv_inertia_[i];
     p_.vx[i] += hm * p_.fx[i], p_.vy[i] += hm * p_.fy[i], p_.vz[i] += hm * p_.fz[i];
     p_.x[i] += dt * p_.vx[i], p_.y[i] += dt * p_.vy[i], p_.z[i] += dt * p_.vz[i];
     p_.wx[i] += hi * p_.tx[i], p_.wy[i] += hi * p_.ty[i], p_.wz[i] += hi * p_.tz[i];
+    const double dx = p_.x[i] - x_build_[i], dy = p_.y[i] - y_build_[i], dz = p_.z[i] - z_build_[i];
+    if (dx * dx + dy * dy + dz * dz > limit) moved = 1;
   }
   time_s_ += dt;
-  if (needs_rebuild()) build_list();
+  if (moved != 0) build_list();
   if (hook_) hook_(time_s_, p_, external_);
   pair_forces(true);
-#pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
+  const ContactKernel K = make_kernel(options_, derived_);
+  double mo = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : mo) num_threads(threads()) if (parallel_)
   for (std::size_t i = 0; i < n; ++i) {
-    double fx, fy, fz, tx, ty, tz;
-    gather_particle(i, true, fx, fy, fz, tx, ty, tz);
+    double fx, fy, fz, tx, ty, tz, w;
+    gather_particle(K, i, true, fx, fy, fz, tx, ty, tz, w);
+    mo = std::max(mo, w);
     p_.fx[i] = fx, p_.fy[i] = fy, p_.fz[i] = fz, p_.tx[i] = tx, p_.ty[i] = ty, p_.tz[i] = tz;
     const double hm = h * inv_mass_[i], hi = h * inv_inertia_[i];
     p_.vx[i] += hm * fx, p_.vy[i] += hm * fy, p_.vz[i] += hm * fz;
     p_.wx[i] += hi * tx, p_.wy[i] += hi * ty, p_.wz[i] += hi * tz;
   }
+  step_max_wall_overlap_ = mo;
 }
 
 DemSummary DemSystem::run(long steps) {
@@ -668,15 +694,7 @@ DemSummary DemSystem::run(long steps) {
     else
       step_velocity_verlet();
     ++steps_;
-    // Largest overlap of this step (pairs and walls); max is exact, so thread-independent.
-    double mo = max_overlap;
-    const std::size_t m = pair_overlap_.size();
-#pragma omp parallel for schedule(static) reduction(max : mo) num_threads(threads()) if (parallel_)
-    for (std::size_t k = 0; k < m; ++k) mo = std::max(mo, pair_overlap_[k]);
-    const std::size_t n = wall_overlap_.size();
-#pragma omp parallel for schedule(static) reduction(max : mo) num_threads(threads()) if (parallel_)
-    for (std::size_t i = 0; i < n; ++i) mo = std::max(mo, wall_overlap_[i]);
-    max_overlap = mo;
+    max_overlap = std::max({max_overlap, step_max_overlap_, step_max_wall_overlap_});
   }
   const auto t1 = std::chrono::steady_clock::now();
   run_max_overlap_ = std::max(run_max_overlap_, max_overlap);

@@ -173,6 +173,8 @@ struct ExternalForce {
 };
 using ExternalForceHook = std::function<void(double time_s, const ParticleStore& state, ExternalForce& out)>;
 
+struct ContactKernel;  // contact parameters fixed for a run (implementation detail)
+
 class DemSystem {
  public:
   DemSystem(DemOptions options, ParticleStore particles);
@@ -196,10 +198,9 @@ class DemSystem {
 
  private:
   void build_list();
-  bool needs_rebuild() const;
   void pair_forces(bool update_history);
-  void gather_particle(std::size_t i, bool update_history, double& fx, double& fy, double& fz, double& tx,
-                       double& ty, double& tz);
+  void gather_particle(const ContactKernel& K, std::size_t i, bool update_history, double& fx, double& fy,
+                       double& fz, double& tx, double& ty, double& tz, double& wall_overlap);
   void evaluate_forces(bool update_history);  // VV: fills p_.f/t
   void step_euler();
   void step_velocity_verlet();
@@ -224,13 +225,14 @@ class DemSystem {
   std::vector<std::int64_t> col_pair_;
   // Per-pair history (tangential displacement / shear and, thesis model, the previous normal).
   std::vector<double> hist_x_, hist_y_, hist_z_, n0_x_, n0_y_, n0_z_;
-  // Per-pair force on i and c = n_ab x F_t (torque on i is R_i c, on j R_j c).
-  std::vector<double> pf_x_, pf_y_, pf_z_, pc_x_, pc_y_, pc_z_;
+  // Per-pair record of kPairStride doubles (one cache line): force on i (3), c = n_ab x F_t (3;
+  // torque on i is R_i c, on j R_j c), touching flag. The gather reads one line per pair.
+  static constexpr std::size_t kPairStride = 8;
+  std::vector<double> pout_;
   std::vector<double> pair_overlap_;  // per-pair overlap of the last evaluation (0 if apart)
   // Per-wall, per-particle history: [wall][3 * i + k] (and the previous normal for the cylinder).
   std::vector<std::vector<double>> wall_hist_;
   std::vector<double> cyl_n0_;
-  std::vector<double> wall_overlap_;  // per particle, largest wall overlap of the last evaluation
   std::vector<double> x_build_, y_build_, z_build_;
 
   double time_s_ = 0;
@@ -238,6 +240,8 @@ class DemSystem {
   long rebuilds_ = 0;
   long contact_events_ = 0;
   bool forces_valid_ = false;
+  bool rebuild_pending_ = false;  // euler: a particle moved more than skin/2 in the last step
+  double step_max_overlap_ = 0, step_max_wall_overlap_ = 0;  // of the last force evaluation
   bool parallel_ = true;  // false for small systems, where thread start-up costs more than it saves
   double run_max_overlap_ = 0;
 };
