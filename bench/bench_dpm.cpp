@@ -6,10 +6,12 @@
 // particle-steps/s = N * NRUN / phase-2 wall time, as the README measures LAMMPS and LIGGGHTS.
 //
 // usage: bench_dpm [--data FILE | --n 20000 --spacing 1.2] [--nsettle 5000] [--nrun 20000]
-//                  [--threads N] [--write-data FILE]
+//                  [--threads N] [--write-data FILE] [--reverse-order]
 // Without --data the packing is generated in memory exactly as gen_data.py does (same Mersenne
 // Twister stream and the same printed precision), so no Python is needed; --write-data writes it
-// in the LAMMPS data format for a byte-wise comparison with gen_data.py's file.
+// in the LAMMPS data format for a byte-wise comparison with gen_data.py's file. --reverse-order
+// stores the particles in reverse order: the same physics with different round-off, i.e. another
+// realisation of the chaotic settling (the spread of the end-of-run figures).
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -213,6 +215,7 @@ int main(int argc, char** argv) {
   int n = 20000, threads = 1;
   double sf = 1.2;
   long nsettle = 5000, nrun = 20000;
+  bool reverse = false;  // store particles in reverse id order: same physics, other round-off
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     auto next = [&]() -> std::string {
@@ -226,6 +229,7 @@ int main(int argc, char** argv) {
     else if (a == "--nrun") nrun = std::stol(next());
     else if (a == "--threads") threads = std::stoi(next());
     else if (a == "--write-data") write_path = next();
+    else if (a == "--reverse-order") reverse = true;
     else {
       std::cerr << "bench_dpm: unknown argument " << a << "\n";
       return 2;
@@ -239,9 +243,11 @@ int main(int argc, char** argv) {
       return 0;
     }
     ParticleStore particles;
-    for (std::size_t i = 0; i < pk.pos.size(); ++i)
+    for (std::size_t q = 0; q < pk.pos.size(); ++q) {
+      const std::size_t i = reverse ? pk.pos.size() - 1 - q : q;
       particles.add_sphere(pk.pos[i][0], pk.pos[i][1], pk.pos[i][2], pk.d, pk.rho, pk.vel[i][0], pk.vel[i][1],
                            pk.vel[i][2], static_cast<std::int64_t>(i + 1));
+    }
     DemOptions o;
     o.contact.model = ContactModel::kLammpsHookeHistory;
     o.contact.kn_n_m = 200.0;
