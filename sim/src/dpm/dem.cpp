@@ -237,6 +237,8 @@ void DemOptions::validate() const {
     require(std::isfinite(cylinder->cx_m) && std::isfinite(cylinder->cy_m) && std::isfinite(cylinder->radius_m) &&
                 cylinder->radius_m > 0.0,
             w, "cylinder.radius_m", cylinder->radius_m, "finite centre and radius > 0");
+  require(planes.size() + (cylinder ? 1 : 0) <= 32, w, "planes.size()", planes.size(),
+          "at most 32 walls (planes + cylinder)");
   require(threads >= 0, w, "threads", threads, ">= 0 (0 = OpenMP default)");
   require(std::isfinite(max_dt_over_contact_time) && max_dt_over_contact_time > 0.0, w,
           "max_dt_over_contact_time", max_dt_over_contact_time, "finite and > 0");
@@ -253,19 +255,23 @@ void DemOptions::validate(const ParticleStore& p) const {
     require(v->size() == n, w, "array size", v->size(), "equal to x.size() = " + std::to_string(n));
   double r_min = 1e300, r_max = 0, m_min = 1e300;
   for (std::size_t i = 0; i < n; ++i) {
-    const std::string who = particle_label(p, i);
+    // The label is only built for the message (building it for every particle is slow).
+    auto check = [&](bool ok, const std::string& field, double value, const std::string& constraint) {
+      if (!ok) require(false, w, particle_label(p, i) + " " + field, value, constraint);
+    };
     const double pos[3] = {p.x[i], p.y[i], p.z[i]};
     for (int a = 0; a < 3; ++a) {
       const std::string ax = std::string(1, "xyz"[a]);
-      require(std::isfinite(pos[a]), w, who + " " + ax, pos[a], "finite");
-      require(pos[a] >= box_lo_m[a] && pos[a] <= box_hi_m[a], w, who + " " + ax, pos[a],
+      check(std::isfinite(pos[a]), ax, pos[a], "finite");
+      if (!(pos[a] >= box_lo_m[a] && pos[a] <= box_hi_m[a]))
+        check(false, ax, pos[a],
               "inside the box [" + detail::to_text(box_lo_m[a]) + ", " + detail::to_text(box_hi_m[a]) + "] m");
     }
     for (const auto& [v, name] : {std::pair{p.vx[i], "vx"}, {p.vy[i], "vy"}, {p.vz[i], "vz"}, {p.wx[i], "wx"},
                                   {p.wy[i], "wy"}, {p.wz[i], "wz"}})
-      require(std::isfinite(v), w, who + " " + name, v, "finite");
-    require(std::isfinite(p.radius[i]) && p.radius[i] > 0.0, w, who + " radius", p.radius[i], "finite and > 0");
-    require(std::isfinite(p.mass[i]) && p.mass[i] > 0.0, w, who + " mass", p.mass[i], "finite and > 0");
+      check(std::isfinite(v), name, v, "finite");
+    check(std::isfinite(p.radius[i]) && p.radius[i] > 0.0, "radius", p.radius[i], "finite and > 0");
+    check(std::isfinite(p.mass[i]) && p.mass[i] > 0.0, "mass", p.mass[i], "finite and > 0");
     r_min = std::min(r_min, p.radius[i]);
     r_max = std::max(r_max, p.radius[i]);
     m_min = std::min(m_min, p.mass[i]);
@@ -276,13 +282,14 @@ void DemOptions::validate(const ParticleStore& p) const {
       const double dist = ((p.x[i] - pl.point[0]) * pl.normal[0] + (p.y[i] - pl.point[1]) * pl.normal[1] +
                            (p.z[i] - pl.point[2]) * pl.normal[2]) /
                           len;
-      require(dist >= p.radius[i] * (1.0 - 2.0 * initial_overlap_tolerance), w,
-              who + " distance to planes[" + std::to_string(k) + "]", dist,
+      if (!(dist >= p.radius[i] * (1.0 - 2.0 * initial_overlap_tolerance)))
+        check(false, "distance to planes[" + std::to_string(k) + "]", dist,
               ">= radius " + detail::to_text(p.radius[i]) + " m (no initial wall overlap)");
     }
     if (cylinder) {
       const double gap = cylinder->radius_m - std::hypot(p.x[i] - cylinder->cx_m, p.y[i] - cylinder->cy_m);
-      require(gap >= p.radius[i] * (1.0 - 2.0 * initial_overlap_tolerance), w, who + " gap to the cylinder", gap,
+      if (!(gap >= p.radius[i] * (1.0 - 2.0 * initial_overlap_tolerance)))
+        check(false, "gap to the cylinder", gap,
               ">= radius " + detail::to_text(p.radius[i]) + " m (inside, no initial wall overlap)");
     }
   }
@@ -332,7 +339,8 @@ void DemOptions::validate(const ParticleStore& p) const {
             const double dist = std::sqrt(rx * rx + ry * ry + rz * rz);
             const double overlap = p.radius[i] + p.radius[j] - dist;
             const double allowed = initial_overlap_tolerance * 2.0 * std::min(p.radius[i], p.radius[j]);
-            require(overlap <= allowed, w, "overlap of " + particle_label(p, i) + " and " + particle_label(p, j),
+            if (!(overlap <= allowed))
+              require(false, w, "overlap of " + particle_label(p, i) + " and " + particle_label(p, j),
                     overlap,
                     "<= initial_overlap_tolerance * smaller diameter = " + detail::to_text(allowed) + " m");
           }
@@ -365,6 +373,7 @@ DemSystem::DemSystem(DemOptions options, ParticleStore particles)
   }
   wall_hist_.assign(options_.planes.size() + (options_.cylinder ? 1 : 0), std::vector<double>(3 * n, 0.0));
   if (options_.cylinder) cyl_n0_.assign(3 * n, 0.0);
+  wall_touch_.assign(n, 0u);
   external_.fx.assign(n, 0.0);
   external_.fy.assign(n, 0.0);
   external_.fz.assign(n, 0.0);
@@ -564,15 +573,23 @@ void DemSystem::gather_particle(const ContactKernel& K, std::size_t i, bool upda
   const double xi = p_.x[i], yi = p_.y[i], zi = p_.z[i];
   const double wxr = ri * p_.wx[i], wyr = ri * p_.wy[i], wzr = ri * p_.wz[i];
   double wall_overlap = 0.0;
+  std::uint32_t mask = wall_touch_[i];
   for (std::size_t w = 0; w < plane_normals_.size(); ++w) {
     const auto& N = plane_normals_[w];
     const auto& P = options_.planes[w].point;
     const double dist = (xi - P[0]) * N[0] + (yi - P[1]) * N[1] + (zi - P[2]) * N[2];
-    double* h = &wall_hist_[w][3 * i];
+    const std::uint32_t bit = 1u << w;
     if (dist >= ri) {
-      if (update_history) h[0] = h[1] = h[2] = 0.0;
+      // The touch mask avoids reading (and rewriting) every wall history every step.
+      if (update_history && (mask & bit)) {
+        double* h = &wall_hist_[w][3 * i];
+        h[0] = h[1] = h[2] = 0.0;
+        mask &= ~bit;
+      }
       continue;
     }
+    double* h = &wall_hist_[w][3 * i];
+    if (update_history) mask |= bit;
     const ContactResult c = contact(K, -N[0], -N[1], -N[2], ri - dist, p_.vx[i], p_.vy[i], p_.vz[i], wxr, wyr, wzr,
                                     mi, h[0], h[1], h[2], nullptr, false, update_history);
     wall_overlap = std::max(wall_overlap, ri - dist);
@@ -586,9 +603,14 @@ void DemSystem::gather_particle(const ContactKernel& K, std::size_t i, bool upda
     const double gap = C.radius_m - rho;
     double* h = &wall_hist_.back()[3 * i];
     double* n0 = &cyl_n0_[3 * i];
+    const std::uint32_t bit = 1u << plane_normals_.size();
     if (gap >= ri || rho == 0.0) {
-      if (update_history) h[0] = h[1] = h[2] = n0[0] = n0[1] = n0[2] = 0.0;
+      if (update_history && (mask & bit)) {
+        h[0] = h[1] = h[2] = n0[0] = n0[1] = n0[2] = 0.0;
+        mask &= ~bit;
+      }
     } else {
+      if (update_history) mask |= bit;
       const ContactResult c = contact(K, ex / rho, ey / rho, 0.0, ri - gap, p_.vx[i], p_.vy[i], p_.vz[i], wxr, wyr,
                                       wzr, mi, h[0], h[1], h[2], n0, true, update_history);
       wall_overlap = std::max(wall_overlap, ri - gap);
@@ -597,6 +619,7 @@ void DemSystem::gather_particle(const ContactKernel& K, std::size_t i, bool upda
     }
   }
   wall_overlap_out = wall_overlap;
+  wall_touch_[i] = mask;
   const auto& g = options_.gravity_m_s2;
   fx = sx + mi * g[0] + external_.fx[i];
   fy = sy + mi * g[1] + external_.fy[i];

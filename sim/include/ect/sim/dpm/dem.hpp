@@ -233,6 +233,7 @@ class DemSystem {
   // Per-wall, per-particle history: [wall][3 * i + k] (and the previous normal for the cylinder).
   std::vector<std::vector<double>> wall_hist_;
   std::vector<double> cyl_n0_;
+  std::vector<std::uint32_t> wall_touch_;  // per particle: bit w set while wall w's history is non-zero
   std::vector<double> x_build_, y_build_, z_build_;
 
   double time_s_ = 0;
