@@ -525,9 +525,11 @@ void DemSystem::pair_forces(bool update_history) {
         for (int q = 0; q < 7; ++q) out[q] = 0.0;
         pair_overlap_[k] = 0.0;
       }
-      if (update_history && (hist_x_[k] != 0.0 || hist_y_[k] != 0.0 || hist_z_[k] != 0.0 || n0_x_[k] != 0.0 ||
-                             n0_y_[k] != 0.0 || n0_z_[k] != 0.0))
-        hist_x_[k] = hist_y_[k] = hist_z_[k] = n0_x_[k] = n0_y_[k] = n0_z_[k] = 0.0;
+      if (update_history && (hist_x_[k] != 0.0 || hist_y_[k] != 0.0 || hist_z_[k] != 0.0 ||
+                             (K.thesis && (n0_x_[k] != 0.0 || n0_y_[k] != 0.0 || n0_z_[k] != 0.0)))) {
+        hist_x_[k] = hist_y_[k] = hist_z_[k] = 0.0;
+        if (K.thesis) n0_x_[k] = n0_y_[k] = n0_z_[k] = 0.0;  // the previous normal is thesis-only
+      }
       continue;
     }
     const double r = std::sqrt(rsq);
@@ -535,12 +537,13 @@ void DemSystem::pair_forces(bool update_history) {
     const double nx = rx * inv_r, ny = ry * inv_r, nz = rz * inv_r;
     const double mi = p_.mass[i], mj = p_.mass[j];
     const double m_ab = mi * mj / (mi + mj);
-    double n0[3] = {n0_x_[k], n0_y_[k], n0_z_[k]};
+    double n0[3] = {0.0, 0.0, 0.0};
+    if (K.thesis) n0[0] = n0_x_[k], n0[1] = n0_y_[k], n0[2] = n0_z_[k];
     const ContactResult c =
         contact(K, nx, ny, nz, radsum - r, p_.vx[i] - p_.vx[j], p_.vy[i] - p_.vy[j], p_.vz[i] - p_.vz[j],
                 ri * p_.wx[i] + rj * p_.wx[j], ri * p_.wy[i] + rj * p_.wy[j], ri * p_.wz[i] + rj * p_.wz[j], m_ab,
-                hist_x_[k], hist_y_[k], hist_z_[k], n0, true, update_history);
-    if (update_history) n0_x_[k] = n0[0], n0_y_[k] = n0[1], n0_z_[k] = n0[2];
+                hist_x_[k], hist_y_[k], hist_z_[k], n0, K.thesis, update_history);
+    if (update_history && K.thesis) n0_x_[k] = n0[0], n0_y_[k] = n0[1], n0_z_[k] = n0[2];
     out[0] = c.fx, out[1] = c.fy, out[2] = c.fz;
     out[3] = c.cx, out[4] = c.cy, out[5] = c.cz;
     out[6] = 1.0;  // touching
