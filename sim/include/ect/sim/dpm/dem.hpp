@@ -40,7 +40,8 @@
 // Determinism: pair forces go into a per-pair array; each particle then gathers its pairs in a
 // fixed order (pairs with higher-index partners, then lower-index partners, then walls, gravity,
 // external force). Results are bit-identical for any thread count, and (because non-touching
-// list entries add exact zeros and history is reset the moment a contact opens) also for any skin.
+// list entries add exact zeros and history is reset the moment a contact ends) also for any skin,
+// as long as particles keep their index.
 #include <array>
 #include <cstdint>
 #include <functional>
