@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "options.hpp"
 #include "ect/analysis/analyze.hpp"
 #include "ect/figures/analysis_figures.hpp"
 #include "ect/geometry/sensor.hpp"
@@ -61,84 +62,70 @@ int run(K kind, const AnalyzeArgs& a) {
   return kExitOk;
 }
 
-// An enum option by its names (the library's to_string/from_string table): any
-// other value is a usage error; --help shows the names and the library default.
-template <class E, std::size_t N>
-CLI::Option* add_enum(CLI::App* sub, const std::string& flag, E& field,
-                      const std::array<std::pair<E, std::string_view>, N>& table, const std::string& help) {
-  std::string names;
-  for (const auto& [e, name] : table) names += (names.empty() ? "" : "|") + std::string(name);
-  auto* o = sub->add_option(flag, field, help);
-  o->transform(CLI::Validator(
-      [table, names](std::string& s) -> std::string {
-        for (const auto& [e, name] : table)
-          if (s == name) {
-            s = std::to_string(static_cast<int>(e));
-            return {};
-          }
-        return "'" + s + "' is not one of " + names;
-      },
-      names, "enum name"));
-  o->default_str(enum_to_string(table, field));
-  return o;
+// The names of an enum's to_string/from_string table, for --help: "a | b | c".
+template <class Table>
+std::string names(const Table& table) {
+  std::string out;
+  for (const auto& [e, name] : table) out += (out.empty() ? "" : " | ") + std::string(name);
+  return out;
 }
 
-// The options `kind` uses, each bound to its field of the library options.
+// The options `kind` uses, each bound to its field of the library options
+// (cli/options.hpp): the defaults shown are the library's.
 void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
   const bool pdf = ea::includes(kind, K::kPdf), radial = ea::includes(kind, K::kRadial);
   const bool velocity = ea::includes(kind, K::kVelocity), spectrum = ea::includes(kind, K::kSpectrum);
   const bool pictures = kind == K::kAll;
   ea::AnalyzeOptions& o = a.opt;
+  Binder b(sub, "analysis::AnalyzeOptions");
   sub->add_option("tomograms", a.tomograms, "Tomogram files (HDF5), one run each")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--output-dir", a.out_dir, "Output directory (JSON, CSV, PNG, SVG)")->required();
-  sub->add_option("--plane", o.planes, "Planes to analyse (repeat or comma separated; default all)")->delimiter(',');
-  sub->add_option("--window", o.window, "Analysis window begin:end in seconds of the tomogram's time axis (e.g. 30:90)")
-      ->capture_default_str();
-  if (pdf) sub->add_option("--bin-width", o.bin_width, "Porosity PDF bin width")->capture_default_str();
+  b.value("--plane", o.planes, "planes", "Planes to analyse (repeat or comma separated; default all)")->delimiter(',');
+  b.value("--window", o.window, "window",
+          "Analysis window begin:end in seconds of the tomogram's time axis (e.g. 30:90; default all)");
+  if (pdf) b.value("--bin-width", o.bin_width, "bin_width", "Porosity PDF bin width");
   if (radial)
-    sub->add_option("--rings", o.rings, "Equal-area rings of the radial profile (and of --region ring)")
-        ->capture_default_str();
+    b.value("--rings", o.rings, "rings", "Equal-area rings of the radial profile (and of --region ring)");
   else if (velocity)
-    sub->add_option("--rings", o.rings, "Equal-area rings for --region ring")->capture_default_str();
+    b.value("--rings", o.rings, "rings", "Equal-area rings for --region ring");
   if (velocity) {
-    sub->add_option("--max-lag", o.max_lag, "Cross-correlation lag range +- [frames]")->capture_default_str();
-    add_enum(sub, "--peak-fit", o.peak_fit, ea::kPeakFitNames, "Sub-frame peak fit");
-    add_enum(sub, "--peak-on", o.peak_on, ea::kCcfKindNames, "CCF searched for the peak");
-    sub->add_option("--min-strength", o.min_strength, "Flag peaks with CS (eq. 6.2) <= this")->capture_default_str();
-    sub->add_option("--min-coefficient", o.min_coefficient, "Flag peaks whose normalised CCF is below this")
-        ->capture_default_str();
-    sub->add_option("--sliding-s", o.sliding_s, "Sliding-window length [s] (0 = whole window only)")
-        ->capture_default_str();
-    sub->add_option("--sliding-step-s", o.sliding_step_s, "Sliding-window step [s] (0 = half the length)")
-        ->capture_default_str();
-    add_enum(sub, "--region", o.region, ea::kCcfRegionNames, "Also correlate per");
-    sub->add_option("--lower-plane", o.lower_plane, "Lower plane for the velocity (default: first plane)")
-        ->capture_default_str();
-    sub->add_option("--upper-plane", o.upper_plane, "Upper plane for the velocity (default: second plane)")
-        ->capture_default_str();
+    b.value("--max-lag", o.max_lag, "max_lag", "Cross-correlation lag range +- [frames]");
+    b.choice("--peak-fit", o.peak_fit, ea::peak_fit_from_string, "peak_fit", "Sub-frame peak fit: " + names(ea::kPeakFitNames));
+    b.choice("--peak-on", o.peak_on, ea::ccf_kind_from_string, "peak_on", "CCF searched for the peak: " + names(ea::kCcfKindNames));
+    b.value("--min-strength", o.min_strength, "min_strength", "Flag peaks with CS (eq. 6.2) <= this");
+    b.value("--min-coefficient", o.min_coefficient, "min_coefficient", "Flag peaks whose normalised CCF is below this");
+    b.value("--sliding-s", o.sliding_s, "sliding_s", "Sliding-window length [s] (0 = whole window only)");
+    b.value("--sliding-step-s", o.sliding_step_s, "sliding_step_s", "Sliding-window step [s] (0 = half the length)");
+    b.choice("--region", o.region, ea::ccf_region_from_string, "region", "Also correlate per: " + names(ea::kCcfRegionNames));
+    b.value("--lower-plane", o.lower_plane, "lower_plane", "Lower plane for the velocity (default: first plane)");
+    b.value("--upper-plane", o.upper_plane, "upper_plane", "Upper plane for the velocity (default: second plane)");
     sub->add_option("--sensor", a.sensor,
                     pictures ? "Sensor file (TOML): plane spacing for the velocity, pipe radius for axes"
                              : "Sensor file (TOML): plane spacing for the velocity, pipe radius for the pixel map")
         ->check(CLI::ExistingFile);
-    sub->add_option("--plane-spacing-m", o.plane_spacing_m, "Plane spacing [m] (instead of --sensor)");
+    b.optional("--plane-spacing-m", o.plane_spacing_m, "plane_spacing_m",
+               "Plane spacing [m] (instead of --sensor; default: from the sensor)");
   }
   if (spectrum) {
-    sub->add_option("--segment-length", o.segment_length, "Welch segment length [frames]")->capture_default_str();
-    add_enum(sub, "--quantity", o.quantity, ea::kQuantityNames, "Spectrum of the plane-averaged quantity");
+    b.value("--segment-length", o.segment_length, "segment_length", "Welch segment length [frames]");
+    b.choice("--quantity", o.quantity, ea::quantity_from_string, "quantity",
+             "Spectrum of the plane-averaged quantity: " + names(ea::kQuantityNames));
   }
-  sub->add_option("--label", o.labels, "Run label per tomogram (default: file stem)");
-  sub->add_option("--pressure-bar", o.pressures_bar,
-                  "Absolute pressure per tomogram [bar], repeat or comma separated (default: from the file)")
+  b.value("--label", o.labels, "labels", "Run label per tomogram (default: file stem)");
+  b.value("--pressure-bar", o.pressures_bar, "pressures_bar",
+          "Absolute pressure per tomogram [bar], repeat or comma separated (default: from the file)")
       ->delimiter(',');
-  add_enum(sub, "--non-finite", o.non_finite, ea::kNonFinitePolicyNames, "Frames with NaN/inf pixels");
+  b.choice("--non-finite", o.non_finite, ea::non_finite_policy_from_string, "non_finite",
+           "Frames with NaN/inf pixels: " + names(ea::kNonFinitePolicyNames));
   if (pictures) {
-    sub->add_option("--frame-s", o.frame_s, "Time of the frame picture [s] (default: highest plane porosity)");
-    sub->add_option("--slice-s", o.slice_s, "Duration of the slice-versus-time picture [s]")->capture_default_str();
+    b.optional("--frame-s", o.frame_s, "frame_s", "Time of the frame picture [s] (default: highest plane porosity)");
+    b.value("--slice-s", o.slice_s, "slice_s", "Duration of the slice-versus-time picture [s]");
   }
-  sub->add_option("--width", a.fig.size.width, "Picture width [px]")->capture_default_str();
-  sub->add_option("--height", a.fig.size.height, "Picture height [px]")->capture_default_str();
+  Binder f(sub, "figures::FigureOptions");
+  f.value("--width", a.fig.size.width, "size.width", "Picture width [px]");
+  f.value("--height", a.fig.size.height, "size.height", "Picture height [px]");
   sub->add_flag("--json", a.json, "Print the JSON summary on stdout");
 }
 

@@ -8,20 +8,30 @@
 #include <memory>
 
 #include "command.hpp"
+#include "options.hpp"
 #include "ect/studies/method_study.hpp"
 #include "ect/studies/study_output.hpp"
 
 namespace ect::cli {
 namespace {
 
+// The study's numbers are bound to the fields of the full form, studies::full_study_options()
+// (cli/options.hpp), so --help shows the library's values; --quick starts from
+// studies::quick_study_options() instead, and only the options given replace its fields.
+// The paths (output and sensor directory) are the CLI's own, relative to the working
+// directory (the repository root).
+constexpr const char* kDefaultOutputDir = "bench-out";
+constexpr const char* kDefaultSensorDir = "sensors";
+
 struct BenchArgs {
   bool quick = false;
-  std::string out_dir = "bench-out";
-  std::string report;  // "" = <out>/reconstruction.md only when out is docs/benchmarks
-  std::string sensor_dir = "sensors";  // relative to the working directory (the repository root)
-  int realisations = 0;
-  std::vector<int> threads;
-  double timing_seconds = -1;
+  std::string out_dir = kDefaultOutputDir;
+  std::string report;  // "" = <out>/reconstruction.md
+  std::string sensor_dir = kDefaultSensorDir;
+  studies::StudyOptions given = studies::full_study_options(kDefaultSensorDir);
+  const CLI::Option* realisations = nullptr;
+  const CLI::Option* threads = nullptr;
+  const CLI::Option* timing_seconds = nullptr;
   bool no_report = false;
   std::string command;
 };
@@ -29,9 +39,9 @@ struct BenchArgs {
 int run(const BenchArgs& a) {
   namespace fs = std::filesystem;
   auto opt = a.quick ? studies::quick_study_options(a.sensor_dir) : studies::full_study_options(a.sensor_dir);
-  if (a.realisations > 0) opt.noise_realisations = a.realisations;
-  if (!a.threads.empty()) opt.thread_counts = a.threads;
-  if (a.timing_seconds >= 0) opt.timing_seconds = a.timing_seconds;
+  if (a.realisations->count()) opt.noise_realisations = a.given.noise_realisations;
+  if (a.threads->count()) opt.thread_counts = a.given.thread_counts;
+  if (a.timing_seconds->count()) opt.timing_seconds = a.given.timing_seconds;
   const bool tty = stderr_is_terminal();
   std::string last_stage;
   const auto result = studies::run_method_study(opt, [&](double f, const std::string& stage) {
@@ -73,16 +83,29 @@ const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
       "bench",
       "Reconstruction method study: accuracy vs frames/s of every method over its parameter on FD phantoms, "
       "semiconvergence, concentration models, linear model vs FD; CSV tables, charts and a markdown report");
-  sub->add_flag("--quick", a->quick, "Quick form (coarse meshes, few phantoms and parameters; about a minute on one core)");
-  sub->add_option("-o,--output-dir", a->out_dir, "Output directory (tables; charts in <dir>/figures)")
-      ->capture_default_str();
+  const studies::StudyOptions quick = studies::quick_study_options(kDefaultSensorDir);
+  sub->add_flag("--quick", a->quick,
+                "Quick form, studies::quick_study_options() (coarse meshes, few phantoms and parameters; about a "
+                "minute on one core); without it the full form, studies::full_study_options()");
+  sub->add_option("-o,--output-dir", a->out_dir,
+                  std::string("Output directory (tables; charts in <dir>/figures); default ") + kDefaultOutputDir);
   sub->add_option("--report", a->report, "Markdown report path (default <output-dir>/reconstruction.md)");
   sub->add_flag("--no-report", a->no_report, "Do not write the markdown report");
-  sub->add_option("--sensor-dir", a->sensor_dir, "Directory with pvc300-12e.toml and lab100-8e-guarded.toml")
-      ->capture_default_str();
-  sub->add_option("--realisations", a->realisations, "Noise realisations per phantom (0 = the form's default)");
-  sub->add_option("--threads", a->threads, "Thread counts timed (default 1 2)");
-  sub->add_option("--timing-seconds", a->timing_seconds, "Minimum wall time per speed measurement [s]");
+  sub->add_option("--sensor-dir", a->sensor_dir,
+                  std::string("Directory with pvc300-12e.toml and lab100-8e-guarded.toml; default ") +
+                      kDefaultSensorDir + " (relative to the working directory)");
+  Binder b(sub, "studies::full_study_options()");
+  a->realisations = b.value("--realisations", a->given.noise_realisations, "noise_realisations",
+                            "Noise realisations per phantom and noise level > 0 (--quick: " +
+                                std::to_string(quick.noise_realisations) + ")");
+  std::vector<std::string> quick_threads;
+  for (int t : quick.thread_counts) quick_threads.push_back(std::to_string(t));
+  a->threads = b.value("--threads", a->given.thread_counts, "thread_counts",
+                       "Thread counts timed, space or comma separated (--quick: " + list_text(quick_threads) + ")")
+                   ->delimiter(',');
+  a->timing_seconds = b.value("--timing-seconds", a->given.timing_seconds, "timing_seconds",
+                              "Minimum wall time per speed measurement [s] (--quick: " +
+                                  number_text(quick.timing_seconds) + ")");
   return std::function<int()>([a] {
     // The command line (as parsed), quoted in the report.
     a->command = "ect bench";
@@ -90,13 +113,13 @@ const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
     a->command += " -o " + a->out_dir;
     if (!a->report.empty()) a->command += " --report " + a->report;
     if (a->no_report) a->command += " --no-report";
-    if (a->sensor_dir != "sensors") a->command += " --sensor-dir " + a->sensor_dir;
-    if (a->realisations > 0) a->command += " --realisations " + std::to_string(a->realisations);
-    if (!a->threads.empty()) {
+    if (a->sensor_dir != kDefaultSensorDir) a->command += " --sensor-dir " + a->sensor_dir;
+    if (a->realisations->count()) a->command += " --realisations " + std::to_string(a->given.noise_realisations);
+    if (a->threads->count()) {
       a->command += " --threads";
-      for (int t : a->threads) a->command += " " + std::to_string(t);
+      for (int t : a->given.thread_counts) a->command += " " + std::to_string(t);
     }
-    if (a->timing_seconds >= 0) a->command += " --timing-seconds " + std::to_string(a->timing_seconds);
+    if (a->timing_seconds->count()) a->command += " --timing-seconds " + number_text(a->given.timing_seconds);
     return run(*a);
   });
 });

@@ -9,22 +9,20 @@
 #include <optional>
 
 #include "command.hpp"
+#include "options.hpp"
 #include "ect/analysis/fluidization.hpp"
 #include "ect/core/error.hpp"
 
 namespace ect::cli {
 namespace {
 
+// The options are bound to the fields of analysis::UmfSeriesOptions (cli/options.hpp), so
+// every default (pressures, reference pressure, multiple, DPM excess, temperature,
+// correlation, particles) is the library's. The particle overrides have no default of
+// their own: unset, the preset's value is kept.
 struct UmfArgs {
-  std::string particles = "lldpe";
-  std::optional<double> diameter_m, density_kg_m3, voidage_mf;
-  double sphericity = 1.0;
-  double temperature_k = 293.15;
-  std::vector<double> pressures_bar{1, 2, 4, 8, 16, 20};
-  double reference_bar = 1.0;
-  double multiple = 3.0;
-  double dpm_excess_m_s = 0.177;
-  std::string correlation = "ergun";  // with the presets' eps_mf it reproduces the thesis tables
+  analysis::UmfSeriesOptions options;
+  std::optional<double> diameter_m, density_kg_m3, sphericity, voidage_mf;
   bool json = false;
 };
 
@@ -34,32 +32,38 @@ std::string num(double v, int decimals) {
   return buf;
 }
 
+constexpr const char* kCustom = "custom";
+
+// --particles: a preset (carrying its eps_mf) or "custom" (d and rho_p from the options).
+analysis::Particles parse_particles(const std::string& s) {
+  if (s == kCustom) {
+    analysis::Particles p;
+    p.name = kCustom;
+    return p;
+  }
+  try {
+    return analysis::preset_particles(analysis::particle_preset_from_string(s));
+  } catch (const OptionError&) {
+    std::string names;
+    for (const auto& [preset, name] : analysis::kParticlePresetNames) names += std::string(name) + "|";
+    throw OptionError("particles = '" + s + "' is not one of " + names + kCustom);
+  }
+}
+
 int run(const UmfArgs& a) {
-  analysis::UmfSeriesOptions o;
+  analysis::UmfSeriesOptions o = a.options;
   std::optional<analysis::ParticlePreset> preset;
-  if (a.particles == "custom") {
+  if (o.particles.name == kCustom) {
     if (!a.diameter_m || !a.density_kg_m3)
       throw OptionError("--particles custom needs --diameter-m and --density");
-    o.particles.name = "custom";
   } else {
-    try {
-      preset = analysis::particle_preset_from_string(a.particles);
-    } catch (const OptionError&) {
-      throw OptionError("--particles = '" + a.particles + "' is not one of lldpe, glass, dpm-lldpe, custom");
-    }
-    o.particles = analysis::preset_particles(*preset);  // carries its eps_mf
+    preset = analysis::particle_preset_from_string(o.particles.name);
   }
   if (a.diameter_m) o.particles.diameter_m = *a.diameter_m;
   if (a.density_kg_m3) o.particles.density_kg_m3 = *a.density_kg_m3;
-  o.particles.sphericity = a.sphericity;
+  if (a.sphericity) o.particles.sphericity = *a.sphericity;
   if (a.voidage_mf) o.particles.voidage_mf = *a.voidage_mf;
-  o.gas = analysis::nitrogen(a.temperature_k);
-  o.pressures_pa.clear();
-  for (double p : a.pressures_bar) o.pressures_pa.push_back(p * analysis::kPascalPerBar);
-  o.reference_pressure_pa = a.reference_bar * analysis::kPascalPerBar;
-  o.multiple = a.multiple;
-  o.dpm_excess_m_s = a.dpm_excess_m_s;
-  o.correlation = analysis::umf_correlation_from_string(a.correlation);
+  o.gas = analysis::nitrogen(o.gas.temperature_k);  // viscosity at the chosen temperature
   const analysis::UmfSeries s = analysis::velocity_series(o);
 
   // Thesis table of a preset as long as the particles themselves (d, rho) are the preset's:
@@ -98,7 +102,7 @@ int run(const UmfArgs& a) {
                 {"viscosity_pa_s", o.gas.viscosity_pa_s},
                 {"temperature_k", o.gas.temperature_k}};
     j["correlation"] = analysis::to_string(s.correlation);
-    j["reference_pressure_bar"] = a.reference_bar;
+    j["reference_pressure_bar"] = o.reference_pressure_pa / analysis::kPascalPerBar;
     j["u_mf_reference_m_s"] = s.u_mf_reference_m_s;
     j["multiple"] = o.multiple;
     j["dpm_excess_m_s"] = o.dpm_excess_m_s;
@@ -131,10 +135,10 @@ int run(const UmfArgs& a) {
             << ", eps_mf = " << o.particles.voidage_mf << ") in " << o.gas.name << " at " << o.gas.temperature_k
             << " K (mu = " << o.gas.viscosity_pa_s << " Pa s)\n"
             << "series use " << analysis::to_string(s.correlation) << "; excess velocity = u_mf("
-            << a.reference_bar << " bar) = " << num(s.u_mf_reference_m_s, 3) << " m/s; DPM excess velocity "
+            << o.reference_pressure_pa / analysis::kPascalPerBar << " bar) = " << num(s.u_mf_reference_m_s, 3) << " m/s; DPM excess velocity "
             << num(o.dpm_excess_m_s, 3) << " m/s\n";
   char head[256];
-  const std::string mult = num(a.multiple, 1) + "*umf";
+  const std::string mult = num(o.multiple, 1) + "*umf";
   const std::string dpm_head = "umf+" + num(o.dpm_excess_m_s, 3);
   std::snprintf(head, sizeof head, "%6s  %12s  %9s  %9s  %9s  %11s  %6s  %9s", "P[bar]", "rho_g[kg/m3]", "Ar",
                 "umf_Ergun", "umf_WenYu", "umf+umf_ref", mult.c_str(), dpm_head.c_str());
@@ -166,27 +170,30 @@ const CommandRegistrar kRegistrar("umf", [](CLI::App& app) {
   auto* sub = app.add_subcommand(
       "umf", "Minimum fluidisation velocity (Ergun, Wen & Yu) versus pressure, the constant-excess-velocity "
              "and k*u_mf series of thesis Tables 6.1/6.2 and the DPM series of Table 4.2 (u_mf + 0.177 m/s)");
-  sub->add_option("--particles", a->particles,
-                  "lldpe (1.1 mm, 750 kg/m^3, eps_mf 0.42) | glass (0.5 mm, 2526 kg/m^3, eps_mf 0.40) | "
-                  "dpm-lldpe (0.5 mm, 925 kg/m^3, eps_mf 0.40) | custom")
-      ->capture_default_str();
-  sub->add_option("--diameter-m", a->diameter_m, "Particle diameter [m] (required for custom)");
-  sub->add_option("--density", a->density_kg_m3, "Particle density [kg/m^3] (required for custom)");
-  sub->add_option("--sphericity", a->sphericity, "Particle sphericity (Ergun)")->capture_default_str();
+  analysis::UmfSeriesOptions& o = a->options;
+  Binder b(sub, "analysis::UmfSeriesOptions");
+  b.custom<analysis::Particles>(
+      "--particles", o.particles, parse_particles, [](const analysis::Particles& p) { return p.name; },
+      "particles",
+      "lldpe (1.1 mm, 750 kg/m^3, eps_mf 0.42) | glass (0.5 mm, 2526 kg/m^3, eps_mf 0.40) | "
+      "dpm-lldpe (0.5 mm, 925 kg/m^3, eps_mf 0.40) | custom");
+  sub->add_option("--diameter-m", a->diameter_m, "Particle diameter [m] (default: the preset's; required for custom)");
+  sub->add_option("--density", a->density_kg_m3,
+                  "Particle density [kg/m^3] (default: the preset's; required for custom)");
+  sub->add_option("--sphericity", a->sphericity, "Particle sphericity phi (Ergun; default: the preset's)");
   sub->add_option("--eps-mf,--voidage-mf", a->voidage_mf,
                   "Bed voidage at minimum fluidisation (Ergun); default: the preset's (custom: 0.4). The thesis "
                   "comparison columns are kept");
-  sub->add_option("--temperature-k", a->temperature_k, "Nitrogen temperature [K]")->capture_default_str();
-  sub->add_option("--pressures", a->pressures_bar, "Absolute pressures [bar], comma separated")
-      ->delimiter(',')
-      ->capture_default_str();
-  sub->add_option("--reference-bar", a->reference_bar, "Pressure whose u_mf is the excess velocity [bar]")
-      ->capture_default_str();
-  sub->add_option("--multiple", a->multiple, "k of the k*u_mf series")->capture_default_str();
-  sub->add_option("--dpm-excess-m-s", a->dpm_excess_m_s, "Excess velocity of the DPM series [m/s] (thesis Table 4.2)")
-      ->capture_default_str();
-  sub->add_option("--correlation", a->correlation, "u_mf used for the series: ergun (with the preset's eps_mf) | wen-yu")
-      ->capture_default_str();
+  b.value("--temperature-k", o.gas.temperature_k, "gas.temperature_k", "Nitrogen temperature [K]");
+  b.scaled_list("--pressures", o.pressures_pa, analysis::kPascalPerBar, "pressures_pa",
+                "Absolute pressures [bar], comma separated");
+  b.scaled("--reference-bar", o.reference_pressure_pa, analysis::kPascalPerBar, "reference_pressure_pa",
+           "Pressure whose u_mf is the excess velocity [bar]");
+  b.value("--multiple", o.multiple, "multiple", "k of the k*u_mf series");
+  b.value("--dpm-excess-m-s", o.dpm_excess_m_s, "dpm_excess_m_s",
+          "Excess velocity of the DPM series [m/s] (thesis Table 4.2)");
+  b.choice("--correlation", o.correlation, analysis::umf_correlation_from_string, "correlation",
+           "u_mf used for the series: ergun (with the preset's eps_mf) | wen-yu");
   sub->add_flag("--json", a->json, "Print JSON instead of a table");
   return [a] { return run(*a); };
 });

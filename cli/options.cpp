@@ -54,6 +54,31 @@ CLI::Option* Binder::scaled(const std::string& names, double& field, double unit
   return record(o, field_name, buf, unit, BindingKind::kValue);
 }
 
+CLI::Option* Binder::scaled_list(const std::string& names, std::vector<double>& field, double unit,
+                                 const std::string& field_name, const std::string& help) {
+  CLI::Option* o = command_->add_option_function<std::vector<double>>(
+      names,
+      [&field, unit](const std::vector<double>& v) {
+        field.clear();
+        for (double x : v) field.push_back(x * unit);
+      },
+      help);
+  o->delimiter(',');
+  std::vector<std::string> items;
+  for (double x : field) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.12g", x / unit);
+    items.push_back(buf);
+  }
+  return record(o, field_name, list_text(items), unit, BindingKind::kValue);
+}
+
+CLI::Option* Binder::optional(const std::string& names, std::optional<double>& field, const std::string& field_name,
+                              const std::string& help) {
+  CLI::Option* o = command_->add_option_function<double>(names, [&field](double v) { field = v; }, help);
+  return record(o, field_name, field ? number_text(*field) : std::string(), 1.0, BindingKind::kValue);
+}
+
 CLI::Option* Binder::flag(const std::string& names, bool& field, const std::string& field_name,
                           const std::string& help) {
   CLI::Option* o = command_->add_flag_callback(names, [&field] { field = true; }, help);

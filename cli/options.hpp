@@ -12,6 +12,7 @@
 // OptionError, which main() reports like any error of the command (exit code 1).
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -80,6 +81,10 @@ class Binder {
   // the default shown is field / unit to 12 significant digits.
   CLI::Option* scaled(const std::string& names, double& field, double unit, const std::string& field_name,
                       const std::string& help);
+  // A list of numbers in other units (comma separated or repeated): each field entry =
+  // option value * unit (1e5: bar -> Pa); the default shown is each entry / unit.
+  CLI::Option* scaled_list(const std::string& names, std::vector<double>& field, double unit,
+                           const std::string& field_name, const std::string& help);
 
   // An enum with a to_string(E) (found by ADL) and the given from-string function, which
   // throws the library's OptionError for an unknown name.
@@ -102,6 +107,10 @@ class Binder {
     o->type_name("TEXT");
     return record(o, field_name, print(field), 1.0, BindingKind::kValue);
   }
+
+  // An optional number: unset (the default, shown as "") leaves the choice to the library.
+  CLI::Option* optional(const std::string& names, std::optional<double>& field, const std::string& field_name,
+                        const std::string& help);
 
   // --name sets `field` (library default false) to true.
   CLI::Option* flag(const std::string& names, bool& field, const std::string& field_name, const std::string& help);

@@ -49,7 +49,7 @@ foreach(dir IN LISTS test_dirs)
       if(TARGET ect_sim)
         target_link_libraries(test_${mod} PRIVATE ect_sim)
       endif()
-      if(mod STREQUAL "study" AND TARGET ect_studies)
+      if((mod STREQUAL "study" OR mod STREQUAL "cli") AND TARGET ect_studies)
         target_link_libraries(test_${mod} PRIVATE ect_studies)
       endif()
       target_compile_definitions(test_${mod} PRIVATE

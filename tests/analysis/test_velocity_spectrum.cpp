@@ -338,25 +338,39 @@ TEST(KnownAnswerUmf, SmallAndLargeParticleLimits) {
 
 TEST(InvariantUmf, DecreasesWithPressureForBothCorrelationsAndParticles) {
   for (const auto& parts : {ea::lldpe_particles(), ea::glass_particles()}) {
-    ea::UmfSeriesOptions o;
-    o.particles = parts;
-    const auto s = ea::velocity_series(o);
-    ASSERT_EQ(s.rows.size(), 6u);
-    EXPECT_NEAR(s.rows[0].pressure_pa, 1e5, 1e-9);
-    for (std::size_t i = 1; i < s.rows.size(); ++i) {
-      EXPECT_LT(s.rows[i].u_mf_ergun_m_s, s.rows[i - 1].u_mf_ergun_m_s) << parts.name;
-      EXPECT_LT(s.rows[i].u_mf_wen_yu_m_s, s.rows[i - 1].u_mf_wen_yu_m_s) << parts.name;
-      EXPECT_LT(s.rows[i].u_multiple_m_s, s.rows[i - 1].u_multiple_m_s);
+    for (const auto correlation : {ea::UmfCorrelation::kErgun, ea::UmfCorrelation::kWenYu}) {
+      ea::UmfSeriesOptions o;
+      o.particles = parts;
+      o.correlation = correlation;
+      const auto s = ea::velocity_series(o);
+      EXPECT_EQ(s.correlation, correlation);
+      ASSERT_EQ(s.rows.size(), 6u);
+      EXPECT_NEAR(s.rows[0].pressure_pa, 1e5, 1e-9);
+      for (std::size_t i = 1; i < s.rows.size(); ++i) {
+        EXPECT_LT(s.rows[i].u_mf_ergun_m_s, s.rows[i - 1].u_mf_ergun_m_s) << parts.name;
+        EXPECT_LT(s.rows[i].u_mf_wen_yu_m_s, s.rows[i - 1].u_mf_wen_yu_m_s) << parts.name;
+        EXPECT_LT(s.rows[i].u_multiple_m_s, s.rows[i - 1].u_multiple_m_s);
+      }
+      for (const auto& r : s.rows) {
+        EXPECT_NEAR(r.u_constant_excess_m_s, r.u_mf_m_s + s.u_mf_reference_m_s, 1e-12);
+        EXPECT_NEAR(r.u_multiple_m_s, 3.0 * r.u_mf_m_s, 1e-12);
+        EXPECT_EQ(r.u_mf_m_s, correlation == ea::UmfCorrelation::kErgun ? r.u_mf_ergun_m_s : r.u_mf_wen_yu_m_s);
+        // Ergun with eps_mf = 0.4, phi = 1 and Wen & Yu agree within a factor 2 for Geldart B.
+        EXPECT_LT(std::abs(std::log(r.u_mf_ergun_m_s / r.u_mf_wen_yu_m_s)), std::log(2.0));
+      }
+      EXPECT_NEAR(s.rows[0].u_constant_excess_m_s, 2 * s.rows[0].u_mf_m_s, 1e-12);
     }
-    for (const auto& r : s.rows) {
-      EXPECT_NEAR(r.u_constant_excess_m_s, r.u_mf_m_s + s.u_mf_reference_m_s, 1e-12);
-      EXPECT_NEAR(r.u_multiple_m_s, 3.0 * r.u_mf_m_s, 1e-12);
-      EXPECT_NEAR(r.u_mf_m_s, r.u_mf_wen_yu_m_s, 1e-15);
-      // Ergun with eps_mf = 0.4, phi = 1 and Wen & Yu agree within a factor 2 for Geldart B.
-      EXPECT_LT(std::abs(std::log(r.u_mf_ergun_m_s / r.u_mf_wen_yu_m_s)), std::log(2.0));
-    }
-    EXPECT_NEAR(s.rows[0].u_constant_excess_m_s, 2 * s.rows[0].u_mf_m_s, 1e-12);
   }
+}
+
+TEST(InvariantUmf, SeriesDefaultIsErgun) {
+  // Ergun with the presets' eps_mf reproduces the thesis tables (test_umf.cpp); Wen & Yu
+  // is 19 % low for LLDPE at 1 bar, so the series default to Ergun.
+  EXPECT_EQ(ea::UmfSeriesOptions{}.correlation, ea::UmfCorrelation::kErgun);
+  EXPECT_EQ(ea::UmfSeries{}.correlation, ea::UmfCorrelation::kErgun);
+  const auto s = ea::velocity_series(ea::UmfSeriesOptions{});
+  EXPECT_EQ(s.correlation, ea::UmfCorrelation::kErgun);
+  for (const auto& r : s.rows) EXPECT_EQ(r.u_mf_m_s, r.u_mf_ergun_m_s);
 }
 
 TEST(UnitUmf, ThesisTablesAreConsistentWithTheirDefinition) {

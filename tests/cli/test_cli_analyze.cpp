@@ -167,9 +167,9 @@ TEST(CliAnalyze, HelpOfEachSubcommandListsOnlyItsOwnOptions) {
   // Library defaults, including enum names.
   const ea::AnalyzeOptions d;
   const auto all = run("analyze all --help").out;
-  for (const std::string s : {"--bin-width FLOAT=0.01", "--rings INT=14", "--max-lag INT=50", "=parabolic\n",
-                              "=normalised\n", "=plane\n", "--segment-length INT=512", "=permittivity\n",
-                              "=skip\n", "--slice-s FLOAT=10", "--width INT=800", "--height INT=600",
+  for (const std::string s : {"--bin-width FLOAT=0.01", "--rings INT=14", "--max-lag INT=50", "--peak-fit TEXT=parabolic ",
+                              "--peak-on TEXT=normalised ", "--region TEXT=plane ", "--segment-length INT=512",
+                              "--quantity TEXT=permittivity\n", "--non-finite TEXT=skip ", "--slice-s FLOAT=10", "--width INT=800", "--height INT=600",
                               "--min-coefficient FLOAT=0.1"})
     EXPECT_NE(all.find(s), std::string::npos) << s << "\n" << all;
   EXPECT_EQ(ea::to_string(d.peak_fit), "parabolic");
@@ -193,6 +193,13 @@ TEST(BadInputCliAnalyze, BadValuesLeaveNoOutputFolder) {
       {"velocity " + inputs(), "plane spacing"},
       {"velocity " + inputs() + " --plane-spacing-m 0.05 --sliding-s 0.5", "sliding_length = 50"},
       {"velocity " + inputs() + " --plane-spacing-m 0.05 --lower-plane P2 --upper-plane P2", "upper_plane = P2"},
+      // Enum names are converted by the library while parsing (cli/options.hpp), as in
+      // every other command: the message names the field and the allowed names.
+      {"velocity " + inputs() + " --peak-fit cubic", "peak_fit = 'cubic' is not one of parabolic|gaussian"},
+      {"velocity " + inputs() + " --peak-fit 0", "peak_fit = '0' is not one of"},
+      {"velocity " + inputs() + " --region ring2", "region = 'ring2' is not one of plane|ring|pixel"},
+      {"spectrum " + inputs() + " --quantity density", "quantity = 'density'"},
+      {"pdf " + inputs() + " --non-finite ignore", "non_finite = 'ignore'"},
   };
   for (const auto& [args, text] : library_checks) {
     const auto r = run("analyze " + args + o);
@@ -201,14 +208,10 @@ TEST(BadInputCliAnalyze, BadValuesLeaveNoOutputFolder) {
     EXPECT_NE(r.err.find(text), std::string::npos) << args << ": " << r.err;
     EXPECT_FALSE(fs::exists(out)) << args;
   }
-  // Parse errors: usage error, exit 2. A bad enum name is named with the
-  // allowed names; an option of another subcommand is not one of this one's.
+  // Parse errors: usage error, exit 2. An option of another subcommand is not one of
+  // this one's, a number option needs a number.
   const std::vector<std::pair<std::string, std::string>> usage = {
-      {"velocity " + inputs() + " --peak-fit cubic", "--peak-fit: 'cubic' is not one of parabolic|gaussian"},
-      {"velocity " + inputs() + " --peak-fit 0", "--peak-fit: '0' is not one of"},
-      {"velocity " + inputs() + " --region ring2", "--region: 'ring2' is not one of plane|ring|pixel"},
-      {"spectrum " + inputs() + " --quantity density", "--quantity: 'density'"},
-      {"pdf " + inputs() + " --non-finite ignore", "--non-finite: 'ignore'"},
+      {"all " + inputs() + " --frame-s soon", "--frame-s"},
       {"pdf " + inputs() + " --max-lag 3", ""},
       {"fluctuation " + inputs() + " --bin-width 0.02", ""},
       {"spectrum " + inputs() + " --frame-s 1", ""},

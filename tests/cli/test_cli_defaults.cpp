@@ -14,16 +14,24 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
+#include "ect/analysis/analyze.hpp"
+#include "ect/analysis/fluidization.hpp"
 #include "ect/calibration/build.hpp"
+#include "ect/figures/analysis_figures.hpp"
 #include "ect/io/importer.hpp"
 #include "ect/io/tomogram_file.hpp"
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
 #include "ect/sim/synthetic_recording.hpp"
+#if __has_include("ect/studies/method_study.hpp")  // `ect bench` is built with the studies module
+#include "ect/studies/method_study.hpp"
+#define ECT_TEST_HAS_STUDIES 1
+#endif
 
 namespace fs = std::filesystem;
 using namespace ect;
@@ -31,12 +39,6 @@ using namespace ect;
 namespace {
 
 const std::string kEct = std::string(ECT_BINARY_DIR) + "/cli/ect";
-
-// Subcommands not yet bound to library Options, covered after their rewrite (analyze:
-// per-subcommand options bound to the analysis Options; bench: the studies move; umf:
-// its particle presets change). Remove an entry when its command binds its options, and
-// add its fields to library_defaults() and its file/format options to kCliOnly.
-const std::set<std::string> kExemptCommands = {"analyze", "bench", "umf"};
 
 // Options that are not a field of a library Options struct: inputs and outputs, output
 // format, and values whose default comes from a file rather than from the library. They
@@ -52,6 +54,20 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"sensitivity", {"sensor", "--output", "--check", "--json"}},  // --check: pixels to verify, none by default
     {"synth", {"--sensor", "--output-dir", "--json"}},
     {"validate", {"recording", "--calibration", "--sensitivity", "--json"}},
+    // --sensor: plane spacing and pipe radius come from the sensor file.
+    {"analyze", {}},
+    {"analyze all", {"tomograms", "--output-dir", "--sensor", "--json"}},
+    {"analyze fluctuation", {"tomograms", "--output-dir", "--json"}},
+    {"analyze pdf", {"tomograms", "--output-dir", "--json"}},
+    {"analyze radial", {"tomograms", "--output-dir", "--json"}},
+    {"analyze spectrum", {"tomograms", "--output-dir", "--json"}},
+    {"analyze velocity", {"tomograms", "--output-dir", "--sensor", "--json"}},
+    // The particle overrides default to the preset's values (--particles).
+    {"umf", {"--diameter-m", "--density", "--sphericity", "--eps-mf", "--json"}},
+#ifdef ECT_TEST_HAS_STUDIES
+    // --quick selects studies::quick_study_options() instead of the full form.
+    {"bench", {"--quick", "--output-dir", "--report", "--no-report", "--sensor-dir"}},
+#endif
 };
 
 // A library default as the CLI must show it: a number (compared by value) or a text.
@@ -59,9 +75,14 @@ struct Expected {
   bool is_number = false;
   double number = 0.0;
   std::string text;
+  bool is_list = false;          // a list of numbers, compared entry by entry
+  std::vector<double> numbers;
 };
-Expected num(double v) { return {true, v, {}}; }
-Expected txt(std::string v) { return {false, 0.0, std::move(v)}; }
+Expected num(double v) { return {true, v, {}, false, {}}; }
+Expected txt(std::string v) { return {false, 0.0, std::move(v), false, {}}; }
+template <class T>
+Expected nums(const std::vector<T>& v) { return {false, 0.0, {}, true, std::vector<double>(v.begin(), v.end())}; }
+Expected optional_num(const std::optional<double>& v) { return v ? num(*v) : txt(""); }
 Expected flag(bool v) { return txt(v ? "true" : "false"); }
 std::string join(const std::vector<std::string>& v) {
   std::string out;
@@ -161,6 +182,56 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "time_column"] = txt(io::to_string(o.time_column));
     t[p + "importer"] = txt(o.importer);
   }
+  {
+    const analysis::AnalyzeOptions o;
+    const std::string p = "analysis::AnalyzeOptions.";
+    t[p + "planes"] = txt(join(o.planes));
+    t[p + "window"] = txt(o.window);
+    t[p + "non_finite"] = txt(analysis::to_string(o.non_finite));
+    t[p + "labels"] = txt(join(o.labels));
+    t[p + "pressures_bar"] = nums(o.pressures_bar);
+    t[p + "bin_width"] = num(o.bin_width);
+    t[p + "rings"] = num(o.rings);
+    t[p + "max_lag"] = num(o.max_lag);
+    t[p + "peak_fit"] = txt(analysis::to_string(o.peak_fit));
+    t[p + "peak_on"] = txt(analysis::to_string(o.peak_on));
+    t[p + "min_strength"] = num(o.min_strength);
+    t[p + "min_coefficient"] = num(o.min_coefficient);
+    t[p + "sliding_s"] = num(o.sliding_s);
+    t[p + "sliding_step_s"] = num(o.sliding_step_s);
+    t[p + "region"] = txt(analysis::to_string(o.region));
+    t[p + "lower_plane"] = txt(o.lower_plane);
+    t[p + "upper_plane"] = txt(o.upper_plane);
+    t[p + "plane_spacing_m"] = optional_num(o.plane_spacing_m);
+    t[p + "segment_length"] = num(o.segment_length);
+    t[p + "quantity"] = txt(analysis::to_string(o.quantity));
+    t[p + "frame_s"] = optional_num(o.frame_s);
+    t[p + "slice_s"] = num(o.slice_s);
+    const figures::FigureOptions f;
+    t["figures::FigureOptions.size.width"] = num(f.size.width);
+    t["figures::FigureOptions.size.height"] = num(f.size.height);
+  }
+  {
+    const analysis::UmfSeriesOptions o;
+    const std::string p = "analysis::UmfSeriesOptions.";
+    t[p + "particles"] = txt(o.particles.name);
+    t[p + "gas.temperature_k"] = num(o.gas.temperature_k);
+    t[p + "pressures_pa"] = nums(o.pressures_pa);
+    t[p + "reference_pressure_pa"] = num(o.reference_pressure_pa);
+    t[p + "multiple"] = num(o.multiple);
+    t[p + "dpm_excess_m_s"] = num(o.dpm_excess_m_s);
+    t[p + "correlation"] = txt(analysis::to_string(o.correlation));
+  }
+#ifdef ECT_TEST_HAS_STUDIES
+  {
+    // `ect bench` shows the full form; --quick starts from quick_study_options().
+    const studies::StudyOptions o = studies::full_study_options("sensors");
+    const std::string p = "studies::full_study_options().";
+    t[p + "noise_realisations"] = num(o.noise_realisations);
+    t[p + "thread_counts"] = nums(o.thread_counts);
+    t[p + "timing_seconds"] = num(o.timing_seconds);
+  }
+#endif
   return t;
 }
 
@@ -184,7 +255,6 @@ TEST(InvariantCliDefaults, EveryOptionOfEverySubcommandShowsTheLibraryDefault) {
   for (const auto& cmd : dump) {
     const std::string name = cmd["command"];  // "analyze pdf" for nested subcommands
     commands.insert(name);
-    if (kExemptCommands.count(name.substr(0, name.find(' ')))) continue;
     SCOPED_TRACE("ect " + name);
     const auto cli_only = kCliOnly.find(name);
     ASSERT_NE(cli_only, kCliOnly.end()) << "new subcommand: bind its options (cli/options.hpp) and list its "
@@ -212,11 +282,24 @@ TEST(InvariantCliDefaults, EveryOptionOfEverySubcommandShowsTheLibraryDefault) {
       if (kind == "flag") EXPECT_EQ(text, "false");
       if (kind == "flag-off") EXPECT_EQ(text, "true");
       const Expected& e = it->second;
+      const double unit = opt["unit"];
+      if (e.is_list) {
+        std::vector<double> values;
+        std::stringstream items(text);
+        for (std::string item; std::getline(items, item, ',');) {
+          double v = 0.0;
+          ASSERT_EQ(std::sscanf(item.c_str(), "%lf", &v), 1) << text;
+          values.push_back(v);
+        }
+        ASSERT_EQ(values.size(), e.numbers.size()) << field << ": CLI shows " << text;
+        for (std::size_t i = 0; i < values.size(); ++i)
+          EXPECT_NEAR(values[i] * unit, e.numbers[i], 1e-12 * std::abs(e.numbers[i])) << field << ": CLI shows " << text;
+        continue;
+      }
       if (!e.is_number) {
         EXPECT_EQ(text, e.text) << field;
         continue;
       }
-      const double unit = opt["unit"];
       double v = 0.0;
       ASSERT_EQ(std::sscanf(text.c_str(), "%lf", &v), 1) << text;
       if (unit == 1.0)
@@ -225,12 +308,18 @@ TEST(InvariantCliDefaults, EveryOptionOfEverySubcommandShowsTheLibraryDefault) {
         EXPECT_NEAR(v * unit, e.number, 1e-12 * std::abs(e.number)) << field << ": CLI shows " << text;
     }
   }
-  // The walk saw the whole app, and the exemptions name real commands.
-  for (const auto& c : kExemptCommands) EXPECT_TRUE(commands.count(c)) << "exempt command " << c << " not found";
+  // The walk saw the whole app, and kCliOnly names real commands.
   for (const auto& [c, names] : kCliOnly) EXPECT_TRUE(commands.count(c)) << "kCliOnly names unknown command " << c;
   // The shared preparation options are bound in both commands.
   EXPECT_TRUE(fields_used.count("pipeline::RunPreparationOptions.validation.threshold"));
   EXPECT_TRUE(fields_used.count("pipeline::ReconstructRunOptions.preparation.validation.threshold"));
+  // Every command is covered: analyze (per subcommand), umf and bench bind their options too.
+  EXPECT_TRUE(fields_used.count("analysis::AnalyzeOptions.bin_width"));
+  EXPECT_TRUE(fields_used.count("figures::FigureOptions.size.width"));
+  EXPECT_TRUE(fields_used.count("analysis::UmfSeriesOptions.correlation"));
+#ifdef ECT_TEST_HAS_STUDIES
+  EXPECT_TRUE(fields_used.count("studies::full_study_options().noise_realisations"));
+#endif
 }
 
 TEST(InvariantCliDefaults, DriftThresholdIsTheNamedConstant) {

@@ -101,7 +101,9 @@ struct UmfSeriesOptions {
   Particles particles = lldpe_particles();
   Gas gas = nitrogen();
   std::vector<double> pressures_pa{1e5, 2e5, 4e5, 8e5, 16e5, 20e5};
-  UmfCorrelation correlation = UmfCorrelation::kWenYu;  // u_mf used for the two series
+  // u_mf used for the series. Ergun: with the presets' eps_mf it reproduces the thesis
+  // tables within 6 %, where Wen & Yu is 19 % low for LLDPE at 1 bar (file comment).
+  UmfCorrelation correlation = UmfCorrelation::kErgun;
   double reference_pressure_pa = 1e5;  // excess velocity = u_mf at this pressure
   double multiple = 3.0;               // k of the k * u_mf series
   double dpm_excess_m_s = 0.177;       // excess velocity of the DPM series [m/s] (thesis Table 4.2)
@@ -122,7 +124,7 @@ struct UmfSeriesRow {
 };
 
 struct UmfSeries {
-  UmfCorrelation correlation = UmfCorrelation::kWenYu;
+  UmfCorrelation correlation = UmfCorrelation::kErgun;
   double u_mf_reference_m_s = 0.0;  // u_mf(P_ref), the excess velocity
   std::vector<UmfSeriesRow> rows;   // in the order of pressures_pa
 };
