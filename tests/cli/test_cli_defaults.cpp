@@ -291,7 +291,8 @@ TEST(InvariantCliDefaults, EveryOptionOfEverySubcommandShowsTheLibraryDefault) {
           ASSERT_EQ(std::sscanf(item.c_str(), "%lf", &v), 1) << text;
           values.push_back(v);
         }
-        ASSERT_EQ(values.size(), e.numbers.size()) << field << ": CLI shows " << text;
+        EXPECT_EQ(values.size(), e.numbers.size()) << field << ": CLI shows " << text;
+        if (values.size() != e.numbers.size()) continue;
         for (std::size_t i = 0; i < values.size(); ++i)
           EXPECT_NEAR(values[i] * unit, e.numbers[i], 1e-12 * std::abs(e.numbers[i])) << field << ": CLI shows " << text;
         continue;
