@@ -10,16 +10,13 @@
 
 #include "command.hpp"
 #include "ect/sim/dpm/bench_case.hpp"
+#include "options.hpp"
 
 namespace ect::cli {
 namespace {
 
 struct DpmBenchArgs {
-  std::string which = "20k";
-  std::string data;
-  long nsettle = -1, nrun = -1;
-  int threads = 1;
-  bool reverse_order = false;
+  sim::dpm::BenchCaseOptions options;  // the library's defaults, bound below
   bool json = false;
 };
 
@@ -39,13 +36,7 @@ nlohmann::json phase_json(const sim::dpm::BenchPhase& b) {
 }
 
 int run_bench(const DpmBenchArgs& a) {
-  sim::dpm::BenchCaseOptions o;
-  o.which = sim::dpm::bench_case_from_string(a.which);
-  o.data_path = a.data;
-  o.nsettle = a.nsettle;
-  o.nrun = a.nrun;
-  o.threads = a.threads;
-  o.reverse_order = a.reverse_order;
+  const sim::dpm::BenchCaseOptions& o = a.options;
   const auto s = sim::dpm::run_bench_case(o, [&](const char* name, const sim::dpm::BenchPhase& b) {
     if (a.json) return;
     std::printf("%-7s step %6ld  KE %.4e J  coordination %.3f  bed top %.3f mm  rebuilds %ld  %.3e particle-steps/s "
@@ -55,7 +46,7 @@ int run_bench(const DpmBenchArgs& a) {
     std::fflush(stdout);
   });
   if (a.json) {
-    nlohmann::json j = {{"case", a.which},         {"particles", s.particles},        {"threads", s.threads},
+    nlohmann::json j = {{"case", sim::dpm::to_string(o.which)},         {"particles", s.particles},        {"threads", s.threads},
                         {"setup_s", s.setup_seconds}, {"settle", phase_json(s.settle)}, {"run", phase_json(s.run)}};
     std::cout << j.dump(2) << "\n";
   }
@@ -68,12 +59,17 @@ const CommandRegistrar kRegistrar("dpm", [](CLI::App& app) {
   dpm->require_subcommand(1);
   auto* bench = dpm->add_subcommand(
       "bench", "DEM-only benchmark of shared/bench (LAMMPS gran/hooke/history physics, velocity Verlet, dt 1.9e-6 s)");
-  bench->add_option("--case", a->which, "20k (NSETTLE 5000, NRUN 20000) | 286k (1000, 2000)")->capture_default_str();
-  bench->add_option("--data", a->data, "LAMMPS data file to read instead of generating the case (gen_data.py format)");
-  bench->add_option("--nsettle", a->nsettle, "Phase-1 steps (default: the case's)");
-  bench->add_option("--nrun", a->nrun, "Phase-2 steps, the timed phase (default: the case's)");
-  bench->add_option("--threads", a->threads, "OpenMP threads")->capture_default_str();
-  bench->add_flag("--reverse-order", a->reverse_order, "Store particles in reverse order (another realisation)");
+  Binder bind(bench, "sim::dpm::BenchCaseOptions");
+  auto& o = a->options;
+  bind.choice("--case", o.which, sim::dpm::bench_case_from_string, "which",
+              "20k (NSETTLE 5000, NRUN 20000) | 286k (1000, 2000)");
+  bind.value("--data", o.data_path, "data_path",
+             "LAMMPS data file to read instead of generating the case (gen_data.py format)");
+  bind.value("--nsettle", o.nsettle, "nsettle", "Phase-1 steps (< 0: the case's NSETTLE)");
+  bind.value("--nrun", o.nrun, "nrun", "Phase-2 steps, the timed phase (< 0: the case's NRUN)");
+  bind.value("--threads", o.threads, "threads", "OpenMP threads (results independent of it)");
+  bind.flag("--reverse-order", o.reverse_order, "reverse_order",
+            "Store particles in reverse order (another realisation, same physics)");
   bench->add_flag("--json", a->json, "Print JSON instead of a table");
   return [a] { return run_bench(*a); };
 });

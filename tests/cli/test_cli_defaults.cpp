@@ -27,6 +27,7 @@
 #include "ect/io/tomogram_file.hpp"
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
+#include "ect/sim/dpm/bench_case.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #if __has_include("ect/studies/method_study.hpp")  // `ect bench` is built with the studies module
 #include "ect/studies/method_study.hpp"
@@ -64,6 +65,8 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"analyze velocity", {"tomograms", "--output-dir", "--sensor", "--json"}},
     // The particle overrides default to the preset's values (--particles).
     {"umf", {"--diameter-m", "--density", "--sphericity", "--eps-mf", "--json"}},
+    {"dpm", {}},
+    {"dpm bench", {"--json"}},
 #ifdef ECT_TEST_HAS_STUDIES
     // --quick selects studies::quick_study_options() instead of the full form.
     {"bench", {"--quick", "--output-dir", "--report", "--no-report", "--sensor-dir"}},
@@ -134,6 +137,16 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "median_window"] = num(q.median_window);
     t[p + "median_mode"] = txt(calibration::to_string(q.median_mode));
     t[p + "packing_fraction"] = num(q.packing_fraction);
+  }
+  {
+    const sim::dpm::BenchCaseOptions o;
+    const std::string p = "sim::dpm::BenchCaseOptions.";
+    t[p + "which"] = txt(sim::dpm::to_string(o.which));
+    t[p + "data_path"] = txt(o.data_path);
+    t[p + "nsettle"] = num(static_cast<double>(o.nsettle));
+    t[p + "nrun"] = num(static_cast<double>(o.nrun));
+    t[p + "threads"] = num(o.threads);
+    t[p + "reverse_order"] = flag(o.reverse_order);
   }
   {
     const io::TomogramWriteOptions o;
