@@ -61,7 +61,10 @@ struct TgResult {
   double error;  // max velocity error / F at t_end
   double max_div;
 };
-TgResult taylor_green(int n, int steps, double t_end, GasLinearSolver solver, int axis_off = 2) {
+// With a uniform background velocity (c0, c1) the vortex is carried along: x -> x - c t. Then
+// the convection term is no longer a pure gradient, so its discretisation shows in the error.
+TgResult taylor_green(int n, int steps, double t_end, GasLinearSolver solver, int axis_off = 2, double c0 = 0.0,
+                      double c1 = 0.0) {
   const double rho = 1.0, mu = 0.1, nu = mu / rho;
   GasOptions o;
   o.cells = {n, n, n};
@@ -79,8 +82,10 @@ TgResult taylor_green(int n, int steps, double t_end, GasLinearSolver solver, in
   GasSolver s(o);
   // The two in-plane axes.
   const int a0 = axis_off == 0 ? 1 : 0, a1 = axis_off == 2 ? 1 : 2;
+  double t = 0.0;
   auto exact = [&](int a, const std::array<double, 3>& x, double f) {
-    return a == a0 ? std::sin(x[a0]) * std::cos(x[a1]) * f : -std::cos(x[a0]) * std::sin(x[a1]) * f;
+    const double x0 = x[a0] - c0 * t, x1 = x[a1] - c1 * t;
+    return a == a0 ? c0 + std::sin(x0) * std::cos(x1) * f : c1 - std::cos(x0) * std::sin(x1) * f;
   };
   for (int a : {a0, a1}) {
     const auto fd = s.face_dims(a);
@@ -97,6 +102,7 @@ TgResult taylor_green(int n, int steps, double t_end, GasLinearSolver solver, in
             rho / 4.0 * (std::cos(2 * x[a0]) + std::cos(2 * x[a1]));
       }
   s.advance(steps);
+  t = t_end;
   const double f = std::exp(-2.0 * nu * t_end);
   double err = 0.0;
   for (int a : {a0, a1}) {
@@ -139,6 +145,19 @@ TEST(VerificationGas, TaylorGreenIsSecondOrderInSpaceWithDtRefined) {
   EXPECT_NEAR(order(r1.error, r2.error), 2.0, 0.25);
   EXPECT_NEAR(order(r2.error, r3.error), 2.0, 0.25);
   EXPECT_LT(r3.max_div, 1e-10);
+}
+
+TEST(VerificationGas, AdvectedTaylorGreenIsSecondOrder) {
+  const double t_end = 1.0, c0 = 0.5, c1 = -0.25;
+  const TgResult r1 = taylor_green(16, 8, t_end, GasLinearSolver::kDirect, 2, c0, c1);
+  const TgResult r2 = taylor_green(32, 32, t_end, GasLinearSolver::kDirect, 2, c0, c1);
+  const TgResult r3 = taylor_green(64, 128, t_end, GasLinearSolver::kDirect, 2, c0, c1);
+  std::printf("advected Taylor-Green max error / F: %.4e %.4e %.4e, orders %.3f %.3f\n", r1.error, r2.error, r3.error,
+              order(r1.error, r2.error), order(r2.error, r3.error));
+  EXPECT_NEAR(order(r1.error, r2.error), 2.0, 0.25);
+  EXPECT_NEAR(order(r2.error, r3.error), 2.0, 0.25);
+  // A wrong sign or a missing convection term would leave the vortex in place: error O(1).
+  EXPECT_LT(r3.error, 0.05);
 }
 
 TEST(InvariantGas, TaylorGreenInAnyPlaneAndWithIccg) {
