@@ -272,6 +272,30 @@ TEST(VerificationGas, PorousColumnPressureDropWithInflowAndOutlet) {
   EXPECT_LT(s.summary().relative_mass_defect, 1e-12);
 }
 
+// d eps/dt enters continuity: div(eps u) = -d eps/dt, so with inflow u_sup at the bottom the
+// superficial velocity leaving face z is u_sup - (d eps/dt) z (porosity falling, so the gas is pushed out faster).
+TEST(VerificationGas, PorosityRateEntersContinuity) {
+  GasOptions o;
+  o.cells = {2, 2, 8};
+  o.hi_m = {0.002, 0.002, 0.008};
+  o.lower = {B::kPeriodic, B::kPeriodic, B::kInflow};
+  o.upper = {B::kPeriodic, B::kPeriodic, B::kPressure};
+  o.inflow_superficial_m_s = 0.1;
+  o.outer_iterations = 2;
+  const double eps_f = 0.5, rate = -5.0;  // 1/s
+  GasSolver s(o);
+  s.set_porosity(std::vector<double>(o.cell_count(), eps_f));
+  s.set_porosity_rate(std::vector<double>(o.cell_count(), rate));
+  s.advance(5);
+  const auto fd = s.face_dims(2);
+  for (int k = 0; k < fd[2]; ++k) {
+    const double z = s.face_position(2, 0, 0, k)[2];
+    const double superficial = eps_f * s.velocity(2)[s.face_index(2, 1, 1, k)];
+    EXPECT_NEAR(superficial, o.inflow_superficial_m_s - rate * z, 1e-10) << k;
+  }
+  EXPECT_LT(s.summary().max_divergence_per_s, 1e-8);
+}
+
 TEST(BadInputGas, OptionsNameTheField) {
   auto expect_msg = [](GasOptions o, const std::string& field) {
     try {

@@ -279,7 +279,7 @@ struct GasSolver::Impl {
       if (per[a] && hi[a] == n[a]) hi[a] = 0;
       div += (face_mean(eps, a, hi) * u[a][fidx(a, hi)] - face_mean(eps, a, c) * u[a][fidx(a, c)]) / h[a];
     }
-    return div - deps[cidx(c)];
+    return div + deps[cidx(c)];  // continuity (2.1): d eps/dt + div(eps u) = 0
   }
 
   double convection(const std::array<std::vector<double>, 3>& u, int a, const Idx& q) const {
