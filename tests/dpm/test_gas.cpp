@@ -209,6 +209,37 @@ TEST(InvariantGas, DivergenceFreeToSolverTolerance) {
   }
 }
 
+// Developing channel (walls, inflow, outlet) from rest: repeating the pressure correction with
+// the updated pressure converges to the fully implicit step (difference to 20 passes shrinks by
+// more than 5x per pass).
+TEST(InvariantGas, OuterIterationsConvergeToTheImplicitStep) {
+  auto run = [](int outer) {
+    GasOptions o;
+    o.cells = {16, 1, 32};
+    o.hi_m = {0.01, 0.001, 0.02};
+    o.lower = {B::kWall, B::kPeriodic, B::kInflow};
+    o.upper = {B::kWall, B::kPeriodic, B::kPressure};
+    o.dt_s = 1e-3;
+    o.inflow_superficial_m_s = 0.1;
+    o.outer_iterations = outer;
+    GasSolver s(o);
+    s.advance(10);
+    EXPECT_EQ(s.summary().outer_iterations, 10L * outer);
+    return s.velocity(2);
+  };
+  const std::vector<double> ref = run(20);
+  double previous = 0.0;
+  for (int outer = 1; outer <= 4; ++outer) {
+    const std::vector<double> w = run(outer);
+    double diff = 0.0;
+    for (std::size_t f = 0; f < w.size(); ++f) diff = std::max(diff, std::abs(w[f] - ref[f]));
+    std::printf("outer %d: max |w - w(20 passes)| = %.3e m/s\n", outer, diff);
+    if (outer == 1) EXPECT_GT(diff, 1e-6);  // the splitting error is visible
+    if (outer > 1) EXPECT_LT(diff, 0.2 * previous);
+    previous = diff;
+  }
+}
+
 // Uniform sink K, solids velocity v_s, no walls: rho eps du/dt = -K (u - v_s) gives
 // u - v_s = (u0 - v_s) exp(-K t / (eps rho)); backward Euler is first order in dt.
 TEST(VerificationGas, ImplicitSinkDecaysExponentiallyFirstOrderInDt) {
