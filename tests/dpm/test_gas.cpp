@@ -128,6 +128,51 @@ TEST(VerificationGas, PlanePoiseuilleIsSecondOrder) {
   EXPECT_LT(e3, 1e-2);
 }
 
+// Square duct (side a, walls on y and z, periodic along x), body force G: the series solution
+//   u = 4 G a^2/(mu pi^3) sum_{n odd} (-1)^((n-1)/2) / n^3 [1 - cosh(n pi z/a)/cosh(n pi/2)] cos(n pi y/a)
+// with y, z in (-a/2, a/2). Exercises the 3D stencil with walls on two axes.
+double duct_error(int n) {
+  const double a = 0.01, mu = 1e-3, rho = 1.0, g = 1.0;
+  GasOptions o;
+  o.cells = {2, n, n};
+  o.lo_m = {0, -a / 2, -a / 2};
+  o.hi_m = {0.002, a / 2, a / 2};
+  o.lower = {B::kPeriodic, B::kWall, B::kWall};
+  o.upper = o.lower;
+  o.density_kg_m3 = rho;
+  o.viscosity_pa_s = mu;
+  o.gravity_m_s2 = {0, 0, 0};
+  o.body_force_n_m3 = {g, 0, 0};
+  o.dt_s = rho * a * a / mu;
+  GasSolver s(o);
+  s.advance(25);
+  auto exact = [&](double y, double z) {
+    double sum = 0.0;
+    for (int m = 1; m < 400; m += 2)
+      sum += ((m / 2) % 2 == 0 ? 1.0 : -1.0) / (double(m) * m * m) *
+             (1.0 - std::cosh(m * kPi * z / a) / std::cosh(m * kPi / 2)) * std::cos(m * kPi * y / a);
+    return 4.0 * g * a * a / (mu * kPi * kPi * kPi) * sum;
+  };
+  const double umax = exact(0, 0);
+  double err = 0.0;
+  const auto fd = s.face_dims(0);
+  for (int k = 0; k < fd[2]; ++k)
+    for (int j = 0; j < fd[1]; ++j) {
+      const auto x = s.face_position(0, 0, j, k);
+      err = std::max(err, std::abs(s.velocity(0)[s.face_index(0, 0, j, k)] - exact(x[1], x[2])));
+    }
+  EXPECT_LT(s.summary().max_divergence_per_s * a / umax, 1e-10);
+  return err / umax;
+}
+
+TEST(VerificationGas, SquareDuctIsSecondOrder) {
+  const double e1 = duct_error(8), e2 = duct_error(16), e3 = duct_error(32);
+  std::printf("square duct max error / u_max: %.4e %.4e %.4e, orders %.3f %.3f\n", e1, e2, e3, order(e1, e2),
+              order(e2, e3));
+  EXPECT_NEAR(order(e1, e2), 2.0, 0.25);
+  EXPECT_NEAR(order(e2, e3), 2.0, 0.25);
+}
+
 TEST(InvariantGas, PoiseuilleDoesNotDependOnTheAxesOrTheSolver) {
   const double ref = poiseuille_error(16, 0, 1, GasLinearSolver::kDirect);
   EXPECT_NEAR(poiseuille_error(16, 2, 0, GasLinearSolver::kDirect), ref, 1e-12);  // 3D code paths
