@@ -64,7 +64,7 @@ struct TgResult {
 // With a uniform background velocity (c0, c1) the vortex is carried along: x -> x - c t. Then
 // the convection term is no longer a pure gradient, so its discretisation shows in the error.
 TgResult taylor_green(int n, int steps, double t_end, GasLinearSolver solver, int axis_off = 2, double c0 = 0.0,
-                      double c1 = 0.0) {
+                      double c1 = 0.0, GasConvection convection = GasConvection::kCentral) {
   const double rho = 1.0, mu = 0.1, nu = mu / rho;
   GasOptions o;
   o.cells = {n, n, n};
@@ -79,6 +79,7 @@ TgResult taylor_green(int n, int steps, double t_end, GasLinearSolver solver, in
   o.dt_s = t_end / steps;
   o.linear_solver = solver;
   o.iccg_tolerance = 1e-12;
+  o.convection = convection;
   GasSolver s(o);
   // The two in-plane axes.
   const int a0 = axis_off == 0 ? 1 : 0, a1 = axis_off == 2 ? 1 : 2;
@@ -203,6 +204,58 @@ TEST(VerificationGas, AdvectedTaylorGreenIsSecondOrder) {
   EXPECT_NEAR(order(r2.error, r3.error), 2.0, 0.25);
   // A wrong sign or a missing convection term would leave the vortex in place: error O(1).
   EXPECT_LT(r3.error, 0.05);
+}
+
+TEST(VerificationGas, AdvectedTaylorGreenWithVanLeer) {
+  const double t_end = 1.0, c0 = 0.5, c1 = -0.25;
+  const auto vl = GasConvection::kVanLeer;
+  const TgResult r1 = taylor_green(16, 8, t_end, GasLinearSolver::kDirect, 2, c0, c1, vl);
+  const TgResult r2 = taylor_green(32, 32, t_end, GasLinearSolver::kDirect, 2, c0, c1, vl);
+  const TgResult r3 = taylor_green(64, 128, t_end, GasLinearSolver::kDirect, 2, c0, c1, vl);
+  std::printf("advected Taylor-Green, van-leer, max error / F: %.4e %.4e %.4e, orders %.3f %.3f\n", r1.error,
+              r2.error, r3.error, order(r1.error, r2.error), order(r2.error, r3.error));
+  EXPECT_NEAR(order(r1.error, r2.error), 2.0, 0.25);
+  EXPECT_NEAR(order(r2.error, r3.error), 2.0, 0.25);
+  EXPECT_LT(r3.error, 0.05);
+}
+
+// A step in the transverse velocity v(x) carried by a uniform u (v depends on x only, so the
+// field stays divergence-free and the pressure uniform): van Leer keeps v within [0, 1],
+// central differences overshoot.
+TEST(VerificationGas, VanLeerKeepsAnAdvectedStepBounded) {
+  auto run = [](GasConvection convection) {
+    GasOptions o;
+    o.cells = {64, 2, 1};
+    o.hi_m = {1.0, 1.0 / 32, 1.0 / 64};
+    o.lower = {B::kPeriodic, B::kPeriodic, B::kPeriodic};
+    o.upper = o.lower;
+    o.density_kg_m3 = 1.0;
+    o.viscosity_pa_s = 1e-6;
+    o.gravity_m_s2 = {0, 0, 0};
+    o.dt_s = 0.2 / 64;  // CFL 0.2
+    o.convection = convection;
+    GasSolver s(o);
+    for (double& u : s.velocity(0)) u = 1.0;
+    const auto fd = s.face_dims(1);
+    for (int j = 0; j < fd[1]; ++j)
+      for (int i = 0; i < fd[0]; ++i) {
+        const double x = s.face_position(1, i, j, 0)[0];
+        s.velocity(1)[s.face_index(1, i, j, 0)] = (x > 0.25 && x < 0.5) ? 1.0 : 0.0;
+      }
+    s.advance(80);  // t = 0.25: the step moves by 16 cells
+    double lo = 1e300, hi = -1e300, mass = 0.0;
+    for (double v : s.velocity(1)) lo = std::min(lo, v), hi = std::max(hi, v), mass += v;
+    for (double u : s.velocity(0)) EXPECT_NEAR(u, 1.0, 1e-12);
+    return std::array<double, 3>{lo, hi, mass};
+  };
+  const auto vl = run(GasConvection::kVanLeer);
+  const auto ce = run(GasConvection::kCentral);
+  std::printf("advected step: van-leer v in [%.3e, %.6f], central v in [%.3e, %.6f]\n", vl[0], vl[1], ce[0], ce[1]);
+  EXPECT_GT(vl[0], -1e-12);
+  EXPECT_LT(vl[1], 1.0 + 1e-12);
+  EXPECT_LT(ce[0], -0.02);  // the test can tell the schemes apart
+  EXPECT_NEAR(vl[2], ce[2], 1e-9);  // both conserve the transported quantity
+  EXPECT_NEAR(vl[2], 2.0 * 16, 1e-9);  // 16 faces in the step per row, 2 rows
 }
 
 TEST(InvariantGas, TaylorGreenInAnyPlaneAndWithIccg) {
@@ -423,6 +476,8 @@ TEST(BadInputGas, OptionsNameTheField) {
   EXPECT_EQ(gas_boundary_from_string(to_string(B::kPressure)), B::kPressure);
   EXPECT_THROW(gas_boundary_from_string("outflow"), ect::OptionError);
   EXPECT_EQ(gas_linear_solver_from_string("iccg"), GasLinearSolver::kIccg);
+  EXPECT_EQ(gas_convection_from_string(to_string(GasConvection::kVanLeer)), GasConvection::kVanLeer);
+  EXPECT_THROW(gas_convection_from_string("barton"), ect::OptionError);
 }
 
 TEST(BadInputGas, FieldsAreChecked) {

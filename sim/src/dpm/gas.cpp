@@ -282,30 +282,55 @@ struct GasSolver::Impl {
     return div + deps[cidx(c)];  // continuity (2.1): d eps/dt + div(eps u) = 0
   }
 
+  // Value of the transported component at an interface between points c (lower) and dn (upper)
+  // along d, from the stencil um, c, dn, dd. Central: the mean. van-leer: upwind by the sign of
+  // the advecting velocity, phi_f = phi_C + psi(r)/2 (phi_D - phi_C), r = (phi_C - phi_U)/(phi_D - phi_C),
+  // psi(r) = (r + |r|)/(1 + |r|) (TVD; second order where smooth, first order at extrema).
+  double face_value(double adv, double um, double c, double dn, double dd) const {
+    if (o.convection == GasConvection::kCentral) return 0.5 * (c + dn);
+    auto limited = [](double up, double cen, double down) {
+      const double den = down - cen;
+      if (den == 0.0) return cen;
+      const double r = (cen - up) / den;
+      return cen + 0.5 * (r + std::abs(r)) / (1.0 + std::abs(r)) * den;
+    };
+    return adv >= 0.0 ? limited(um, c, dn) : limited(dd, dn, c);
+  }
+
   double convection(const std::array<std::vector<double>, 3>& u, int a, const Idx& q) const {
     double conv = 0.0;
     for (int d = 0; d < 3; ++d) {
       if (!active[d]) continue;
-      Idx qp = q, qm = q;
-      qp[d] += 1;
-      qm[d] -= 1;
+      double pt[5];  // component a at q + m e_d, m = -2..2
+      for (int m = -2; m <= 2; ++m) {
+        Idx r = q;
+        r[d] += m;
+        pt[m + 2] = vel(u, a, r);
+      }
+      double adv_h, adv_l, eh, el;
       if (d == a) {
         Idx cl = q;
         cl[a] -= 1;
-        const double uh = 0.5 * (vel(u, a, qp) + vel(u, a, q)), ul = 0.5 * (vel(u, a, q) + vel(u, a, qm));
-        conv += (eps[cidx(q)] * uh * uh - eps[cidx(cl)] * ul * ul) / h[d];
+        adv_h = 0.5 * (pt[3] + pt[2]);
+        adv_l = 0.5 * (pt[2] + pt[1]);
+        eh = eps[cidx(q)];
+        el = eps[cidx(cl)];
       } else {
         // u_d at the edges between q and q +- e_d: mean of the two d-faces on the cells along a.
-        Idx r1 = q, r2 = q;
+        Idx r1 = q, r2 = q, qp = q, qm = q;
         r1[a] -= 1;
-        const double udh = 0.5 * (vel(u, d, Idx{r1[0] + (d == 0), r1[1] + (d == 1), r1[2] + (d == 2)}) +
-                                  vel(u, d, Idx{r2[0] + (d == 0), r2[1] + (d == 1), r2[2] + (d == 2)}));
-        const double udl = 0.5 * (vel(u, d, r1) + vel(u, d, r2));
-        const double uah = 0.5 * (vel(u, a, q) + vel(u, a, qp)), ual = 0.5 * (vel(u, a, q) + vel(u, a, qm));
+        qp[d] += 1;
+        qm[d] -= 1;
+        adv_h = 0.5 * (vel(u, d, Idx{r1[0] + (d == 0), r1[1] + (d == 1), r1[2] + (d == 2)}) +
+                       vel(u, d, Idx{r2[0] + (d == 0), r2[1] + (d == 1), r2[2] + (d == 2)}));
+        adv_l = 0.5 * (vel(u, d, r1) + vel(u, d, r2));
         const double ef = face_mean(eps, a, q);
-        const double eh = 0.5 * (ef + face_mean(eps, a, qp)), el = 0.5 * (ef + face_mean(eps, a, qm));
-        conv += (eh * udh * uah - el * udl * ual) / h[d];
+        eh = 0.5 * (ef + face_mean(eps, a, qp));
+        el = 0.5 * (ef + face_mean(eps, a, qm));
       }
+      const double vh = face_value(adv_h, pt[1], pt[2], pt[3], pt[4]);
+      const double vl = face_value(adv_l, pt[0], pt[1], pt[2], pt[3]);
+      conv += (eh * adv_h * vh - el * adv_l * vl) / h[d];
     }
     return conv;
   }

@@ -16,8 +16,9 @@
 // velocity component a lives on the faces normal to axis a, face i along a lies at the lower side
 // of cell i (n_a + 1 faces along a, or n_a if periodic). Time: backward Euler for diffusion,
 // pressure and the sink (all implicit), forward Euler for convection (explicit), so the method is
-// first order in time and second order in space. Convection: central differences of the
-// conservative flux div(eps u u) (second order; no TVD limiter yet). Pressure: incremental
+// first order in time and second order in space. Convection: the conservative flux div(eps u u)
+// with the transported velocity at each flux face either central (default, second order) or
+// van Leer TVD (see GasConvection). Pressure: incremental
 // pressure correction (projection) with the diagonal a_f = rho eps_f/dt + K_f (SIMPLE-type, no
 // viscous part); repeated `outer_iterations` times with the updated pressure (each repetition
 // moves the result towards the fully implicit Stokes step). Every outer iteration ends with
@@ -63,6 +64,18 @@ inline GasLinearSolver gas_linear_solver_from_string(std::string_view s) {
   return enum_from_string(kGasLinearSolverNames, s, "gas linear solver");
 }
 
+// central: mean of the two neighbours (second order). van-leer: TVD, flux-limited upwind with the
+// van Leer limiter (our choice; the Barton scheme of the thesis is not built).
+enum class GasConvection { kCentral, kVanLeer };
+inline constexpr std::array<std::pair<GasConvection, std::string_view>, 2> kGasConvectionNames{{
+    {GasConvection::kCentral, "central"},
+    {GasConvection::kVanLeer, "van-leer"},
+}};
+inline std::string to_string(GasConvection c) { return enum_to_string(kGasConvectionNames, c); }
+inline GasConvection gas_convection_from_string(std::string_view s) {
+  return enum_from_string(kGasConvectionNames, s, "gas convection");
+}
+
 struct GasOptions {
   std::array<int, 3> cells{20, 1, 80};
   std::array<double, 3> lo_m{0, 0, 0};
@@ -76,6 +89,7 @@ struct GasOptions {
   std::array<double, 3> body_force_n_m3{0, 0, 0};  // extra uniform force per unit volume
   double inflow_superficial_m_s = 0.0;             // eps u at inflow faces, into the domain
   double outlet_pressure_pa = 0.0;                 // gauge pressure at pressure faces
+  GasConvection convection = GasConvection::kCentral;
   GasLinearSolver linear_solver = GasLinearSolver::kDirect;
   double iccg_tolerance = 1e-12;  // relative residual of the ICCG solves
   int outer_iterations = 1;       // pressure-correction passes per step (>= 1)
