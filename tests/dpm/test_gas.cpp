@@ -246,6 +246,7 @@ TEST(VerificationGas, VanLeerKeepsAnAdvectedStepBounded) {
     double lo = 1e300, hi = -1e300, mass = 0.0;
     for (double v : s.velocity(1)) lo = std::min(lo, v), hi = std::max(hi, v), mass += v;
     for (double u : s.velocity(0)) EXPECT_NEAR(u, 1.0, 1e-12);
+    if (convection == GasConvection::kVanLeer) EXPECT_NEAR(s.summary().max_courant, 0.2, 1e-12);
     return std::array<double, 3>{lo, hi, mass};
   };
   const auto vl = run(GasConvection::kVanLeer);

@@ -477,8 +477,10 @@ void GasSolver::step() {
   for (int a = 0; a < 3; ++a) {
     if (!m.active[a]) continue;
     hmin = std::min(hmin, m.h[a]);
-    for (std::size_t f = 0; f < u_[a].size(); ++f)
+    for (std::size_t f = 0; f < u_[a].size(); ++f) {
       max_flux = std::max(max_flux, std::abs(m.face_mean(m.eps, a, m.fcoord(a, f)) * u_[a][f]));
+      summary_.max_courant = std::max(summary_.max_courant, std::abs(u_[a][f]) * dt / m.h[a]);
+    }
   }
   summary_.max_divergence_per_s = max_div;
   summary_.relative_mass_defect = max_flux > 0 ? max_div * hmin / max_flux : 0.0;

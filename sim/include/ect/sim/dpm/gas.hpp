@@ -107,6 +107,7 @@ struct GasSummary {
   long outer_iterations = 0;             // total over all steps
   double max_divergence_per_s = 0.0;     // max over cells of |div(eps u) - s| after the last step
   double relative_mass_defect = 0.0;     // the same times h_min / max|eps u| (dimensionless)
+  double max_courant = 0.0;              // max over steps and faces of |u_a| dt / h_a (convection is explicit)
   long linear_iterations = 0;            // ICCG iterations (0 for the direct solver)
   double wall_time_s = 0.0;
 };
