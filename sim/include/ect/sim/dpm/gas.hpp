@@ -9,8 +9,8 @@
 // future drag, K_c = sum_i V_i beta_i / eps_s,i W_ic / V_c), v_s the solids velocity per cell.
 // Viscous term: mu div(eps grad u), the Laplacian form; the transpose and -2/3 div terms of
 // tau_f (eq. 2.2) vanish for constant eps and are not included (our simplification; exact for
-// the verification tests, whose eps is uniform). rho eps du/dt drops eps u d eps/dt (eps is taken
-// frozen within a flow step, as in Table 2.2).
+// the verification tests, whose eps is uniform). rho eps du/dt is rho d(eps u)/dt without its
+// rho u d eps/dt part (eps is frozen within a flow step, as in Table 2.2; d eps/dt enters (2.1)).
 //
 // Discretisation: staggered (MAC) Cartesian grid; cell (ix, iy, iz) has index (iz*ny + iy)*nx + ix;
 // velocity component a lives on the faces normal to axis a, face i along a lies at the lower side
@@ -21,7 +21,7 @@
 // van Leer TVD (see GasConvection). Pressure: incremental
 // pressure correction (projection) with the diagonal a_f = rho eps_f/dt + K_f (SIMPLE-type, no
 // viscous part); repeated `outer_iterations` times with the updated pressure (each repetition
-// moves the result towards the fully implicit Stokes step). Every outer iteration ends with
+// moves the result towards the step with implicit pressure; measured in the tests). Every outer iteration ends with
 // div(eps u) = s to the tolerance of the linear solver.
 //
 // Boundaries per axis side: wall (no-slip, u = 0), inflow (lower sides only; normal velocity
