@@ -13,31 +13,16 @@
 #include "ect/io/tomogram_file.hpp"
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
+#include "support/support.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
-const std::string kEct = std::string(ECT_BINARY_DIR) + "/cli/ect";
+const std::string kEct = ect::test::ect_program();
 const std::string kSrc = ECT_SOURCE_DIR;
 
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-Result run(const std::string& args) {
-  const fs::path dir = fs::temp_directory_path() / ("ect-cli-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const std::string o = (dir / "stdout").string(), e = (dir / "stderr").string();
-  const int status = std::system((kEct + " " + args + " >" + o + " 2>" + e).c_str());
-  auto slurp = [](const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  return {WEXITSTATUS(status), slurp(o), slurp(e)};
-}
+using Result = ect::test::CommandResult;
+Result run(const std::string& args) { return ect::test::run_ect(args); }
 
 fs::path scratch() {
   static const fs::path dir = [] {

@@ -19,6 +19,7 @@
 #include "ect/analysis/analyze.hpp"
 #include "ect/geometry/sensor.hpp"
 #include "ect/io/tomogram_file.hpp"
+#include "support/support.hpp"
 
 namespace fs = std::filesystem;
 namespace ea = ect::analysis;
@@ -26,20 +27,12 @@ using nlohmann::json;
 
 namespace {
 
-const std::string kEct = std::string(ECT_BINARY_DIR) + "/cli/ect";
-const std::string kSensor = std::string(ECT_SOURCE_DIR) + "/sensors/pvc300-12e.toml";
+const std::string kEct = ect::test::ect_program();
+const std::string kSensor = ect::test::sensor_path("pvc300-12e.toml");
 
-struct Result {
-  int code;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using Result = ect::test::CommandResult;
+using ect::test::read_text;
+std::string slurp(const fs::path& p) { return read_text(p); }
 
 fs::path scratch() {
   static const fs::path dir = [] {
@@ -51,11 +44,7 @@ fs::path scratch() {
   return dir;
 }
 
-Result run(const std::string& args) {
-  const fs::path o = scratch() / "stdout", e = scratch() / "stderr";
-  const int status = std::system((kEct + " " + args + " >" + o.string() + " 2>" + e.string()).c_str());
-  return {WEXITSTATUS(status), slurp(o), slurp(e)};
-}
+Result run(const std::string& args) { return ect::test::run_ect(args); }
 
 // Two small twin-plane tomograms (10 s and 8 s at 100 Hz) at 1 and 20 bar.
 const std::vector<std::string>& tomograms() {

@@ -31,6 +31,7 @@
 #include "ect/sim/synthetic_recording.hpp"
 #if __has_include("ect/studies/method_study.hpp")  // `ect bench` is built with the studies module
 #include "ect/studies/method_study.hpp"
+#include "support/support.hpp"
 #define ECT_TEST_HAS_STUDIES 1
 #endif
 
@@ -39,7 +40,7 @@ using namespace ect;
 
 namespace {
 
-const std::string kEct = std::string(ECT_BINARY_DIR) + "/cli/ect";
+const std::string kEct = ect::test::ect_program();
 
 // Options that are not a field of a library Options struct: inputs and outputs, output
 // format, and values whose default comes from a file rather than from the library. They

@@ -15,19 +15,16 @@
 #include <string>
 #include <vector>
 
+#include "support/support.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kEct = std::string(ECT_BINARY_DIR) + "/cli/ect";
-const std::string kDoc = std::string(ECT_SOURCE_DIR) + "/docs/cli.md";
+const std::string kEct = ect::test::ect_program();
+const std::string kDoc = ect::test::source_path("docs/cli.md");
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string slurp(const std::string& path) { return ect::test::read_text(path); }
 
 nlohmann::json options_dump() {
   const fs::path out = fs::temp_directory_path() / ("ect-docs-options-" + std::to_string(::getpid()) + ".json");

@@ -8,31 +8,14 @@
 #include <sstream>
 
 #include "ect/analysis/fluidization.hpp"
+#include "support/support.hpp"
 
 namespace fs = std::filesystem;
 namespace ea = ect::analysis;
 
 namespace {
 
-struct UmfResult {
-  int code;
-  std::string out, err;
-};
-
-UmfResult run_umf(const std::string& args) {
-  const fs::path dir = fs::temp_directory_path() / ("ect-cli-umf-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const std::string o = (dir / "stdout").string(), e = (dir / "stderr").string();
-  const std::string ect = std::string(ECT_BINARY_DIR) + "/cli/ect";
-  const int status = std::system((ect + " umf " + args + " >" + o + " 2>" + e).c_str());
-  auto slurp = [](const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  return {WEXITSTATUS(status), slurp(o), slurp(e)};
-}
+ect::test::CommandResult run_umf(const std::string& args) { return ect::test::run_ect("umf " + args); }
 
 double library_ergun(ea::Particles particles, double eps_mf, double pressure_pa) {
   particles.voidage_mf = eps_mf;

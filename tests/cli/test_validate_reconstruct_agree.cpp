@@ -24,33 +24,19 @@
 #include "ect/io/sensitivity_file.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
 #include "ect/sim/synthetic_recording.hpp"
+#include "support/support.hpp"
 
 namespace fs = std::filesystem;
 using namespace ect;
 
 namespace {
 
-const std::string kEct = std::string(ECT_BINARY_DIR) + "/cli/ect";
+const std::string kEct = ect::test::ect_program();
 
-struct Result {
-  int code;
-  std::string out, err;
-};
+using Result = ect::test::CommandResult;
+std::string slurp(const fs::path& p) { return ect::test::read_text(p); }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-Result ect_run(const std::string& args) {
-  const fs::path dir = fs::temp_directory_path() / ("ect-agree-io-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const fs::path o = dir / "stdout", e = dir / "stderr";
-  const int status = std::system((kEct + " " + args + " >" + o.string() + " 2>" + e.string()).c_str());
-  return {WEXITSTATUS(status), slurp(o), slurp(e)};
-}
+Result ect_run(const std::string& args) { return ect::test::run_ect(args); }
 
 // Short synthetic runs (FD capacitances, 6 mm mesh), their calibration and sensitivity
 // files, written once per test binary.

@@ -1,5 +1,12 @@
 #include "support/support.hpp"
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
 namespace ect::test {
 
 std::string source_path(const std::string& rel) { return std::string(ECT_SOURCE_DIR) + "/" + rel; }
@@ -19,6 +26,34 @@ std::filesystem::path fresh_output_dir(const std::string& name) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
+}
+
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string ect_program() { return binary_path("cli/ect"); }
+
+CommandResult run_ect(const std::string& args) {
+  namespace fs = std::filesystem;
+  static const fs::path dir = [] {
+    const fs::path d = fs::temp_directory_path() / ("ect-test-run-" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    return d;
+  }();
+  const fs::path o = dir / "stdout", e = dir / "stderr";
+  const int status = std::system((ect_program() + " " + args + " >" + o.string() + " 2>" + e.string()).c_str());
+  CommandResult r;
+  if (WIFEXITED(status))
+    r.code = WEXITSTATUS(status);
+  else if (WIFSIGNALED(status))
+    r.code = 128 + WTERMSIG(status);
+  r.out = read_text(o);
+  r.err = read_text(e);
+  return r;
 }
 
 }  // namespace ect::test

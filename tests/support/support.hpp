@@ -19,5 +19,18 @@ std::string sensor_path(const std::string& file_name);
 const geometry::Sensor& thesis_sensor();
 // <build>/test-output/<name>, emptied and created: each test writes only below it.
 std::filesystem::path fresh_output_dir(const std::string& name);
+// The whole content of a file ("" if it cannot be read).
+std::string read_text(const std::filesystem::path& path);
+
+// The built `ect` program (<build>/cli/ect).
+std::string ect_program();
+// Exit code and captured output of one run of a command.
+struct CommandResult {
+  int code = -1;  // exit status; 128 + signal if the command was killed by a signal
+  std::string out, err;
+};
+// Runs `ect <args>` through the shell (args are shell words, quoted by the caller),
+// capturing stdout and stderr in files of a per-process scratch folder.
+CommandResult run_ect(const std::string& args);
 
 }  // namespace ect::test
