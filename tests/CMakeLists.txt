@@ -41,7 +41,7 @@ endfunction()
 # Helpers every test executable shares (tests/support/).
 add_library(ect_test_support STATIC support/support.cpp)
 target_include_directories(ect_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ect_test_support PUBLIC ect::ect)
+target_link_libraries(ect_test_support PUBLIC ect::ect ect_sim)
 target_compile_definitions(ect_test_support PRIVATE
   ECT_SOURCE_DIR="${ECT_SOURCE_DIR}" ECT_BINARY_DIR="${CMAKE_BINARY_DIR}")
 

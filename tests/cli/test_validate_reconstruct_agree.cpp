@@ -57,14 +57,7 @@ struct Files {
     io::write_sensitivity(s_nan, sm);
 
     auto short_run = [](double drift) {
-      sim::SyntheticRunOptions o;
-      o.packed_start_s = 1.0;
-      o.ramp_s = 0.5;
-      o.bubbling_s = 3.0;
-      o.packed_end_s = 1.0;
-      o.bubble_shapes = 2;
-      o.mesh.spacing_m = 6e-3;
-      o.drift_fraction = drift;
+      sim::SyntheticRunOptions o = ect::test::short_synthetic_run(drift, 2);
       o.jump_fraction = 0.0;
       return o;
     };

@@ -12,6 +12,7 @@
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #include "known_answer_world.hpp"
+#include "support/support.hpp"
 
 using namespace ect;
 using ect::known_answer::world;
@@ -23,14 +24,7 @@ struct Runs {
   data::Calibration calibration;
   Runs() : ok(make(0.015)), drifted(make(0.2)), calibration(calibration::calibration_from_recordings(ok.empty, ok.full)) {}
   static sim::SyntheticRun make(double drift) {
-    sim::SyntheticRunOptions o;
-    o.packed_start_s = 1.0;
-    o.ramp_s = 0.5;
-    o.bubbling_s = 3.0;
-    o.packed_end_s = 1.0;
-    o.bubble_shapes = 2;
-    o.mesh.spacing_m = 6e-3;
-    o.drift_fraction = drift;
+    sim::SyntheticRunOptions o = test::short_synthetic_run(drift, 2);
     o.jump_fraction = 0.0;
     return sim::make_synthetic_run(world().sensor, o);
   }

@@ -16,23 +16,14 @@
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #include "known_answer_world.hpp"
+#include "support/support.hpp"
 
 using namespace ect;
 using ect::known_answer::world;
 
 namespace {
 
-sim::SyntheticRunOptions short_run(double drift_fraction) {
-  sim::SyntheticRunOptions o;
-  o.packed_start_s = 1.0;
-  o.ramp_s = 0.5;
-  o.bubbling_s = 3.0;
-  o.packed_end_s = 1.0;
-  o.bubble_shapes = 3;
-  o.mesh.spacing_m = 6e-3;
-  o.drift_fraction = drift_fraction;
-  return o;
-}
+sim::SyntheticRunOptions short_run(double drift_fraction) { return ect::test::short_synthetic_run(drift_fraction); }
 
 struct Run {
   sim::SyntheticRun synth;

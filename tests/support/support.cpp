@@ -28,6 +28,18 @@ std::filesystem::path fresh_output_dir(const std::string& name) {
   return dir;
 }
 
+sim::SyntheticRunOptions short_synthetic_run(double drift_fraction, int bubble_shapes) {
+  sim::SyntheticRunOptions o;
+  o.packed_start_s = 1.0;
+  o.ramp_s = 0.5;
+  o.bubbling_s = 3.0;
+  o.packed_end_s = 1.0;
+  o.bubble_shapes = bubble_shapes;
+  o.mesh.spacing_m = 6e-3;
+  o.drift_fraction = drift_fraction;
+  return o;
+}
+
 std::string read_text(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;

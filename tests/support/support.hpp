@@ -6,6 +6,7 @@
 #include <string>
 
 #include "ect/geometry/sensor.hpp"
+#include "ect/sim/synthetic_recording.hpp"
 
 namespace ect::test {
 
@@ -17,6 +18,10 @@ std::string binary_path(const std::string& rel);
 std::string sensor_path(const std::string& file_name);
 // The thesis's 30 cm, 12-electrode sensor (sensors/pvc300-12e.toml), loaded once.
 const geometry::Sensor& thesis_sensor();
+// A short synthetic twin-plane run for pipeline and CLI tests (seconds to make): 1 s packed
+// bed, 0.5 s ramp, 3 s bubbling, 1 s packed bed, `bubble_shapes` FD-solved bubble shapes on a
+// 6 mm mesh, the given drift of the calibration span between the packed beds.
+sim::SyntheticRunOptions short_synthetic_run(double drift_fraction, int bubble_shapes = 3);
 // <build>/test-output/<name>, emptied and created: each test writes only below it.
 std::filesystem::path fresh_output_dir(const std::string& name);
 // The whole content of a file ("" if it cannot be read).
