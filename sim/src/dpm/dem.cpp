@@ -43,6 +43,48 @@ std::string particle_label(const ParticleStore& p, std::size_t i) {
   return os.str();
 }
 
+// Minimum image of a displacement d on an axis of length L (|d| < L: centres are in the box).
+inline double min_image(double d, double len, bool periodic) {
+  if (periodic) {
+    if (d > 0.5 * len)
+      d -= len;
+    else if (d < -0.5 * len)
+      d += len;
+  }
+  return d;
+}
+
+// Back into [lo, hi) after a move on a periodic axis (one period at most; a particle that
+// jumps further is caught by the box check of the list build).
+inline double wrap_into(double v, double lo, double hi, double len) {
+  if (v >= hi) {
+    v -= len;
+    if (v < lo) v = lo;  // round-off of hi - len
+  } else if (v < lo) {
+    v += len;
+    if (v >= hi) v = lo;  // lo - tiny + len rounds to hi, which is lo in the periodic box
+  }
+  return v;
+}
+
+// The cells next to cell c (itself included) along one axis of n cells. A periodic axis wraps;
+// with fewer than 3 cells there, every cell is listed once (no pair is found twice).
+inline int neighbour_cells(int c, int n, bool periodic, int out[3]) {
+  if (periodic && n < 3) {
+    for (int k = 0; k < n; ++k) out[k] = k;
+    return n;
+  }
+  int count = 0;
+  for (int d = -1; d <= 1; ++d) {
+    int q = c + d;
+    if (periodic)
+      q = (q + n) % n;
+    else if (q < 0 || q >= n)
+      continue;
+    out[count++] = q;
+  }
+  return count;
+}
 
 struct ContactResult {
   double fx, fy, fz;  // force on a
@@ -192,6 +234,7 @@ double contact_time(const ContactOptions& c, double m_ab_kg) {
 
 void DemOptions::add_box_walls() {
   for (int a = 0; a < 3; ++a) {
+    if (periodic[a]) continue;  // no walls across a periodic axis
     PlaneWall lo, hi;
     lo.point = box_lo_m;
     lo.normal = {0, 0, 0};
@@ -232,6 +275,14 @@ void DemOptions::validate() const {
     const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     require(finite3(planes[k].point) && finite3(n) && len > 0.0, w, "planes[" + std::to_string(k) + "].normal",
             len, "finite point and normal of non-zero length");
+    for (int a = 0; a < 3; ++a)
+      require(!periodic[a] || n[a] == 0.0, w, "planes[" + std::to_string(k) + "].normal[" + "xyz"[a] + "]", n[a],
+              std::string("0: axis ") + "xyz"[a] + " is periodic (walls across a periodic axis are refused)");
+  }
+  if (cylinder) {
+    for (int a = 0; a < 2; ++a)
+      require(!periodic[a], w, "cylinder", cylinder->radius_m,
+              std::string("absent: axis ") + "xyz"[a] + " is periodic and the cylinder would cross it");
   }
   if (cylinder)
     require(std::isfinite(cylinder->cx_m) && std::isfinite(cylinder->cy_m) && std::isfinite(cylinder->radius_m) &&
@@ -263,9 +314,10 @@ void DemOptions::validate(const ParticleStore& p) const {
     for (int a = 0; a < 3; ++a) {
       const std::string ax = std::string(1, "xyz"[a]);
       check(std::isfinite(pos[a]), ax, pos[a], "finite");
-      if (!(pos[a] >= box_lo_m[a] && pos[a] <= box_hi_m[a]))
+      if (!(pos[a] >= box_lo_m[a] && (periodic[a] ? pos[a] < box_hi_m[a] : pos[a] <= box_hi_m[a])))
         check(false, ax, pos[a],
-              "inside the box [" + detail::to_text(box_lo_m[a]) + ", " + detail::to_text(box_hi_m[a]) + "] m");
+              "inside the box [" + detail::to_text(box_lo_m[a]) + ", " + detail::to_text(box_hi_m[a]) +
+                  (periodic[a] ? ") m (periodic axis)" : "] m"));
     }
     for (const auto& [v, name] : {std::pair{p.vx[i], "vx"}, {p.vy[i], "vy"}, {p.vz[i], "vz"}, {p.wx[i], "wx"},
                                   {p.wy[i], "wy"}, {p.wz[i], "wz"}})
@@ -299,6 +351,16 @@ void DemOptions::validate(const ParticleStore& p) const {
           "dt_s <= max_dt_over_contact_time * t_c = " + detail::to_text(max_dt_over_contact_time) + " * " +
               detail::to_text(tc) + " s");
   (void)r_min;
+  // One image at most within reach on a periodic axis: the list cutoff 2 R_max + skin must not
+  // exceed half the period.
+  for (int a = 0; a < 3; ++a) {
+    if (!periodic[a]) continue;
+    const std::string ax = std::string(1, "xyz"[a]);
+    const double need = 2.0 * (2.0 * r_max + skin_m);
+    require(box_hi_m[a] - box_lo_m[a] >= need, w, "box_hi_m[" + ax + "] - box_lo_m[" + ax + "] (periodic[" + ax + "])",
+            box_hi_m[a] - box_lo_m[a],
+            ">= 2 (2 R_max + skin_m) = " + detail::to_text(need) + " m on a periodic axis");
+  }
   // Initial overlaps: bin with cells >= the largest diameter.
   std::array<int, 3> nc{};
   std::array<double, 3> width{};
@@ -324,18 +386,22 @@ void DemOptions::validate(const ParticleStore& p) const {
     std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) members[fill[cell[i]]++] = i;
   }
+  const double len[3] = {box_hi_m[0] - box_lo_m[0], box_hi_m[1] - box_lo_m[1], box_hi_m[2] - box_lo_m[2]};
   for (std::size_t i = 0; i < n; ++i) {
-    const int ci[3] = {cell_of(i, 0), cell_of(i, 1), cell_of(i, 2)};
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int cx = ci[0] + dx, cy = ci[1] + dy, cz = ci[2] + dz;
-          if (cx < 0 || cy < 0 || cz < 0 || cx >= nc[0] || cy >= nc[1] || cz >= nc[2]) continue;
-          const std::size_t c = (static_cast<std::size_t>(cz) * nc[1] + cy) * nc[0] + cx;
+    int cxs[3], cys[3], czs[3];
+    const int ncx = neighbour_cells(cell_of(i, 0), nc[0], periodic[0], cxs);
+    const int ncy = neighbour_cells(cell_of(i, 1), nc[1], periodic[1], cys);
+    const int ncz = neighbour_cells(cell_of(i, 2), nc[2], periodic[2], czs);
+    for (int kz = 0; kz < ncz; ++kz)
+      for (int ky = 0; ky < ncy; ++ky)
+        for (int kx = 0; kx < ncx; ++kx) {
+          const std::size_t c = (static_cast<std::size_t>(czs[kz]) * nc[1] + cys[ky]) * nc[0] + cxs[kx];
           for (std::int64_t m = start[c]; m < start[c + 1]; ++m) {
             const std::size_t j = members[m];
             if (j <= i) continue;
-            const double rx = p.x[j] - p.x[i], ry = p.y[j] - p.y[i], rz = p.z[j] - p.z[i];
+            const double rx = min_image(p.x[j] - p.x[i], len[0], periodic[0]);
+            const double ry = min_image(p.y[j] - p.y[i], len[1], periodic[1]);
+            const double rz = min_image(p.z[j] - p.z[i], len[2], periodic[2]);
             const double dist = std::sqrt(rx * rx + ry * ry + rz * rz);
             const double overlap = p.radius[i] + p.radius[j] - dist;
             const double allowed = initial_overlap_tolerance * 2.0 * std::min(p.radius[i], p.radius[j]);
@@ -380,6 +446,7 @@ DemSystem::DemSystem(DemOptions options, ParticleStore particles)
   const double cmin = 2.0 * r_max + options_.skin_m;
   for (int a = 0; a < 3; ++a) {
     const double len = options_.box_hi_m[a] - options_.box_lo_m[a];
+    box_len_[a] = len;
     ncell_[a] = std::max(1, std::min(4096, static_cast<int>(len / cmin)));
     cell_width_[a] = len / ncell_[a];
   }
@@ -390,6 +457,26 @@ DemSystem::DemSystem(DemOptions options, ParticleStore particles)
 }
 
 int DemSystem::threads() const { return options_.threads > 0 ? options_.threads : omp_get_max_threads(); }
+
+double DemSystem::wrap_and_displacement2(std::size_t i) {
+  const auto& per = options_.periodic;
+  const auto& lo = options_.box_lo_m;
+  const auto& hi = options_.box_hi_m;
+  if (per[0]) p_.x[i] = wrap_into(p_.x[i], lo[0], hi[0], box_len_[0]);
+  if (per[1]) p_.y[i] = wrap_into(p_.y[i], lo[1], hi[1], box_len_[1]);
+  if (per[2]) p_.z[i] = wrap_into(p_.z[i], lo[2], hi[2], box_len_[2]);
+  const double dx = min_image(p_.x[i] - x_build_[i], box_len_[0], per[0]);
+  const double dy = min_image(p_.y[i] - y_build_[i], box_len_[1], per[1]);
+  const double dz = min_image(p_.z[i] - z_build_[i], box_len_[2], per[2]);
+  return dx * dx + dy * dy + dz * dz;
+}
+
+void DemSystem::separation(std::size_t i, std::size_t j, double& rx, double& ry, double& rz) const {
+  const auto& per = options_.periodic;
+  rx = min_image(p_.x[j] - p_.x[i], box_len_[0], per[0]);
+  ry = min_image(p_.y[j] - p_.y[i], box_len_[1], per[1]);
+  rz = min_image(p_.z[j] - p_.z[i], box_len_[2], per[2]);
+}
 
 void DemSystem::build_list() {
   const std::size_t n = p_.size();
@@ -424,24 +511,27 @@ void DemSystem::build_list() {
   }
   const int nx = ncell_[0], ny = ncell_[1], nz = ncell_[2];
   // Visits the candidates j > i of particle i within R_i + R_j + skin, in cell order.
+  const auto& per = options_.periodic;
   auto visit = [&](std::size_t i, auto&& emit) {
     const int c = cell[i];
-    const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+    int xs[3], ys[3], zs[3];
+    const int ncx = neighbour_cells(c % nx, nx, per[0], xs);
+    const int ncy = neighbour_cells((c / nx) % ny, ny, per[1], ys);
+    const int ncz = neighbour_cells(c / (nx * ny), nz, per[2], zs);
     const double xi = p_.x[i], yi = p_.y[i], zi = p_.z[i], ri = p_.radius[i];
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int z = cz + dz;
-      if (z < 0 || z >= nz) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= ny) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = cx + dx;
-          if (x < 0 || x >= nx) continue;
+    for (int kz = 0; kz < ncz; ++kz) {
+      const int z = zs[kz];
+      for (int ky = 0; ky < ncy; ++ky) {
+        const int y = ys[ky];
+        for (int kx = 0; kx < ncx; ++kx) {
+          const int x = xs[kx];
           const std::size_t cc = (static_cast<std::size_t>(z) * ny + y) * nx + x;
           for (std::int64_t m = start[cc]; m < start[cc + 1]; ++m) {
             const std::int32_t j = members[m];
             if (static_cast<std::size_t>(j) <= i) continue;
-            const double rx = p_.x[j] - xi, ry = p_.y[j] - yi, rz = p_.z[j] - zi;
+            const double rx = min_image(p_.x[j] - xi, box_len_[0], per[0]);
+            const double ry = min_image(p_.y[j] - yi, box_len_[1], per[1]);
+            const double rz = min_image(p_.z[j] - zi, box_len_[2], per[2]);
             const double cut = ri + p_.radius[j] + skin;
             if (rx * rx + ry * ry + rz * rz < cut * cut) emit(j);
           }
@@ -509,12 +599,15 @@ void DemSystem::pair_forces(bool update_history) {
   const double* x = p_.x.data();
   const double* y = p_.y.data();
   const double* z = p_.z.data();
+  const bool px = options_.periodic[0], py = options_.periodic[1], pz = options_.periodic[2];
+  const double lx = box_len_[0], ly = box_len_[1], lz = box_len_[2];
   long events = 0;
   double mo = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : events) reduction(max : mo) num_threads(threads()) if (parallel_)
   for (std::size_t k = 0; k < m; ++k) {
     const std::size_t i = pair_i_[k], j = pair_j_[k];
-    const double rx = x[j] - x[i], ry = y[j] - y[i], rz = z[j] - z[i];
+    const double rx = min_image(x[j] - x[i], lx, px), ry = min_image(y[j] - y[i], ly, py),
+                 rz = min_image(z[j] - z[i], lz, pz);
     const double rsq = rx * rx + ry * ry + rz * rz;
     const double ri = p_.radius[i], rj = p_.radius[j];
     const double radsum = ri + rj;
@@ -666,8 +759,7 @@ void DemSystem::step_euler() {
     p_.vx[i] += dt * fx * im, p_.vy[i] += dt * fy * im, p_.vz[i] += dt * fz * im;   // eq. 2.27
     p_.x[i] += dt * p_.vx[i], p_.y[i] += dt * p_.vy[i], p_.z[i] += dt * p_.vz[i];
     p_.wx[i] += dt * tx * ii, p_.wy[i] += dt * ty * ii, p_.wz[i] += dt * tz * ii;
-    const double dx = p_.x[i] - x_build_[i], dy = p_.y[i] - y_build_[i], dz = p_.z[i] - z_build_[i];
-    if (dx * dx + dy * dy + dz * dz > limit) moved = 1;
+    if (wrap_and_displacement2(i) > limit) moved = 1;
   }
   step_max_wall_overlap_ = mo;
   rebuild_pending_ = moved != 0;
@@ -686,8 +778,7 @@ void DemSystem::step_velocity_verlet() {
     p_.vx[i] += hm * p_.fx[i], p_.vy[i] += hm * p_.fy[i], p_.vz[i] += hm * p_.fz[i];
     p_.x[i] += dt * p_.vx[i], p_.y[i] += dt * p_.vy[i], p_.z[i] += dt * p_.vz[i];
     p_.wx[i] += hi * p_.tx[i], p_.wy[i] += hi * p_.ty[i], p_.wz[i] += hi * p_.tz[i];
-    const double dx = p_.x[i] - x_build_[i], dy = p_.y[i] - y_build_[i], dz = p_.z[i] - z_build_[i];
-    if (dx * dx + dy * dy + dz * dz > limit) moved = 1;
+    if (wrap_and_displacement2(i) > limit) moved = 1;
   }
   time_s_ += dt;
   if (moved != 0) build_list();
@@ -759,7 +850,8 @@ long DemSystem::contact_count() const {
   long c = 0;
   for (std::size_t k = 0; k < pair_i_.size(); ++k) {
     const std::size_t i = pair_i_[k], j = pair_j_[k];
-    const double rx = p_.x[j] - p_.x[i], ry = p_.y[j] - p_.y[i], rz = p_.z[j] - p_.z[i];
+    double rx, ry, rz;
+    separation(i, j, rx, ry, rz);
     const double rs = p_.radius[i] + p_.radius[j];
     if (rx * rx + ry * ry + rz * rz < rs * rs) ++c;
   }
@@ -771,7 +863,8 @@ double DemSystem::elastic_energy() const {
   double e = 0;
   for (std::size_t k = 0; k < pair_i_.size(); ++k) {
     const std::size_t i = pair_i_[k], j = pair_j_[k];
-    const double rx = p_.x[j] - p_.x[i], ry = p_.y[j] - p_.y[i], rz = p_.z[j] - p_.z[i];
+    double rx, ry, rz;
+    separation(i, j, rx, ry, rz);
     const double d = p_.radius[i] + p_.radius[j] - std::sqrt(rx * rx + ry * ry + rz * rz);
     if (d > 0) e += 0.5 * kn * d * d;
   }

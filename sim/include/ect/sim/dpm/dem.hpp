@@ -37,6 +37,15 @@
 //   w += dt T/I); kVelocityVerlet = LAMMPS nve/sphere (half kick, drift, forces, half kick).
 //   I = 2/5 m R^2 (eq. 2.6).
 //
+// Periodic axes (DemOptions::periodic): a centre that leaves [lo, hi) after a move re-enters at
+// the other side (x -= L or x += L), and every pair displacement r_b - r_a, in the list build,
+// the forces and the overlap checks, is the minimum image (d -= L if d > L/2, d += L if
+// d < -L/2). History belongs to the pair (i, j), not to an image, and the minimum-image normal
+// is continuous across a wrap, so tangential history is carried across the boundary unchanged.
+// Requires L >= 2 (2 R_max + skin) on a periodic axis, so one image at most is within reach.
+// Planes with a normal component along a periodic axis, and the cylinder when x or y is
+// periodic, are refused; add_box_walls() adds the faces of the walled axes only.
+//
 // Determinism: pair forces go into a per-pair array; each particle then gathers its pairs in a
 // fixed order (pairs with higher-index partners, then lower-index partners, then walls, gravity,
 // external force). Results are bit-identical for any thread count, and (because non-touching
@@ -125,18 +134,20 @@ struct DemOptions {
   std::array<double, 3> gravity_m_s2{0.0, 0.0, -9.81};
   std::array<double, 3> box_lo_m{0, 0, 0};      // neighbour-search box; centres must stay inside
   std::array<double, 3> box_hi_m{0.025, 0.025, 0.1};
+  std::array<bool, 3> periodic{false, false, false};  // per axis x, y, z: periodic instead of walled
   std::vector<PlaneWall> planes;
   std::optional<CylinderWall> cylinder;
   int threads = 0;                      // OpenMP threads; 0 = the OpenMP default
   double max_dt_over_contact_time = 0.1;  // dt_s must not exceed this fraction of the shortest t_c
   double initial_overlap_tolerance = 0.0;  // allowed initial overlap / smaller diameter
 
-  // The six faces of the box as frictional plane walls.
+  // The faces of the box on the non-periodic axes as frictional plane walls (six if none is periodic).
   void add_box_walls();
   // Checks the options alone (message names the field, value and constraint).
   void validate() const;
   // Checks options and particles together: finite state, inside the box and walls, no initial
-  // overlaps beyond the tolerance, dt against the shortest contact time.
+  // overlaps beyond the tolerance (minimum image on periodic axes), dt against the shortest
+  // contact time, and L >= 2 (2 R_max + skin_m) on every periodic axis.
   void validate(const ParticleStore& particles) const;
 };
 
@@ -205,6 +216,11 @@ class DemSystem {
   void evaluate_forces(bool update_history);  // VV: fills p_.f/t
   void step_euler();
   void step_velocity_verlet();
+  // Wraps particle i into [lo, hi) on the periodic axes and returns its squared displacement
+  // since the last list build (minimum image).
+  double wrap_and_displacement2(std::size_t i);
+  // r_j - r_i with the minimum image on periodic axes.
+  void separation(std::size_t i, std::size_t j, double& rx, double& ry, double& rz) const;
   int threads() const;
 
   DemOptions options_;
@@ -218,6 +234,7 @@ class DemSystem {
   // Cells (bins) for the list build.
   std::array<int, 3> ncell_{1, 1, 1};
   std::array<double, 3> cell_width_{1, 1, 1};
+  std::array<double, 3> box_len_{1, 1, 1};  // box_hi - box_lo [m]
 
   // Half Verlet list in CSR form: pairs (i, j), i < j, rows sorted by j.
   std::vector<std::int64_t> row_start_;
