@@ -2,8 +2,14 @@
 // Shared scenes for the DEM tests (thesis Table 4.1 particles: d = 0.5 mm, rho = 925 kg/m^3).
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <random>
+#include <string>
+#include <vector>
 
+#include <gtest/gtest.h>
+
+#include "ect/core/error.hpp"
 #include "ect/sim/dpm/dem.hpp"
 
 namespace dem_test {
@@ -46,6 +52,34 @@ inline ect::sim::dpm::ParticleStore jittered_stack(int nx, int ny, int nz, doubl
         p.add_sphere(kR + 1e-6 + i * spacing + jit(rng), kR + 1e-6 + j * spacing + jit(rng), kR * (1.0 + 1e-9) + k * kD * (1.0 + 1e-9),
                      kD, kRho, vel(rng), vel(rng), vel(rng));
   return p;
+}
+
+inline bool bit_equal(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
+
+// Positions, velocities and spins equal bit for bit.
+inline void expect_same_state(const ect::sim::dpm::ParticleStore& a, const ect::sim::dpm::ParticleStore& b,
+                              const std::string& what) {
+  EXPECT_TRUE(bit_equal(a.x, b.x)) << what;
+  EXPECT_TRUE(bit_equal(a.y, b.y)) << what;
+  EXPECT_TRUE(bit_equal(a.z, b.z)) << what;
+  EXPECT_TRUE(bit_equal(a.vx, b.vx)) << what;
+  EXPECT_TRUE(bit_equal(a.vy, b.vy)) << what;
+  EXPECT_TRUE(bit_equal(a.vz, b.vz)) << what;
+  EXPECT_TRUE(bit_equal(a.wx, b.wx)) << what;
+  EXPECT_TRUE(bit_equal(a.wy, b.wy)) << what;
+  EXPECT_TRUE(bit_equal(a.wz, b.wz)) << what;
+}
+
+// The OptionError message of constructing a system, or "" if it constructs.
+inline std::string message_of(const ect::sim::dpm::DemOptions& o, const ect::sim::dpm::ParticleStore& p) {
+  try {
+    ect::sim::dpm::DemSystem s(o, p);
+  } catch (const ect::OptionError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace dem_test

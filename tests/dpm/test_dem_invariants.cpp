@@ -13,6 +13,9 @@ using namespace ect::sim::dpm;
 using dem_test::kD;
 using dem_test::kR;
 using dem_test::kRho;
+using dem_test::bit_equal;
+using dem_test::expect_same_state;
+using dem_test::message_of;
 
 namespace {
 
@@ -33,30 +36,6 @@ DemOptions small_box(ContactModel model, Integrator integrator) {
 
 ParticleStore small_bed() { return dem_test::jittered_stack(11, 11, 10, 1.04 * kD, 0.002, 7); }
 
-bool bit_equal(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
-}
-
-void expect_same_state(const ParticleStore& a, const ParticleStore& b, const std::string& what) {
-  EXPECT_TRUE(bit_equal(a.x, b.x)) << what;
-  EXPECT_TRUE(bit_equal(a.y, b.y)) << what;
-  EXPECT_TRUE(bit_equal(a.z, b.z)) << what;
-  EXPECT_TRUE(bit_equal(a.vx, b.vx)) << what;
-  EXPECT_TRUE(bit_equal(a.vy, b.vy)) << what;
-  EXPECT_TRUE(bit_equal(a.vz, b.vz)) << what;
-  EXPECT_TRUE(bit_equal(a.wx, b.wx)) << what;
-  EXPECT_TRUE(bit_equal(a.wy, b.wy)) << what;
-  EXPECT_TRUE(bit_equal(a.wz, b.wz)) << what;
-}
-
-std::string message_of(const DemOptions& o, const ParticleStore& p) {
-  try {
-    DemSystem s(o, p);
-  } catch (const ect::OptionError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 }  // namespace
 
