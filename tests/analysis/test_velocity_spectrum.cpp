@@ -12,6 +12,7 @@
 #include "ect/geometry/sensor.hpp"
 #include "support/support.hpp"
 #include "synthetic.hpp"
+#include "twin_plane.hpp"
 
 namespace ea = ect::analysis;
 using ect::test::BubbleSignal;
@@ -23,23 +24,10 @@ constexpr double kDelayFrames = 4.3;
 constexpr double kSpacing = 0.05;  // m, thesis plane-centre distance
 constexpr double kFrameRate = 100.0;
 
-// Two planes: the upper plane sees the lower plane's bubble signal 4.3 frames
-// later. Per-pixel noise sd 0.05 (thesis: ~5% noise) and plane-level noise
-// sd 0.005 (does not average out over the pixels).
+// Two planes: the upper plane sees the lower plane's bubble signal `delay` frames later
+// (twin_plane.hpp), without per-pixel noise on the porosity.
 ect::data::Tomogram twin_plane_tomogram(long frames, unsigned seed, double delay = kDelayFrames) {
-  const BubbleSignal s(frames, 15.0, seed);
-  std::mt19937 rng(seed + 100);
-  std::normal_distribution<double> plane_noise(0.0, 0.005);
-  std::vector<std::vector<double>> x(2, std::vector<double>(frames));
-  for (long f = 0; f < frames; ++f) {
-    x[0][f] = s(static_cast<double>(f)) + plane_noise(rng);
-    x[1][f] = s(f - delay) + plane_noise(rng);
-  }
-  std::normal_distribution<float> pixel_noise(0.0f, 0.05f);
-  auto t = make_tomogram(
-      frames, 2, [&](int k, int, long f) { return static_cast<float>(1.0 - 0.6 * x[k][f]); },
-      [&](int k, int, long f) { return static_cast<float>(x[k][f]) + pixel_noise(rng); }, kFrameRate);
-  return t;
+  return ect::test::twin_plane_tomogram(frames, seed, delay, kFrameRate, false);
 }
 
 Eigen::VectorXd signal(long n, const std::function<double(long)>& f) {
