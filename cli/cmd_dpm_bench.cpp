@@ -1,0 +1,75 @@
+// ect dpm bench: the DEM-only benchmark of shared/bench (20k or 286k case, LAMMPS hooke/history
+// physics), printing particle-steps/s of both phases and the physics cross-check figures. The
+// case lives in the library (ect/sim/dpm/bench_case.hpp).
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "dpm_command.hpp"
+#include "ect/sim/dpm/bench_case.hpp"
+#include "options.hpp"
+
+namespace ect::cli {
+namespace {
+
+struct DpmBenchArgs {
+  sim::dpm::BenchCaseOptions options;  // the library's defaults, bound below
+  bool json = false;
+};
+
+nlohmann::json phase_json(const sim::dpm::BenchPhase& b) {
+  return {{"steps", b.steps},
+          {"end_step", b.end_step},
+          {"wall_s", b.wall_seconds},
+          {"cpu_s", b.cpu_seconds},
+          {"particle_steps_per_s", b.particle_steps_per_s},
+          {"particle_steps_per_cpu_s", b.particle_steps_per_cpu_s},
+          {"kinetic_energy_j", b.kinetic_energy_j},
+          {"rotational_energy_j", b.rotational_energy_j},
+          {"coordination", b.coordination},
+          {"bed_top_m", b.bed_top_m},
+          {"list_rebuilds", b.list_rebuilds},
+          {"max_overlap_fraction", b.max_overlap_fraction}};
+}
+
+int run_bench(const DpmBenchArgs& a) {
+  const sim::dpm::BenchCaseOptions& o = a.options;
+  const auto s = sim::dpm::run_bench_case(o, [&](const char* name, const sim::dpm::BenchPhase& b) {
+    if (a.json) return;
+    std::printf("%-7s step %6ld  KE %.4e J  coordination %.3f  bed top %.3f mm  rebuilds %ld  %.3e particle-steps/s "
+                "(wall, %.2f s)  %.3e (cpu)\n",
+                name, b.end_step, b.kinetic_energy_j, b.coordination, b.bed_top_m * 1e3, b.list_rebuilds,
+                b.particle_steps_per_s, b.wall_seconds, b.particle_steps_per_cpu_s);
+    std::fflush(stdout);
+  });
+  if (a.json) {
+    nlohmann::json j = {{"case", sim::dpm::to_string(o.which)},         {"particles", s.particles},        {"threads", s.threads},
+                        {"setup_s", s.setup_seconds}, {"settle", phase_json(s.settle)}, {"run", phase_json(s.run)}};
+    std::cout << j.dump(2) << "\n";
+  }
+  return kExitOk;
+}
+
+const DpmCommandRegistrar kRegistrar("bench", [](CLI::App& dpm) {
+  auto a = std::make_shared<DpmBenchArgs>();
+  auto* bench = dpm.add_subcommand(
+      "bench", "DEM-only benchmark of shared/bench (LAMMPS gran/hooke/history physics, velocity Verlet, dt 1.9e-6 s)");
+  Binder bind(bench, "sim::dpm::BenchCaseOptions");
+  auto& o = a->options;
+  bind.choice("--case", o.which, sim::dpm::bench_case_from_string, "which",
+              "20k (NSETTLE 5000, NRUN 20000) | 286k (1000, 2000)");
+  bind.value("--data", o.data_path, "data_path",
+             "LAMMPS data file to read instead of generating the case (gen_data.py format)");
+  bind.value("--nsettle", o.nsettle, "nsettle", "Phase-1 steps (< 0: the case's NSETTLE)");
+  bind.value("--nrun", o.nrun, "nrun", "Phase-2 steps, the timed phase (< 0: the case's NRUN)");
+  bind.value("--threads", o.threads, "threads", "OpenMP threads (results independent of it)");
+  bind.flag("--reverse-order", o.reverse_order, "reverse_order",
+            "Store particles in reverse order (another realisation, same physics)");
+  bench->add_flag("--json", a->json, "Print JSON instead of a table");
+  return [a] { return run_bench(*a); };
+});
+
+}  // namespace
+}  // namespace ect::cli
