@@ -8,6 +8,7 @@
 
 #include "ect/core/error.hpp"
 #include "ect/sim/dpm/simulation.hpp"
+#include "ect/sim/dpm/verification.hpp"
 
 using namespace ect::sim::dpm;
 
@@ -15,7 +16,6 @@ namespace {
 
 constexpr double kD = 0.5e-3, kCell = 1.25e-3;
 
-double n2_density(double bar) { return bar * 1e5 * 0.0280134 / (8.314462618 * 293.15); }
 
 // A frozen body-centred cubic packing (lattice constant 1.25 d = half a cell, so the window sum
 // is exactly uniform inside the bed) in a box periodic in x and y, inflow at the bottom. The
@@ -49,7 +49,7 @@ PackedBed packed_bed(double pressure_bar, double superficial_m_s, int layers) {
   g.lower = {GasBoundary::kPeriodic, GasBoundary::kPeriodic, GasBoundary::kInflow};
   g.upper = {GasBoundary::kPeriodic, GasBoundary::kPeriodic, GasBoundary::kPressure};
   g.gravity_m_s2 = {0, 0, 0};
-  g.density_kg_m3 = n2_density(pressure_bar);
+  g.density_kg_m3 = nitrogen_density(pressure_bar);
   g.viscosity_pa_s = 1.747e-5;
   g.dt_s = 1e-4;
   g.inflow_superficial_m_s = superficial_m_s;
@@ -65,120 +65,71 @@ PackedBed packed_bed(double pressure_bar, double superficial_m_s, int layers) {
   return b;
 }
 
-// Mean -dp/dz over the cell rows whose window sum is entirely inside the bed.
-double interior_pressure_gradient(const DpmSimulation& s, double lo_m, double hi_m) {
-  const GasOptions& g = s.options().gas;
-  const int layer = g.cells[0] * g.cells[1];
-  const double h = g.spacing(2);
-  const int k0 = static_cast<int>(std::ceil(lo_m / h - 0.5)), k1 = static_cast<int>(std::floor(hi_m / h - 0.5));
-  double p0 = 0, p1 = 0;
-  for (int c = 0; c < layer; ++c) {
-    p0 += s.gas().pressure()[k0 * layer + c];
-    p1 += s.gas().pressure()[k1 * layer + c];
-  }
-  return (p0 - p1) / layer / ((k1 - k0) * h);
-}
-
 }  // namespace
 
 // 1.10.5: steady flow through a frozen packing, dP/L = 18 mu phi U F(phi, Re) / d^2 with
 // Re = rho U d / mu, at the packing's mapped phi. BCC at lattice 1.25 d: phi = 2 (pi/6) / 1.25^3.
 TEST(VerificationDpmPackedBed, PressureDropMatchesClosureAt1And64Bar) {
   for (const auto& [bar, u] : {std::pair{1.0, 0.04}, std::pair{64.0, 0.02}}) {
-    PackedBed b = packed_bed(bar, u, 24);
-    DpmSimulation s(b.options, b.particles);
-    s.run_until(0.01);  // 100 flow steps; the implicit drag settles the flow within a few
-    const double phi_exact = 2.0 * std::numbers::pi / 6.0 / std::pow(1.25, 3);
-    // The window sum is uniform at n = 1 cell inside the lattice's first and last layers; the
-    // sink also carries the closure of particles whose own window reaches the edge: 2 n + a cell.
-    const double lo = 0.5 * b.lattice_m + 3 * kCell, hi = b.bed_top_m - 3 * kCell;
-    const GasOptions& g = b.options.gas;
-    const int layer = g.cells[0] * g.cells[1];
-    for (int k = 0; k < g.cells[2]; ++k) {
-      const double zc = (k + 0.5) * kCell;
-      if (zc - 0.5 * kCell < lo || zc + 0.5 * kCell > hi) continue;
-      for (int c = 0; c < layer; ++c) EXPECT_NEAR(1.0 - s.gas_fraction()[k * layer + c], phi_exact, 1e-10) << k;
-    }
-    const double mu = g.viscosity_pa_s, rho = g.density_kg_m3;
-    const double re = rho * u * kD / mu;
-    const double expected = 18.0 * mu * phi_exact * u * drag_f(DragModel::kKochHill, phi_exact, re) / (kD * kD);
-    const double measured = interior_pressure_gradient(s, lo, hi);
-    RecordProperty(bar > 32 ? "ratio_64bar" : "ratio_1bar", std::to_string(measured / expected));
-    EXPECT_NEAR(measured / expected, 1.0, 1e-3) << bar << " bar: " << measured << " vs " << expected << " Pa/m";
-    // At 64 bar the inertial term is a third of the drag: the test sees the Re dependence.
-    const double stokes = 18.0 * mu * phi_exact * u * drag_f(DragModel::kKochHill, phi_exact, 0.0) / (kD * kD);
-    if (bar > 32) EXPECT_GT(expected / stokes - 1.0, 0.3);
+    const PackedBedCase c = packed_bed(bar, u);
+    EXPECT_NEAR(c.phi_exact, 0.536165, 1e-6);
+    EXPECT_LT(c.max_phi_deviation, 1e-10);  // the window sum is uniform inside the bed
+    RecordProperty(bar > 32 ? "ratio_64bar" : "ratio_1bar", std::to_string(c.measured_pa_m / c.expected_pa_m));
+    EXPECT_NEAR(c.measured_pa_m / c.expected_pa_m, 1.0, 1e-3) << bar << " bar: " << c.measured_pa_m << " vs "
+                                                              << c.expected_pa_m << " Pa/m";
+    // At 64 bar the inertial term is a third of the drag: the case sees the Re dependence.
+    const double mu = kNitrogenViscosity;
+    const double stokes = 18.0 * mu * c.phi * u * drag_f(DragModel::kKochHill, c.phi, 0.0) / (kD * kD);
+    if (bar > 32) EXPECT_GT(c.expected_pa_m / stokes - 1.0, 0.3);
   }
 }
 
 // 1.10.6: in a fluidised bed, periodic in x and y (no side walls, so no wall friction), the
 // time-mean pressure difference carries the bed and the gas: N V (rho_p - rho_g) g / A + rho_g g H.
+// 64 bar, where the gas head is twice the bed's weight; u = 0.21 m/s (Table 4.2).
 TEST(VerificationDpmFluidisedBed, MeanPressureDropEqualsWeightPlusGasHead) {
-  // 64 bar, where the gas head is as large as the bed's weight; 3 u_mf (Table 4.2: 0.033 m/s) keeps
-  // the expanded bed clear of the top wall, which would otherwise carry part of the weight.
-  const double bar = 64.0, u_sup = 0.21;
-  const int nx = 4, ny = 2, nz = 40;
-  const double w = nx * kCell, dep = ny * kCell, h = nz * kCell;
-  DpmOptions o;
-  o.dem.dt_s = 2e-6;  // t_c / 19.4 (t_c = 3.875e-5 s)
-  o.dem.box_lo_m = {0, 0, 0};
-  o.dem.box_hi_m = {w, dep, h};
-  o.dem.periodic = {true, true, false};
-  o.dem.threads = 1;
-  o.dem.add_box_walls();
-  o.gas.cells = {nx, ny, nz};
-  o.gas.lo_m = {0, 0, 0};
-  o.gas.hi_m = {w, dep, h};
-  o.gas.lower = {GasBoundary::kPeriodic, GasBoundary::kPeriodic, GasBoundary::kInflow};
-  o.gas.upper = {GasBoundary::kPeriodic, GasBoundary::kPeriodic, GasBoundary::kPressure};
-  o.gas.density_kg_m3 = n2_density(bar);
-  o.gas.inflow_superficial_m_s = u_sup;
-  ParticleStore p;
-  const double a = 1.02 * kD;
-  const int ix = static_cast<int>(w / a), iy = static_cast<int>(dep / a);
-  for (int k = 0; k < 10; ++k)
-    for (int j = 0; j < iy; ++j)
-      for (int i = 0; i < ix; ++i) {
-        // Staggered layers and small random velocities, so that the columns of a cubic stack do
-        // not stand on each other (a metastable state the gas cannot lift).
-        const double sx = (k % 2) * 0.5 * w / ix, sy = (k % 4 >= 2) * 0.5 * dep / iy;
-        const double r = std::sin(12.9898 * (i + 37 * j + 1009 * k)) * 43758.5453;
-        const double q = r - std::floor(r) - 0.5;
-        p.add_sphere(std::fmod((i + 0.5) * w / ix + sx, w), std::fmod((j + 0.5) * dep / iy + sy, dep), (k + 0.5) * a,
-                     kD, 925.0, 0.05 * q, -0.05 * q, 0.02 * q);
-      }
-  const double vp = std::numbers::pi / 6.0 * kD * kD * kD, g = 9.81;
-  const double expected = p.size() * vp * (925.0 - o.gas.density_kg_m3) * g / (w * dep) + o.gas.density_kg_m3 * g * h;
-  DpmSimulation s(o, p);
-  s.run_until(0.1);  // start-up
-  auto momentum_z = [&] {
-    double m = 0;
-    for (std::size_t i = 0; i < s.dem().particles().size(); ++i) m += s.dem().particles().mass[i] * s.dem().particles().vz[i];
-    return m;
-  };
-  const double t1 = s.time_s(), m1 = momentum_z();
-  double sum = 0;
-  long n = 0;
-  s.run_until(0.4, [&](const DpmSimulation& sim) {
-    sum += sim.bottom_pressure_pa() - sim.top_pressure_pa();
-    ++n;
-  });
-  const double measured = sum / n;
-  // Newton for the whole content: the mean force (dP A - weights) is the particles' momentum
-  // change over the interval (the gas's is below 1e-4 of it).
-  const double rate = (momentum_z() - m1) / (s.time_s() - t1) / (w * dep);
-  RecordProperty("dp_measured_pa", std::to_string(measured));
-  RecordProperty("dp_expected_pa", std::to_string(expected));
-  RecordProperty("bed_height_m", std::to_string(s.bed_height_m()));
-  RecordProperty("particle_steps_per_s", std::to_string(s.summary().particle_steps_per_s));
-  RecordProperty("coupled_over_dem", std::to_string(s.summary().coupled_over_dem));
-  RecordProperty("momentum_rate_pa", std::to_string(rate));
-  EXPECT_NEAR(measured / (expected + rate), 1.0, 0.01) << measured << " vs " << expected << " + " << rate << " Pa";
-  EXPECT_NEAR(measured / expected, 1.0, 0.02) << measured << " vs " << expected << " Pa";
-  // The bed is fluidised (expanded above its packed height), so this is not a packed-bed balance.
-  EXPECT_GT(s.bed_height_m(), 10 * a * 1.05);
-  EXPECT_LT(s.bed_height_m(), 0.8 * h);
-  EXPECT_LT(s.summary().max_momentum_exchange_error, 1e-12);
+  const FluidisedBedCase c = fluidised_bed(64.0, 0.21, 0.1, 0.4);
+  RecordProperty("dp_measured_pa", std::to_string(c.measured_pa));
+  RecordProperty("dp_expected_pa", std::to_string(c.expected_pa));
+  RecordProperty("momentum_rate_pa", std::to_string(c.momentum_rate_pa));
+  RecordProperty("bed_height_m", std::to_string(c.bed_height_m));
+  RecordProperty("particle_steps_per_s", std::to_string(c.summary.particle_steps_per_s));
+  RecordProperty("coupled_over_dem", std::to_string(c.summary.coupled_over_dem));
+  // Newton for the whole content: mean force = the particles' momentum change (the gas's is
+  // below 1e-4 of it).
+  EXPECT_NEAR(c.measured_pa / (c.expected_pa + c.momentum_rate_pa), 1.0, 0.01)
+      << c.measured_pa << " vs " << c.expected_pa << " + " << c.momentum_rate_pa << " Pa";
+  EXPECT_NEAR(c.measured_pa / c.expected_pa, 1.0, 0.02) << c.measured_pa << " vs " << c.expected_pa << " Pa";
+  // The bed is fluidised (expanded above its packed height) and clear of the top wall.
+  EXPECT_GT(c.bed_height_m, 1.5 * c.packed_height_m);
+  EXPECT_LT(c.bed_height_m, 0.8 * 40 * kCell);
+  EXPECT_LT(c.summary.max_momentum_exchange_error, 1e-12);
+  EXPECT_LT(c.summary.max_solids_volume_error, 1e-12);
+}
+
+// 1.10.7: u_mf from a decreasing velocity ramp against the closure at the measured packed phi.
+TEST(VerificationDpmUmf, RampMatchesClosureAtMeasuredPacking) {
+  const UmfRampCase c = umf_ramp(1.0, 0.12, 0.05, 0.2);
+  RecordProperty("umf_measured", std::to_string(c.measured_m_s));
+  RecordProperty("umf_predicted", std::to_string(c.predicted_m_s));
+  RecordProperty("packed_phi", std::to_string(c.packed_phi));
+  RecordProperty("umf_predicted_cellwise", std::to_string(c.predicted_cellwise_m_s));
+  EXPECT_NEAR(c.measured_m_s / c.predicted_m_s, 1.0, 0.05) << c.measured_m_s << " vs " << c.predicted_m_s
+                                                           << " m/s at phi " << c.packed_phi;
+  EXPECT_GT(c.packed_phi, 0.5);
+  EXPECT_LT(c.packed_phi, 0.66);
+}
+
+// The closure's u_mf (design note 1.10.7: 0.0745 / 0.0888 m/s at eps 0.40 / 0.42, 1 bar;
+// 0.0626 / 0.0734 at 8 bar; 0.0357 / 0.0408 at 64 bar).
+TEST(KnownAnswerDpmUmf, ClosurePredictionAtThreePressures) {
+  const double mu = kNitrogenViscosity;
+  const std::array<std::array<double, 3>, 3> table{{{1, 0.0745, 0.0888}, {8, 0.0626, 0.0734}, {64, 0.0357, 0.0408}}};
+  for (const auto& row : table) {
+    const double rho = nitrogen_density(row[0]);
+    EXPECT_NEAR(closure_umf(DragModel::kKochHill, 0.60, rho, mu, kD, 925.0), row[1], 6e-4) << row[0] << " bar";
+    EXPECT_NEAR(closure_umf(DragModel::kKochHill, 0.58, rho, mu, kD, 925.0), row[2], 6e-4) << row[0] << " bar";
+  }
 }
 
 TEST(InvariantDpmCoupling, MappingAndMomentumExchangeConserveToRoundOff) {

@@ -389,6 +389,12 @@ void GasSolver::set_sink(const std::vector<double>& k_kg_m3_s, const std::array<
   impl_->dirty = true;
 }
 
+void GasSolver::set_inflow_superficial(double u_m_s) {
+  require(std::isfinite(u_m_s), "gas solver", "inflow_superficial_m_s", u_m_s, "finite");
+  opt_.inflow_superficial_m_s = u_m_s;
+  impl_->dirty = true;  // the prescribed faces enter the momentum right-hand side
+}
+
 std::vector<double> GasSolver::divergence() const {
   const Impl& m = *impl_;
   std::vector<double> div(opt_.cell_count());

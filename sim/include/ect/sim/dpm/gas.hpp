@@ -138,6 +138,8 @@ class GasSolver {
   std::vector<double>& pressure() { return p_; }
   const std::vector<double>& pressure() const { return p_; }
 
+  // Changes the superficial inflow velocity from the next step on (velocity ramps) [m/s].
+  void set_inflow_superficial(double u_m_s);
   // Prescribed faces (walls, inflow) are reset; then one flow step of dt_s.
   void step();
   void advance(int steps);

@@ -90,6 +90,8 @@ class DpmSimulation {
   DpmSimulation(const DpmSimulation&) = delete;
   DpmSimulation& operator=(const DpmSimulation&) = delete;
 
+  // Superficial inflow velocity from the next flow step on (velocity ramps) [m/s].
+  void set_inflow_superficial(double u_m_s) { gas_->set_inflow_superficial(u_m_s); }
   // One flow step (steps 1-5 above).
   void step();
   // Flow steps until time_s() >= end_time_s - dt_flow / 2; observer after every step.
