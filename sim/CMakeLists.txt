@@ -3,7 +3,8 @@
 # the modules its sources include (studies of the toolkit live in studies/).
 file(GLOB sim_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 file(GLOB sim_dpm_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/dpm/*.cpp)
-add_library(ect_sim STATIC ${sim_srcs} ${sim_dpm_srcs})
+file(GLOB sim_tfm_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/tfm/*.cpp)
+add_library(ect_sim STATIC ${sim_srcs} ${sim_dpm_srcs} ${sim_tfm_srcs})
 target_include_directories(ect_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(ect_sim PRIVATE ${ECT_WARNINGS})
 target_link_libraries(ect_sim PUBLIC ect_core ect_geometry ect_forward ect_data ect_calibration ect_concentration
