@@ -338,3 +338,17 @@ TEST(BadInputTfmClosures, OutOfRangeAndNonFinite) {
   EXPECT_THROW(bad.validate(), ect::OptionError);
   EXPECT_NO_THROW(KtgfOptions{}.validate());
 }
+
+TEST(BadInputTfmClosures, ClosureOptionsValidateTheSelectedParts) {
+  TfmClosureOptions o;
+  EXPECT_NO_THROW(o.validate());
+  EXPECT_EQ(o.drag, TfmDrag::kKochHill);
+  EXPECT_EQ(o.friction, FrictionModel::kNone);
+  o.johnson_jackson.phi_deg = -5.0;  // unused while friction = none
+  EXPECT_NO_THROW(o.validate());
+  o.friction = FrictionModel::kJohnsonJackson;
+  expect_option_error([&] { o.validate(); }, {"johnson-jackson options", "phi_deg", "-5"});
+  o = {};
+  o.ktgf.restitution = 0.0;
+  expect_option_error([&] { o.validate(); }, {"ktgf options", "restitution", "0 < restitution"});
+}

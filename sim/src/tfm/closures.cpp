@@ -201,4 +201,9 @@ double JohnsonJacksonFriction::pressure(double eps_s) const {
 
 double JohnsonJacksonFriction::viscosity(double eps_s) const { return 0.5 * pressure(eps_s) * sin_angle_; }
 
+void TfmClosureOptions::validate() const {
+  ktgf.validate();
+  if (friction == FrictionModel::kJohnsonJackson) johnson_jackson.validate();
+}
+
 }  // namespace ect::sim::tfm

@@ -172,4 +172,14 @@ class JohnsonJacksonFriction {
   double sin_angle_ = 0;
 };
 
+// The closure choices of one TFM run (what the solver's Options will embed).
+struct TfmClosureOptions {
+  KtgfOptions ktgf{};
+  TfmDrag drag = TfmDrag::kKochHill;
+  FrictionModel friction = FrictionModel::kNone;
+  JohnsonJacksonOptions johnson_jackson{};  // used when friction = johnson-jackson
+  // Validates ktgf always and johnson_jackson when it is selected (messages name the nested field).
+  void validate() const;
+};
+
 }  // namespace ect::sim::tfm
