@@ -51,7 +51,8 @@
 //   johnson-jackson (Johnson & Jackson 1987 as OpenFOAM's JohnsonJacksonFrictionalStress):
 //     p_f  = Fr (eps_s - eps_min)^eta / max(eps_max_f - eps_s, delta_min)^p  for eps_s > eps_min, else 0  [Pa]
 //     mu_f = (0.5 s) p_f sin(phi_f)   [Pa s], per unit eps_s like mu_s (OpenFOAM adds alpha rho nu_f with
-//            nu_f = 0.5 s (p_f / rho) sin(phi_f) to the phase stress)
+//            nu_f = 0.5 s (p_f / rho) sin(phi_f) to the phase stress; the 0.5 s factor and delta_min = 0.05
+//            (alphaDeltaMin) are recalled from OpenFOAM's source, not re-read: docs/tfm.md section 4)
 //   phi_f is given in degrees and converted to radians once, in the JohnsonJacksonFriction constructor.
 #include <array>
 #include <string>
