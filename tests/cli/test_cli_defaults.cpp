@@ -28,6 +28,7 @@
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
 #include "ect/sim/dpm/bench_case.hpp"
+#include "ect/sim/dpm/scene.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #if __has_include("ect/studies/method_study.hpp")  // `ect bench` is built with the studies module
 #include "ect/studies/method_study.hpp"
@@ -68,6 +69,8 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"umf", {"--diameter-m", "--density", "--sphericity", "--eps-mf", "--json"}},
     {"dpm", {}},
     {"dpm bench", {"--json"}},
+    // --from: a scene file to start from instead of the preset.
+    {"dpm scene", {"--from", "--output", "--json"}},
 #ifdef ECT_TEST_HAS_STUDIES
     // --quick selects studies::quick_study_options() instead of the full form.
     {"bench", {"--quick", "--output-dir", "--report", "--no-report", "--sensor-dir"}},
@@ -148,6 +151,22 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "nrun"] = num(static_cast<double>(o.nrun));
     t[p + "threads"] = num(o.threads);
     t[p + "reverse_order"] = flag(o.reverse_order);
+  }
+  {
+    // Unset overrides keep the preset's values (shown as "").
+    const sim::dpm::SceneOptions o;
+    const std::string p = "sim::dpm::SceneOptions.";
+    const auto& v = o.overrides;
+    t[p + "preset"] = txt(sim::dpm::to_string(o.preset));
+    t[p + "pressure_bar"] = num(o.pressure_bar);
+    t[p + "overrides.excess_velocity_m_s"] = optional_num(v.excess_velocity_m_s);
+    t[p + "overrides.velocity_m_s"] = optional_num(v.velocity_m_s);
+    t[p + "overrides.u_mf_m_s"] = optional_num(v.u_mf_m_s);
+    t[p + "overrides.temperature_k"] = optional_num(v.temperature_k);
+    t[p + "overrides.end_time_s"] = optional_num(v.end_time_s);
+    t[p + "overrides.collision_dt_s"] = optional_num(v.collision_dt_s);
+    t[p + "overrides.seed"] = txt(v.seed ? std::to_string(*v.seed) : std::string());
+    t[p + "overrides.name"] = txt(v.name.value_or(""));
   }
   {
     const io::TomogramWriteOptions o;
