@@ -1,6 +1,7 @@
 // ect dpm scene: writes a DPM scene file (TOML) from a preset at a pressure, or from an existing
 // scene file, with overrides. The presets, the file format and the derived gas values live in the
 // library (ect/sim/dpm/scene.hpp).
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -25,6 +26,14 @@ struct DpmSceneArgs {
   CLI::Option* preset_option = nullptr;
   CLI::Option* pressure_option = nullptr;
 };
+
+std::optional<std::int64_t> parse_seed(const std::string& s) {
+  std::int64_t v = 0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size() || v < 0)
+    throw OptionError("seed = '" + s + "' is not an integer in [0, 9223372036854775807]");
+  return v;
+}
 
 int run_scene(const DpmSceneArgs& a) {
   namespace fs = std::filesystem;
@@ -96,7 +105,7 @@ const DpmCommandRegistrar kRegistrar("scene", [](CLI::App& dpm) {
   bind.optional("--collision-dt", o.overrides.collision_dt_s, "overrides.collision_dt_s",
                 "Collision time step [s] (thesis 1e-6; scaled presets 2e-6)");
   bind.custom<std::optional<std::int64_t>>(
-      "--seed", o.overrides.seed, [](const std::string& s) { return std::optional<std::int64_t>(std::stoll(s)); },
+      "--seed", o.overrides.seed, parse_seed,
       [](const std::optional<std::int64_t>& v) { return v ? std::to_string(*v) : std::string(); }, "overrides.seed",
       "Seed of the initial-packing jitter (the preset's: 1)");
   bind.custom<std::optional<std::string>>(

@@ -77,6 +77,10 @@ TEST(CliDpmScene, BadRequestsFailWithOneLineAndKeepTheInput) {
   const auto u = run_scene("--preset bogus -o " + out);
   EXPECT_EQ(u.code, 1);
   EXPECT_NE(u.err.find("preset = 'bogus' is not one of thesis|slab|box3d|cyl|ci"), std::string::npos) << u.err;
+  const auto seed = run_scene("--preset ci --seed abc -o " + out);
+  EXPECT_EQ(seed.code, 1);
+  EXPECT_NE(seed.err.find("seed = 'abc' is not an integer"), std::string::npos) << seed.err;
+  EXPECT_FALSE(fs::exists(out));
   // The input is never the output.
   ASSERT_EQ(run_scene("--preset ci -o " + out).code, 0);
   const std::string before = ect::test::read_text(out);

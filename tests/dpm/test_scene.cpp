@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -296,6 +297,24 @@ TEST(InvariantScene, InitialPackingHasNoOverlapsLeavesTheBubblesEmptyAndFollowsT
     EXPECT_GT(solids / (bed_area(s) * top), 0.45);
     EXPECT_LT(top, 1.35 * s.packed_height_m);
   }
+}
+
+TEST(UnitScene, LatticeColumnsFillTheWidthAndThePeriodicDepth) {
+  auto distinct = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return static_cast<int>(std::unique(v.begin(), v.end()) - v.begin());
+  };
+  // 25 mm between walls: floor(25 / (0.5 * 1.001)) = 49 columns; the 2.5 mm periodic depth holds
+  // 5 touching columns (sheared in z) where a gap would leave 4.
+  const ParticleStore slab = initial_particles(preset_scene(ScenePreset::kSlab, 8));
+  EXPECT_EQ(distinct(slab.x), 49);
+  EXPECT_EQ(distinct(slab.y), 5);
+  const ParticleStore box = initial_particles(preset_scene(ScenePreset::kBox3d, 8));
+  EXPECT_EQ(distinct(box.x), 24);
+  EXPECT_EQ(distinct(box.y), 24);
+  // Layers d (1 + gap) apart from the floor: the lowest centres sit at s_z / 2.
+  const double lowest = *std::min_element(box.z.begin(), box.z.end());
+  EXPECT_DOUBLE_EQ(lowest, 0.5 * 0.5e-3 * 1.001);
 }
 
 TEST(InvariantScene, InitialPackingIsDeterministicAndJitterKeepsPairsApart) {
