@@ -439,3 +439,37 @@ TEST(BadInputScene, ParticlesThatDoNotFitTheDomainAreRefused) {
   const std::string w = error_of([&] { initial_particles(wide); });
   EXPECT_FALSE(w.empty());
 }
+
+TEST(InvariantScene, BuildersWorkTogetherOnTheCiScene) {
+  // The pieces the coupled loop will join: the DEM takes the packing and moves it gently under
+  // gravity (gaps close, no overlap blows up), the window maps it onto the gas grid conserving the
+  // solids volume, and the gas solver takes the porosity and the inflow and stays divergence-free.
+  const DpmScene s = preset_scene(ScenePreset::kCi, 8);
+  const ParticleStore q = initial_particles(s);
+  DemSystem dem(dem_options(s), q);
+  const long steps = 100;
+  const DemSummary run = dem.run(steps);
+  EXPECT_LT(run.max_overlap_fraction, 0.01);
+  // At most free fall for the whole time (the floor and the contacts only take energy away).
+  const double v_free = 9.81 * steps * s.collision_dt_s;
+  EXPECT_LT(dem.kinetic_energy(), 0.5 * q.size() * s.particle_mass_kg() * v_free * v_free * 1.01);
+  EXPECT_GT(dem.kinetic_energy(), 0.0);
+
+  const MappingWindow window(mapping_grid(s), s.window_semi_width_m);
+  std::vector<double> volume(q.size(), std::numbers::pi / 6 * std::pow(s.particle_diameter_m, 3));
+  const std::vector<double> phi = window.solids_fraction(q.x, q.y, q.z, volume);
+  double mapped = 0, max_phi = 0;
+  for (double f : phi) {
+    mapped += f * window.grid().cell_volume();
+    max_phi = std::max(max_phi, f);
+  }
+  EXPECT_NEAR(mapped, volume[0] * q.size(), 1e-12 * volume[0] * q.size());
+  EXPECT_LT(max_phi, 0.65);
+
+  GasSolver gas(gas_options(s));
+  std::vector<double> eps(phi.size());
+  for (std::size_t c = 0; c < phi.size(); ++c) eps[c] = 1.0 - phi[c];
+  gas.set_porosity(eps);
+  gas.advance(1);
+  EXPECT_LT(gas.summary().max_divergence_per_s * 1.25e-3 / s.superficial_velocity_m_s(), 1e-9);
+}
