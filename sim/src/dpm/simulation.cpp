@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "ect/core/error.hpp"
+#include "state_bytes.hpp"
 
 namespace ect::sim::dpm {
 
@@ -390,6 +391,66 @@ const DpmSummary& DpmSimulation::run_until(double end_time_s, const DpmObserver&
     if (observer) observer(*this);
   }
   return summary_;
+}
+
+namespace {
+constexpr std::uint32_t kDpmStateVersion = 1;
+constexpr char kDpmStateMagic[9] = "ECTDPM01";
+}  // namespace
+
+std::vector<std::uint8_t> DpmSimulation::save_state() const {
+  const Impl& m = *impl_;
+  state::ByteWriter w;
+  w.put_string(kDpmStateMagic);
+  w.put(kDpmStateVersion);
+  w.put<std::uint64_t>(summary_.particles);
+  w.put<std::uint64_t>(eps_.size());
+  w.put(time_s_);
+  w.put(summary_);  // plain numbers
+  for (int a = 0; a < 3; ++a) w.put_array(gas_->velocity(a));
+  w.put_array(gas_->pressure());
+  w.put_array(eps_);
+  w.put_array(eps_prev_);
+  for (const auto* v : {&m.coef, &m.ux, &m.uy, &m.uz, &m.gx, &m.gy, &m.gz, &m.eps_p}) w.put_array(*v);
+  w.put_array(dem_->save_state());
+  return w.finish();
+}
+
+void DpmSimulation::restore_state(const std::vector<std::uint8_t>& bytes) {
+  state::ByteReader r(bytes, "dpm state");
+  if (r.get_string() != kDpmStateMagic) throw DataError("dpm state: not a DPM state (magic)");
+  const auto version = r.get<std::uint32_t>();
+  if (version != kDpmStateVersion)
+    throw DataError("dpm state: format version " + std::to_string(version) + ", this library reads " +
+                    std::to_string(kDpmStateVersion));
+  const auto n = r.get<std::uint64_t>(), nc = r.get<std::uint64_t>();
+  if (n != summary_.particles || nc != eps_.size())
+    throw DataError("dpm state: " + std::to_string(n) + " particles and " + std::to_string(nc) +
+                    " cells, this simulation has " + std::to_string(summary_.particles) + " and " +
+                    std::to_string(eps_.size()));
+  const double t = r.get<double>();
+  const DpmSummary summary = r.get<DpmSummary>();
+  std::array<std::vector<double>, 3> u;
+  for (int a = 0; a < 3; ++a) u[a] = r.get_array<double>(gas_->velocity(a).size(), "gas velocity");
+  std::vector<double> p = r.get_array<double>(nc, "pressure");
+  std::vector<double> eps = r.get_array<double>(nc, "eps"), eps_prev = r.get_array<double>(nc, "eps_prev");
+  Impl& m = *impl_;
+  std::array<std::vector<double>, 8> per;
+  for (auto& v : per) v = r.get_array<double>(n, "particle field");
+  const std::vector<std::uint8_t> dem_bytes = r.get_array<std::uint8_t>();
+  if (!r.at_end()) throw DataError("dpm state: trailing bytes");
+  dem_->restore_state(dem_bytes);  // checks the DEM options and particle count
+  for (int a = 0; a < 3; ++a) gas_->velocity(a) = std::move(u[a]);
+  gas_->pressure() = std::move(p);
+  eps_prev_ = std::move(eps_prev);
+  std::vector<double>* dst[8] = {&m.coef, &m.ux, &m.uy, &m.uz, &m.gx, &m.gy, &m.gz, &m.eps_p};
+  for (int k = 0; k < 8; ++k) *dst[k] = std::move(per[k]);
+  time_s_ = t;
+  summary_ = summary;
+  map_particles();  // the stencils of the restored positions (eps_ as saved, bit for bit)
+  for (std::size_t c = 0; c < nc; ++c)
+    if (eps_[c] != eps[c]) throw DataError("dpm state: mapped gas fraction differs from the saved one (other options?)");
+  build_sink();
 }
 
 double DpmSimulation::bottom_pressure_pa() const {

@@ -118,6 +118,12 @@ class DpmSimulation {
   // Relative error of the momentum-exchange identity for the current state (see header comment).
   double momentum_exchange_error() const;
 
+  // Complete state for a checkpoint (format version, checksum): restore_state into a simulation
+  // built from the same options and particle count continues bit-identically (the wall-time
+  // figures of the Summary excepted). Throws DataError for damaged bytes or another set-up.
+  std::vector<std::uint8_t> save_state() const;
+  void restore_state(const std::vector<std::uint8_t>& bytes);
+
  private:
   struct Impl;
   void map_particles();        // eps_, stencils
