@@ -13,6 +13,7 @@
 #include "hdf5.hpp"
 #include "ect/io/recording_file.hpp"
 #include "ect/io/sensitivity_file.hpp"
+#include "ect/io/simulation_file.hpp"
 #include "ect/io/tomogram_file.hpp"
 
 namespace ect::io {
@@ -203,6 +204,40 @@ void check_tomogram(const h5::Node& root, Checker& c) {
   }
 }
 
+void check_simulation(const h5::Node& root, Checker& c) {
+  c.attrs(root, {{"model", AttrType::kString}, {"scene_hash", AttrType::kString},
+                 {"scene_hash_algorithm", AttrType::kString}, {"pressure_pa", AttrType::kNumber},
+                 {"temperature_k", AttrType::kNumber}, {"gas_density_kg_m3", AttrType::kNumber},
+                 {"gas_viscosity_pa_s", AttrType::kNumber}, {"superficial_velocity_m_s", AttrType::kNumber},
+                 {"particle_diameter_m", AttrType::kNumber}, {"particle_density_kg_m3", AttrType::kNumber},
+                 {"particle_count", AttrType::kInteger}, {"frame_interval_s", AttrType::kNumber},
+                 {"pressure_interval_s", AttrType::kNumber}, {"provenance", AttrType::kString}});
+  for (const char* d : {"scene", "summary", "grid/mask", "time", "fields/porosity", "pressure/time", "pressure/bottom_pa",
+                        "pressure/top_pa", "bed_height/time", "bed_height/height_m", "particles/time", "particles/count",
+                        "particles/id", "particles/position", "particles/velocity", "particles/diameter"})
+    c.dataset(root, d);
+  if (c.group(root, "grid"))
+    c.attrs(root.open_group("grid"), {{"cells", AttrType::kNumbers}, {"lo_m", AttrType::kNumbers},
+                                      {"hi_m", AttrType::kNumbers}, {"cell_order", AttrType::kString}});
+  c.time_scale(root, {"fields/porosity"});
+  // The other time axes are dimension scales of their own series.
+  const std::pair<const char*, std::vector<const char*>> scales[] = {
+      {"pressure/time", {"pressure/bottom_pa", "pressure/top_pa"}},
+      {"bed_height/time", {"bed_height/height_m"}},
+      {"particles/time", {"particles/count"}}};
+  for (const auto& [scale, series] : scales) {
+    if (!root.has_dataset(scale)) continue;
+    const h5::Node t = root.open_dataset(scale);
+    if (H5DSis_scale(t.id()) <= 0) c.problem(t.path() + ": not an HDF5 dimension scale (H5DSset_scale)");
+    for (const char* rel : series) {
+      if (!root.has_dataset(rel)) continue;
+      const h5::Node ds = root.open_dataset(rel);
+      if (H5DSis_attached(ds.id(), t.id(), 0) <= 0)
+        c.problem(ds.path() + ": " + t.path() + " is not attached to dimension 0 (H5DSattach_scale)");
+    }
+  }
+}
+
 // Kind-specific data checks and summary, on successfully read objects.
 void summarise_sensitivity(const std::string& path, CheckReport& r) {
   const auto s = read_sensitivity(path);
@@ -297,6 +332,50 @@ void summarise_tomogram(const std::string& path, CheckReport& r) {
     r.warnings.push_back(std::to_string(m.nonfinite_values) + " pixel values inside the mask are NaN/inf");
 }
 
+void summarise_simulation(const std::string& path, CheckReport& r) {
+  const auto s = read_simulation_file(path);  // all value checks: fields, series, particles, hash, summary
+  const auto& h = s.header;
+  auto& m = r.summary;
+  m.model = to_string(h.model);
+  m.scene_hash = h.scene_hash;
+  m.cells = {h.grid.cells[0], h.grid.cells[1], h.grid.cells[2]};
+  m.frames = s.frame_count();
+  m.frame_rate_hz = 1.0 / h.frame_interval_s;
+  if (m.frames > 1) m.duration_s = s.frame_time_s[m.frames - 1] - s.frame_time_s[0];
+  m.pressure_samples = static_cast<long>(s.pressure_time_s.size());
+  m.bed_height_samples = static_cast<long>(s.bed_height_time_s.size());
+  m.particle_snapshots = static_cast<long>(s.snapshot_sizes.size());
+  for (long n : s.snapshot_sizes) m.particle_rows += n;
+  // Mean spacing of a series against its nominal interval (1% as for recordings).
+  const auto spacing = [&](const Eigen::VectorXd& t, double nominal, const std::string& what, const char* field) {
+    if (t.size() < 2) return;
+    const double mean = (t[t.size() - 1] - t[0]) / static_cast<double>(t.size() - 1);
+    if (std::abs(mean - nominal) > 0.01 * nominal)
+      r.warnings.push_back(std::string(field) + " = " + ect::detail::to_text(nominal) + " s differs by more than 1% " +
+                           "from the mean interval of " + what + " = " + ect::detail::to_text(mean) + " s");
+  };
+  spacing(s.frame_time_s, h.frame_interval_s, "/time", "frame_interval_s");
+  spacing(s.pressure_time_s, h.pressure_interval_s, "/pressure/time", "pressure_interval_s");
+  if (m.frames == 0) r.warnings.push_back("/fields/porosity: no frames");
+  if (m.pressure_samples == 0) r.warnings.push_back("/pressure: no samples");
+  if (h.model == SimulationModel::kDpm) {
+    for (std::size_t k = 0; k < s.snapshot_sizes.size(); ++k)
+      if (s.snapshot_sizes[k] != h.particle_count) {
+        r.warnings.push_back("/particles: snapshot " + std::to_string(k) + " has " +
+                             std::to_string(s.snapshot_sizes[k]) + " particles, particle_count = " +
+                             std::to_string(h.particle_count));
+        break;
+      }
+  }
+  for (Eigen::Index i = 0; i < s.p_bottom_pa.size(); ++i)
+    if (!(s.p_bottom_pa[i] > 0.0) || !(s.p_top_pa[i] > 0.0)) {
+      r.warnings.push_back("/pressure: sample " + std::to_string(i) +
+                           " is not positive (pressures are absolute, Pa)");
+      break;
+    }
+  if (s.summary.empty()) r.warnings.push_back("/summary: empty JSON object (no speed or accuracy figures)");
+}
+
 std::string join(const std::vector<std::string>& v, const char* sep) {
   std::string s;
   for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
@@ -325,7 +404,8 @@ CheckReport check_file(const std::string& path) {
     report.kind = kind_from_format(m.format);
     if (report.kind == FileKind::kUnknown) {
       c.problem("/: format = '" + m.format +
-                "' is not a libect format (libect-sensitivity|libect-recording|libect-calibration|libect-tomogram)");
+                "' is not a libect format (libect-sensitivity|libect-recording|libect-calibration|libect-tomogram|"
+                "libect-simulation)");
       return report;
     }
     c.attrs(root, {{"format_version", AttrType::kInteger}, {"toolkit_version", AttrType::kString},
@@ -348,6 +428,7 @@ CheckReport check_file(const std::string& path) {
     const int supported = report.kind == FileKind::kSensitivity ? kSensitivityFormatVersion
                           : report.kind == FileKind::kRecording ? kRecordingFormatVersion
                           : report.kind == FileKind::kCalibration ? kCalibrationFormatVersion
+                          : report.kind == FileKind::kSimulation  ? kSimulationFormatVersion
                                                                   : kTomogramFormatVersion;
     if (m.format_version != supported) {
       c.problem("/: format_version = " + std::to_string(m.format_version) + " is not supported (supported: " +
@@ -359,6 +440,7 @@ CheckReport check_file(const std::string& path) {
       case FileKind::kRecording: check_recording(root, c); break;
       case FileKind::kCalibration: check_calibration(root, c); break;
       case FileKind::kTomogram: check_tomogram(root, c); break;
+      case FileKind::kSimulation: check_simulation(root, c); break;
       default: break;
     }
   }
@@ -370,6 +452,7 @@ CheckReport check_file(const std::string& path) {
         case FileKind::kRecording: summarise_recording(path, report); break;
         case FileKind::kCalibration: summarise_calibration(path, report); break;
         case FileKind::kTomogram: summarise_tomogram(path, report); break;
+        case FileKind::kSimulation: summarise_simulation(path, report); break;
         default: break;
       }
     } catch (const Error& e) {
@@ -408,7 +491,14 @@ nlohmann::json to_json(const CheckReport& r) {
             {"grid_size", m.grid_size},
             {"mask_pixels", m.mask_pixels},
             {"nonfinite_values", m.nonfinite_values},
-            {"flagged_frames", m.flagged_frames}}}};
+            {"flagged_frames", m.flagged_frames},
+            {"model", m.model},
+            {"scene_hash", m.scene_hash},
+            {"cells", m.cells},
+            {"pressure_samples", m.pressure_samples},
+            {"bed_height_samples", m.bed_height_samples},
+            {"particle_snapshots", m.particle_snapshots},
+            {"particle_rows", m.particle_rows}}}};
 }
 
 std::string to_text(const CheckReport& r) {
@@ -428,6 +518,13 @@ std::string to_text(const CheckReport& r) {
     os << "  " << m.frames << " frames at " << m.frame_rate_hz << " Hz, spanning " << m.duration_s << " s\n";
   for (const auto& s : m.segments) os << "  segment " << s.name << " [" << s.begin << ", " << s.end << ")\n";
   if (m.flagged_frames > 0) os << "  " << m.flagged_frames << " flagged frames\n";
+  if (!m.model.empty()) {
+    os << "  " << m.model << " simulation, scene hash " << m.scene_hash << "\n";
+    if (m.cells.size() == 3)
+      os << "  grid " << m.cells[0] << "x" << m.cells[1] << "x" << m.cells[2] << " cells (x, y, z)\n";
+    os << "  " << m.pressure_samples << " pressure samples, " << m.bed_height_samples << " bed heights, "
+       << m.particle_snapshots << " particle snapshots (" << m.particle_rows << " particle rows)\n";
+  }
   for (const auto& p : r.problems) os << "  problem: " << p << "\n";
   for (const auto& w : r.warnings) os << "  warning: " << w << "\n";
   return os.str();

@@ -17,12 +17,14 @@ std::string format_name(FileKind kind) {
     case FileKind::kRecording: return kRecordingFormat;
     case FileKind::kCalibration: return kCalibrationFormat;
     case FileKind::kTomogram: return kTomogramFormat;
+    case FileKind::kSimulation: return kSimulationFormat;
     default: return "";
   }
 }
 
 FileKind kind_from_format(const std::string& format) {
-  for (FileKind k : {FileKind::kSensitivity, FileKind::kRecording, FileKind::kCalibration, FileKind::kTomogram})
+  for (FileKind k : {FileKind::kSensitivity, FileKind::kRecording, FileKind::kCalibration, FileKind::kTomogram,
+                     FileKind::kSimulation})
     if (format == format_name(k)) return k;
   return FileKind::kUnknown;
 }

@@ -5,7 +5,8 @@
 // attribute types, missing datasets, /time not a dimension scale, time scale not
 // attached), then runs the kind's reader for the semantic checks (shapes, pair
 // order, value constraints) and adds kind-specific data checks (tomogram pixels
-// outside the mask must be NaN, parameters must be valid JSON).
+// outside the mask must be NaN, parameters must be valid JSON; simulation files: the
+// reader's field, series and particle checks, scene hash and summary JSON).
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -34,6 +35,15 @@ struct CheckSummary {
   int mask_pixels = 0;
   long nonfinite_values = 0;          // NaN/inf in data (tomograms: inside the mask only)
   long flagged_frames = 0;            // tomograms: frames with non-zero frame_flags, all planes
+  // Simulation files (frames, frame_rate_hz = 1 / frame_interval_s and duration_s above
+  // describe the porosity frames).
+  std::string model;                  // "dpm" | "tfm"
+  std::string scene_hash;             // FNV-1a 64 of the stored scene text
+  std::vector<long> cells;            // nx, ny, nz
+  long pressure_samples = 0;
+  long bed_height_samples = 0;
+  long particle_snapshots = 0;
+  long particle_rows = 0;             // particles summed over the snapshots
 };
 
 struct CheckReport {

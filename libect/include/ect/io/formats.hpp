@@ -11,13 +11,14 @@
 
 namespace ect::io {
 
-enum class FileKind { kUnknown, kSensitivity, kRecording, kCalibration, kTomogram };
-inline constexpr std::array<std::pair<FileKind, std::string_view>, 5> kFileKindNames{{
+enum class FileKind { kUnknown, kSensitivity, kRecording, kCalibration, kTomogram, kSimulation };
+inline constexpr std::array<std::pair<FileKind, std::string_view>, 6> kFileKindNames{{
     {FileKind::kUnknown, "unknown"},
     {FileKind::kSensitivity, "sensitivity"},
     {FileKind::kRecording, "recording"},
     {FileKind::kCalibration, "calibration"},
     {FileKind::kTomogram, "tomogram"},
+    {FileKind::kSimulation, "simulation"},
 }};
 inline std::string to_string(FileKind k) { return enum_to_string(kFileKindNames, k); }
 inline FileKind file_kind_from_string(std::string_view s) { return enum_from_string(kFileKindNames, s, "kind"); }
@@ -26,10 +27,12 @@ inline constexpr const char* kSensitivityFormat = "libect-sensitivity";
 inline constexpr const char* kRecordingFormat = "libect-recording";
 inline constexpr const char* kCalibrationFormat = "libect-calibration";
 inline constexpr const char* kTomogramFormat = "libect-tomogram";
+inline constexpr const char* kSimulationFormat = "libect-simulation";
 inline constexpr int kSensitivityFormatVersion = 1;
 inline constexpr int kRecordingFormatVersion = 1;
 inline constexpr int kCalibrationFormatVersion = 1;
 inline constexpr int kTomogramFormatVersion = 1;
+inline constexpr int kSimulationFormatVersion = 1;
 
 // Value of the `format` attribute for a kind ("" for kUnknown).
 std::string format_name(FileKind kind);
