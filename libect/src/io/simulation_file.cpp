@@ -204,6 +204,9 @@ struct SimulationWriter::Impl {
 
   std::string where(const std::string& object) const { return "file " + path + ": " + object; }
 
+  // Frames t[0..n) with values of n frames in cell order, one after the other (size values).
+  void append_frames(const double* t, long n, const double* values, std::size_t size);
+
   void discard() noexcept {
     for (auto* n : {&time, &porosity, &p_time, &p_count, &p_id, &p_pos, &p_vel, &p_diam}) n->reset();
     root.reset();  // strong close: closes whatever is still open in the file
@@ -331,20 +334,28 @@ long SimulationWriter::frame_count() const { return impl_->frames; }
 long SimulationWriter::snapshot_count() const { return impl_->snapshots; }
 const std::string& SimulationWriter::temporary_path() const { return impl_->tmp; }
 
+void SimulationWriter::Impl::append_frames(const double* t, long n, const double* values, std::size_t size) {
+  if (done) throw Error(where("/fields/porosity") + ": append after finish()");
+  const long cells = header.grid.cell_count();
+  if (static_cast<long>(size) != cells * n)
+    throw DataError(where("/fields/porosity") + ": frame " + std::to_string(frames) + " has " + std::to_string(size) +
+                    " values, expected nx*ny*nz = " + std::to_string(cells));
+  // Everything is checked before anything is written: a rejected block leaves the file as it was.
+  std::optional<double> previous = last_frame;
+  for (long f = 0; f < n; ++f) {
+    check_time_step(t[f], previous, where("/time"), frames + f);
+    check_gas_fraction(values + f * cells, cells, header.grid,
+                       where("/fields/porosity") + ": frame " + std::to_string(frames + f));
+    previous = t[f];
+  }
+  append_rows(*porosity, values, static_cast<hsize_t>(n));
+  append_rows(*time, t, static_cast<hsize_t>(n));
+  last_frame = previous;
+  frames += n;
+}
+
 void SimulationWriter::append_porosity_frame(double time_s, std::span<const double> gas_fraction) {
-  auto& m = *impl_;
-  if (m.done) throw Error(m.where("/fields/porosity") + ": append after finish()");
-  const long cells = m.header.grid.cell_count();
-  const std::string where = m.where("/fields/porosity") + ": frame " + std::to_string(m.frames);
-  if (static_cast<long>(gas_fraction.size()) != cells)
-    throw DataError(where + " has " + std::to_string(gas_fraction.size()) + " values, expected nx*ny*nz = " +
-                    std::to_string(cells));
-  check_time_step(time_s, m.last_frame, m.where("/time"), m.frames);
-  check_gas_fraction(gas_fraction.data(), cells, m.header.grid, where);
-  append_rows(*m.porosity, gas_fraction.data(), 1);
-  append_rows(*m.time, &time_s, 1);
-  m.last_frame = time_s;
-  ++m.frames;
+  impl_->append_frames(&time_s, 1, gas_fraction.data(), gas_fraction.size());
 }
 
 void SimulationWriter::append_pressure(double time_s, double p_bottom_pa, double p_top_pa) {
@@ -442,6 +453,32 @@ void SimulationWriter::finish(const nlohmann::json& summary) {
     m.done = true;
     throw;
   }
+}
+
+void write_simulation_file(const std::string& path, const SimulationFile& s, const SimulationWriteOptions& options) {
+  const std::string where = "file " + path;
+  const long cells = s.header.grid.cell_count();
+  if (s.porosity.cols() != s.frame_time_s.size() || (s.porosity.cols() > 0 && s.porosity.rows() != cells))
+    throw DataError(where + ": porosity is " + std::to_string(s.porosity.rows()) + "x" +
+                    std::to_string(s.porosity.cols()) + ", expected cells x frames = " + std::to_string(cells) + "x" +
+                    std::to_string(s.frame_time_s.size()));
+  const auto same = [&](const Eigen::VectorXd& t, const Eigen::VectorXd& v, const char* what) {
+    if (v.size() != t.size())
+      throw DataError(where + ": " + what + " has " + std::to_string(v.size()) + " samples, its time " +
+                      std::to_string(t.size()));
+  };
+  same(s.pressure_time_s, s.p_bottom_pa, "p_bottom_pa");
+  same(s.pressure_time_s, s.p_top_pa, "p_top_pa");
+  same(s.bed_height_time_s, s.bed_height_m, "bed_height_m");
+  SimulationWriter w(path, s.header, options);
+  if (s.frame_count() > 0)
+    w.impl_->append_frames(s.frame_time_s.data(), s.frame_count(), s.porosity.data(),
+                           static_cast<std::size_t>(s.porosity.size()));
+  for (Eigen::Index i = 0; i < s.pressure_time_s.size(); ++i)
+    w.append_pressure(s.pressure_time_s[i], s.p_bottom_pa[i], s.p_top_pa[i]);
+  for (Eigen::Index i = 0; i < s.bed_height_time_s.size(); ++i) w.append_bed_height(s.bed_height_time_s[i], s.bed_height_m[i]);
+  for (const auto& p : s.snapshots) w.append_particle_snapshot(p.time_s, p.x, p.y, p.z, p.vx, p.vy, p.vz, p.diameter, p.id);
+  w.finish(s.summary.is_null() ? nlohmann::json::object() : s.summary);
 }
 
 // ---- reader ------------------------------------------------------------------

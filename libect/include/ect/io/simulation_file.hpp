@@ -158,6 +158,7 @@ class SimulationWriter {
   struct Impl;
 
  private:
+  friend void write_simulation_file(const std::string&, const struct SimulationFile&, const SimulationWriteOptions&);
   std::unique_ptr<Impl> impl_;
 };
 
@@ -187,6 +188,12 @@ struct SimulationFile {
 
   long frame_count() const { return static_cast<long>(frame_time_s.size()); }
 };
+
+// Writes a simulation held in memory (header, porosity with frame_time_s, both series,
+// snapshots with their own times, summary; snapshot_time_s and snapshot_sizes are ignored)
+// through SimulationWriter, each dataset in one piece. Same checks and errors as the writer.
+void write_simulation_file(const std::string& path, const SimulationFile& simulation,
+                           const SimulationWriteOptions& options = {});
 
 // Reads and validates everything: format and version, header attributes and their
 // constraints, scene hash against the stored scene text, grid and mask, every shape, strictly
