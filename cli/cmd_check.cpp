@@ -27,7 +27,7 @@ int run(const CheckArgs& a) {
 const CommandRegistrar kRegistrar("check", [](CLI::App& app) {
   auto args = std::make_shared<CheckArgs>();
   auto* sub = app.add_subcommand("check",
-                                 "Validate a libect file (sensitivity, recording, calibration or tomogram) "
+                                 "Validate a libect file (sensitivity, recording, calibration, tomogram or simulation) "
                                  "against its schema; exit 0 if valid, 3 if not, 1 if unreadable");
   sub->add_option("file", args->file, "HDF5 file to check")->required();
   sub->add_flag("--json", args->json, "Print the report as JSON");

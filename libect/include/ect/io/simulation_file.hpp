@@ -115,6 +115,8 @@ struct SimulationWriteOptions {
   void validate() const;  // throws OptionError naming the field
 };
 
+struct SimulationFile;
+
 // Writes a simulation file while the run goes on. The constructor validates the header and
 // creates "<path>.tmp-<pid>-<n>" with the header, scene and grid; porosity frames and particle
 // snapshots go to disk as they are appended (memory: one chunk), the pressure and bed-height
@@ -158,7 +160,8 @@ class SimulationWriter {
   struct Impl;
 
  private:
-  friend void write_simulation_file(const std::string&, const struct SimulationFile&, const SimulationWriteOptions&);
+  // Writes whole blocks of frames through the same checks.
+  friend void write_simulation_file(const std::string&, const SimulationFile&, const SimulationWriteOptions&);
   std::unique_ptr<Impl> impl_;
 };
 
