@@ -124,7 +124,8 @@ struct SimulationFile;
 // writes the summary, closes the file and renames it to `path`. A writer destroyed without a
 // successful finish() (an exception, an interrupted run) removes its temporary and leaves
 // `path` untouched. Every append validates its input and throws DataError naming the file,
-// the dataset, the value and the constraint (the file is then still usable).
+// the dataset, the value and the constraint (the file is then still usable). HDF5 is not
+// thread-safe here: call a writer from one thread at a time (e.g. outside OpenMP regions).
 class SimulationWriter {
  public:
   SimulationWriter(std::string path, const SimulationHeader& header, SimulationWriteOptions options = {});
