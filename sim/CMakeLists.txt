@@ -8,4 +8,4 @@ add_library(ect_sim STATIC ${sim_srcs} ${sim_dpm_srcs} ${sim_tfm_srcs})
 target_include_directories(ect_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(ect_sim PRIVATE ${ECT_WARNINGS})
 target_link_libraries(ect_sim PUBLIC ect_core ect_geometry ect_forward ect_data ect_calibration ect_concentration
-  ect_metrics ect_analysis tomlplusplus::tomlplusplus)
+  ect_metrics ect_analysis ect_io tomlplusplus::tomlplusplus)

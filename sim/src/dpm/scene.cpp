@@ -1,5 +1,7 @@
 #include "ect/sim/dpm/scene.hpp"
 
+#include "ect/io/simulation_file.hpp"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -516,10 +518,7 @@ std::string scene_to_toml(const DpmScene& scene) {
   return header_text(scene) + body_text(scene);
 }
 
-std::string scene_hash(const DpmScene& scene) {
-  scene.validate();
-  return sha256_hex(body_text(scene));
-}
+std::string scene_hash(const DpmScene& scene) { return io::scene_text_hash(scene_to_toml(scene)); }
 
 DpmScene scene_from_toml(const std::string& text, const std::string& source) {
   toml::table root;

@@ -29,9 +29,8 @@
 //   a missing key takes DpmScene{}'s value (the thesis scene at 1 bar); unknown keys and wrong types
 //   are errors naming the file, the key and the allowed keys. scene_to_toml() is canonical (fixed
 //   key order, shortest round-trip numbers), so write -> read -> write gives identical text.
-// scene_hash(): lower-case hex SHA-256 (ect::sha256_hex) of the canonical key text, i.e.
-//   scene_to_toml() without its leading comment block (the derived values it lists depend on the
-//   gas model, not on the scene).
+// scene_hash(): io::scene_text_hash (FNV-1a 64, 16 hex digits) of scene_to_toml(), the text a
+//   simulation file stores in /scene, so the scene's hash and the file's scene_hash are the same.
 #include <array>
 #include <cstdint>
 #include <optional>
