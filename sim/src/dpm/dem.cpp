@@ -5,8 +5,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <numbers>
 #include <sstream>
+#include <type_traits>
 
 #include "ect/core/error.hpp"
 
@@ -425,14 +428,7 @@ DemSystem::DemSystem(DemOptions options, ParticleStore particles)
   require(n < static_cast<std::size_t>(INT32_MAX), "dem particles", "particle count", n, "< 2^31");
   for (auto* v : {&p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz}) v->assign(n, 0.0);
   derived_ = derive_contact(options_.contact);
-  inv_mass_.resize(n);
-  inv_inertia_.resize(n);
-  double r_max = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    inv_mass_[i] = 1.0 / p_.mass[i];
-    inv_inertia_[i] = 1.0 / (0.4 * p_.mass[i] * p_.radius[i] * p_.radius[i]);
-    r_max = std::max(r_max, p_.radius[i]);
-  }
+  setup_particles();
   for (const auto& pl : options_.planes) {
     const double len = std::sqrt(pl.normal[0] * pl.normal[0] + pl.normal[1] * pl.normal[1] + pl.normal[2] * pl.normal[2]);
     plane_normals_.push_back({pl.normal[0] / len, pl.normal[1] / len, pl.normal[2] / len});
@@ -443,6 +439,22 @@ DemSystem::DemSystem(DemOptions options, ParticleStore particles)
   external_.fx.assign(n, 0.0);
   external_.fy.assign(n, 0.0);
   external_.fz.assign(n, 0.0);
+  parallel_ = n >= 512;
+  row_start_.assign(n + 1, 0);
+  col_start_.assign(n + 1, 0);
+  build_list();
+}
+
+void DemSystem::setup_particles() {
+  const std::size_t n = p_.size();
+  inv_mass_.resize(n);
+  inv_inertia_.resize(n);
+  double r_max = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    inv_mass_[i] = 1.0 / p_.mass[i];
+    inv_inertia_[i] = 1.0 / (0.4 * p_.mass[i] * p_.radius[i] * p_.radius[i]);
+    r_max = std::max(r_max, p_.radius[i]);
+  }
   const double cmin = 2.0 * r_max + options_.skin_m;
   for (int a = 0; a < 3; ++a) {
     const double len = options_.box_hi_m[a] - options_.box_lo_m[a];
@@ -450,10 +462,6 @@ DemSystem::DemSystem(DemOptions options, ParticleStore particles)
     ncell_[a] = std::max(1, std::min(4096, static_cast<int>(len / cmin)));
     cell_width_[a] = len / ncell_[a];
   }
-  parallel_ = n >= 512;
-  row_start_.assign(n + 1, 0);
-  col_start_.assign(n + 1, 0);
-  build_list();
 }
 
 int DemSystem::threads() const { return options_.threads > 0 ? options_.threads : omp_get_max_threads(); }
@@ -885,5 +893,330 @@ double DemSystem::elastic_energy() const {
 }
 
 double DemSystem::max_z() const { return *std::max_element(p_.z.begin(), p_.z.end()); }
+
+// ---------------------------------------------------------------------------------------------
+// Checkpoint state (save_state / restore_state).
+namespace {
+
+constexpr char kStateMagic[8] = {'E', 'C', 'T', 'D', 'E', 'M', 'S', 'T'};
+constexpr std::uint32_t kByteOrderMark = 0x01020304u;
+constexpr std::size_t kStateHeader = 8 + 4 + 4 + 8;  // magic, version, byte-order mark, payload size
+
+std::uint64_t fnv1a(const std::uint8_t* b, std::size_t n) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (std::size_t k = 0; k < n; ++k) h = (h ^ b[k]) * 1099511628211ull;
+  return h;
+}
+
+// Every option that can change a result, one "name=value" line each, doubles as hex floats (exact).
+// DemOptions::threads is left out: results do not depend on it.
+std::string options_text(const DemOptions& o) {
+  std::ostringstream os;
+  auto num = [&](const std::string& name, double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%a", v);
+    os << name << "=" << buf << "\n";
+  };
+  auto vec = [&](const std::string& name, const std::array<double, 3>& v) {
+    for (int a = 0; a < 3; ++a) num(name + "[" + "xyz"[a] + "]", v[a]);
+  };
+  os << "contact.model=" << to_string(o.contact.model) << "\n";
+  num("contact.kn_n_m", o.contact.kn_n_m);
+  num("contact.mu", o.contact.mu);
+  num("contact.en", o.contact.en);
+  num("contact.et", o.contact.et);
+  num("contact.kt_n_m", o.contact.kt_n_m);
+  num("contact.gamma_n_1_s", o.contact.gamma_n_1_s);
+  num("contact.gamma_t_1_s", o.contact.gamma_t_1_s);
+  os << "contact.limit_normal_force=" << o.contact.limit_normal_force << "\n";
+  os << "integrator=" << to_string(o.integrator) << "\n";
+  num("dt_s", o.dt_s);
+  num("skin_m", o.skin_m);
+  vec("gravity_m_s2", o.gravity_m_s2);
+  vec("box_lo_m", o.box_lo_m);
+  vec("box_hi_m", o.box_hi_m);
+  for (int a = 0; a < 3; ++a) os << "periodic[" << "xyz"[a] << "]=" << o.periodic[a] << "\n";
+  os << "planes.size()=" << o.planes.size() << "\n";
+  for (std::size_t k = 0; k < o.planes.size(); ++k) {
+    vec("planes[" + std::to_string(k) + "].point", o.planes[k].point);
+    vec("planes[" + std::to_string(k) + "].normal", o.planes[k].normal);
+  }
+  os << "cylinder=" << (o.cylinder ? "yes" : "no") << "\n";
+  if (o.cylinder) {
+    num("cylinder.cx_m", o.cylinder->cx_m);
+    num("cylinder.cy_m", o.cylinder->cy_m);
+    num("cylinder.radius_m", o.cylinder->radius_m);
+  }
+  num("max_dt_over_contact_time", o.max_dt_over_contact_time);
+  num("initial_overlap_tolerance", o.initial_overlap_tolerance);
+  return os.str();
+}
+
+class StateWriter {
+ public:
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    bytes(&v, sizeof(T));
+  }
+  template <class T>
+  void put_array(const std::vector<T>& v) {  // length-prefixed
+    put<std::uint64_t>(v.size());
+    bytes(v.data(), v.size() * sizeof(T));
+  }
+  void put_string(const std::string& s) {
+    put<std::uint64_t>(s.size());
+    bytes(s.data(), s.size());
+  }
+  void bytes(const void* b, std::size_t len) {
+    if (len == 0) return;
+    const std::size_t at = out.size();
+    out.resize(at + len);
+    std::memcpy(out.data() + at, b, len);
+  }
+  std::vector<std::uint8_t> out;
+};
+
+class StateReader {
+ public:
+  StateReader(const std::uint8_t* b, std::size_t n) : b_(b), n_(n) {}
+  template <class T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    need(sizeof(T));
+    T v;
+    std::memcpy(&v, b_ + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return v;
+  }
+  // A length-prefixed array that must have `expected` elements.
+  template <class T>
+  std::vector<T> get_array(std::size_t expected, const char* what) {
+    const std::uint64_t len = get<std::uint64_t>();
+    if (len != expected)
+      throw DataError(std::string("dem restore_state: ") + what + " has " + std::to_string(len) +
+                      " entries, expected " + std::to_string(expected) + " (corrupt state)");
+    need(len * sizeof(T));
+    std::vector<T> v(len);
+    if (len > 0) std::memcpy(v.data(), b_ + pos_, len * sizeof(T));
+    pos_ += len * sizeof(T);
+    return v;
+  }
+  std::string get_string() {
+    const std::uint64_t len = get<std::uint64_t>();
+    need(len);
+    std::string s(reinterpret_cast<const char*>(b_ + pos_), len);
+    pos_ += len;
+    return s;
+  }
+  std::size_t remaining() const { return n_ - pos_; }
+
+ private:
+  void need(std::uint64_t k) const {
+    if (k > n_ - pos_)
+      throw DataError("dem restore_state: state ends early at byte " + std::to_string(pos_) +
+                      " (truncated or corrupt)");
+  }
+  const std::uint8_t* b_;
+  std::size_t n_, pos_ = 0;
+};
+
+// The first line where two option texts differ, for the message.
+std::string first_difference(const std::string& saved, const std::string& now) {
+  std::istringstream a(saved), b(now);
+  std::string la, lb;
+  while (true) {
+    const bool ga = static_cast<bool>(std::getline(a, la)), gb = static_cast<bool>(std::getline(b, lb));
+    if (!ga && !gb) return "";
+    if (!ga) la = "(none)";
+    if (!gb) lb = "(none)";
+    if (la != lb) return "saved " + la + ", this system " + lb;
+  }
+}
+
+constexpr int kParticleArrays = 17;  // x..wz, radius, mass, fx..tz
+
+}  // namespace
+
+std::vector<std::uint8_t> DemSystem::save_state() const {
+  const std::size_t n = p_.size();
+  StateWriter w;
+  w.put<std::uint64_t>(n);
+  w.put_string(options_text(options_));
+  w.put(time_s_);
+  w.put<std::int64_t>(steps_);
+  w.put<std::int64_t>(rebuilds_);
+  w.put<std::int64_t>(contact_events_);
+  w.put<std::uint8_t>(forces_valid_ ? 1 : 0);
+  w.put<std::uint8_t>(rebuild_pending_ ? 1 : 0);
+  w.put(step_max_overlap_);
+  w.put(step_max_wall_overlap_);
+  w.put(run_max_overlap_);
+  for (const auto* v : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz, &p_.radius, &p_.mass,
+                        &p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz})
+    w.put_array(*v);
+  w.put_array(p_.id);
+  w.put_array(external_.fx);
+  w.put_array(external_.fy);
+  w.put_array(external_.fz);
+  w.put_array(x_build_);
+  w.put_array(y_build_);
+  w.put_array(z_build_);
+  // Pair history: the listed pairs with any non-zero history, previous normal or overlap.
+  std::vector<std::size_t> keep;
+  for (std::size_t k = 0; k < pair_i_.size(); ++k)
+    if (hist_x_[k] != 0.0 || hist_y_[k] != 0.0 || hist_z_[k] != 0.0 || n0_x_[k] != 0.0 || n0_y_[k] != 0.0 ||
+        n0_z_[k] != 0.0 || pair_overlap_[k] != 0.0)
+      keep.push_back(k);
+  w.put<std::uint64_t>(keep.size());
+  for (std::size_t k : keep) {
+    w.put<std::int32_t>(pair_i_[k]);
+    w.put<std::int32_t>(pair_j_[k]);
+    for (double v : {hist_x_[k], hist_y_[k], hist_z_[k], n0_x_[k], n0_y_[k], n0_z_[k], pair_overlap_[k]}) w.put(v);
+  }
+  // Wall history: the touch mask of every particle, then the history of each set bit (particle
+  // order, wall order; the cylinder adds its previous normal). A clear bit means zero history.
+  w.put_array(wall_touch_);
+  const std::size_t nplanes = plane_normals_.size();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t wi = 0; wi < wall_hist_.size(); ++wi) {
+      if (!(wall_touch_[i] & (1u << wi))) continue;
+      for (int q = 0; q < 3; ++q) w.put(wall_hist_[wi][3 * i + q]);
+      if (wi == nplanes)
+        for (int q = 0; q < 3; ++q) w.put(cyl_n0_[3 * i + q]);
+    }
+  // Header + payload + checksum.
+  StateWriter f;
+  f.out.reserve(kStateHeader + w.out.size() + 8);
+  f.bytes(kStateMagic, 8);
+  f.put(kStateVersion);
+  f.put(kByteOrderMark);
+  f.put<std::uint64_t>(w.out.size());
+  f.bytes(w.out.data(), w.out.size());
+  f.put(fnv1a(f.out.data(), f.out.size()));
+  std::vector<std::uint8_t> out = std::move(f.out);
+  return out;
+}
+
+void DemSystem::restore_state(const std::vector<std::uint8_t>& bytes) {
+  const std::string where = "dem restore_state: ";
+  if (bytes.size() < kStateHeader + 8 || std::memcmp(bytes.data(), kStateMagic, 8) != 0)
+    throw DataError(where + "not a DEM state (" + std::to_string(bytes.size()) +
+                    " bytes, no ECTDEMST header)");
+  StateReader h(bytes.data() + 8, kStateHeader - 8);
+  const auto version = h.get<std::uint32_t>();
+  const auto bom = h.get<std::uint32_t>();
+  const auto payload = h.get<std::uint64_t>();
+  if (version != kStateVersion)
+    throw DataError(where + "state format version " + std::to_string(version) + ", this library reads version " +
+                    std::to_string(kStateVersion));
+  if (bom != kByteOrderMark) throw DataError(where + "state written on a machine of the other byte order");
+  if (payload != bytes.size() - kStateHeader - 8)
+    throw DataError(where + "state of " + std::to_string(bytes.size()) + " bytes, its header announces " +
+                    std::to_string(kStateHeader + payload + 8) + " (truncated or corrupt)");
+  std::uint64_t sum;
+  std::memcpy(&sum, bytes.data() + bytes.size() - 8, 8);
+  if (sum != fnv1a(bytes.data(), bytes.size() - 8)) throw DataError(where + "checksum mismatch (corrupt state)");
+
+  StateReader r(bytes.data() + kStateHeader, payload);
+  const std::size_t n = p_.size();
+  const auto saved_n = r.get<std::uint64_t>();
+  if (saved_n != n)
+    throw DataError(where + "state of " + std::to_string(saved_n) + " particles, this system has " +
+                    std::to_string(n) + " (construct it with the same particle count)");
+  const std::string saved_options = r.get_string();
+  const std::string now_options = options_text(options_);
+  if (saved_options != now_options)
+    throw DataError(where + "state saved with other options (" + first_difference(saved_options, now_options) +
+                    "); construct the system with the options of the saved run (threads may differ)");
+  // Read everything into temporaries first: this system is unchanged if anything is wrong.
+  const double time_s = r.get<double>();
+  const auto steps = r.get<std::int64_t>();
+  const auto rebuilds = r.get<std::int64_t>();
+  const auto events = r.get<std::int64_t>();
+  const bool forces_valid = r.get<std::uint8_t>() != 0;
+  const bool rebuild_pending = r.get<std::uint8_t>() != 0;
+  const double step_mo = r.get<double>(), step_wmo = r.get<double>(), run_mo = r.get<double>();
+  ParticleStore q;
+  for (auto* v : {&q.x, &q.y, &q.z, &q.vx, &q.vy, &q.vz, &q.wx, &q.wy, &q.wz, &q.radius, &q.mass, &q.fx, &q.fy,
+                  &q.fz, &q.tx, &q.ty, &q.tz})
+    *v = r.get_array<double>(n, "a particle array");
+  q.id = r.get_array<std::int64_t>(n, "the id array");
+  ExternalForce ext;
+  ext.fx = r.get_array<double>(n, "external fx");
+  ext.fy = r.get_array<double>(n, "external fy");
+  ext.fz = r.get_array<double>(n, "external fz");
+  std::vector<double> xb = r.get_array<double>(n, "build x"), yb = r.get_array<double>(n, "build y"),
+                      zb = r.get_array<double>(n, "build z");
+  struct PairRecord {
+    std::int32_t i, j;
+    double v[7];
+  };
+  const auto npairs = r.get<std::uint64_t>();
+  if (npairs > r.remaining() / (8 + 7 * 8)) throw DataError(where + "pair history count " + std::to_string(npairs) +
+                                                            " exceeds the state size (corrupt state)");
+  std::vector<PairRecord> pairs(npairs);
+  for (auto& pr : pairs) {
+    pr.i = r.get<std::int32_t>();
+    pr.j = r.get<std::int32_t>();
+    for (double& v : pr.v) v = r.get<double>();
+    if (pr.i < 0 || pr.j <= pr.i || static_cast<std::size_t>(pr.j) >= n)
+      throw DataError(where + "pair (" + std::to_string(pr.i) + ", " + std::to_string(pr.j) +
+                      ") is not a pair i < j of this system (corrupt state)");
+  }
+  std::vector<std::uint32_t> touch = r.get_array<std::uint32_t>(n, "the wall touch mask");
+  const std::size_t nwalls = wall_hist_.size(), nplanes = plane_normals_.size();
+  std::vector<std::vector<double>> whist(nwalls, std::vector<double>(3 * n, 0.0));
+  std::vector<double> cyl_n0(options_.cylinder ? 3 * n : 0, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (nwalls < 32 && (touch[i] >> nwalls) != 0)
+      throw DataError(where + "wall touch mask of particle " + std::to_string(i) + " names a wall this system lacks");
+    for (std::size_t wi = 0; wi < nwalls; ++wi) {
+      if (!(touch[i] & (1u << wi))) continue;
+      for (int c = 0; c < 3; ++c) whist[wi][3 * i + c] = r.get<double>();
+      if (wi == nplanes)
+        for (int c = 0; c < 3; ++c) cyl_n0[3 * i + c] = r.get<double>();
+    }
+  }
+  if (r.remaining() != 0)
+    throw DataError(where + std::to_string(r.remaining()) + " bytes left over after the state (corrupt state)");
+
+  // Build the restored system in a copy and swap it in at the end: this system stays unchanged
+  // if the saved history does not fit the rebuilt list.
+  DemSystem t = *this;
+  t.p_ = std::move(q);
+  t.setup_particles();
+  // The list from the saved build positions, into fresh arrays (no history carried over).
+  std::vector<double> x_now = std::move(t.p_.x), y_now = std::move(t.p_.y), z_now = std::move(t.p_.z);
+  t.p_.x = xb, t.p_.y = yb, t.p_.z = zb;
+  t.row_start_.assign(n + 1, 0);
+  t.pair_i_.clear(), t.pair_j_.clear();
+  t.time_s_ = time_s, t.steps_ = static_cast<long>(steps);  // for the message if a build position is outside
+  t.build_list();
+  for (const auto& pr : pairs) {
+    const auto b = t.pair_j_.begin() + t.row_start_[pr.i], e = t.pair_j_.begin() + t.row_start_[pr.i + 1];
+    const auto it = std::lower_bound(b, e, pr.j);
+    if (it == e || *it != pr.j)
+      throw DataError(where + "pair (" + std::to_string(pr.i) + ", " + std::to_string(pr.j) +
+                      ") of the saved history is not in the list rebuilt from the saved build positions "
+                      "(corrupt state)");
+    const std::size_t k = static_cast<std::size_t>(it - t.pair_j_.begin());
+    t.hist_x_[k] = pr.v[0], t.hist_y_[k] = pr.v[1], t.hist_z_[k] = pr.v[2];
+    t.n0_x_[k] = pr.v[3], t.n0_y_[k] = pr.v[4], t.n0_z_[k] = pr.v[5];
+    t.pair_overlap_[k] = pr.v[6];
+  }
+  t.p_.x = std::move(x_now), t.p_.y = std::move(y_now), t.p_.z = std::move(z_now);
+  t.x_build_ = std::move(xb), t.y_build_ = std::move(yb), t.z_build_ = std::move(zb);
+  t.external_ = std::move(ext);
+  t.wall_hist_ = std::move(whist);
+  t.cyl_n0_ = std::move(cyl_n0);
+  t.wall_touch_ = std::move(touch);
+  t.rebuilds_ = static_cast<long>(rebuilds);
+  t.contact_events_ = static_cast<long>(events);
+  t.forces_valid_ = forces_valid;
+  t.rebuild_pending_ = rebuild_pending;
+  t.step_max_overlap_ = step_mo, t.step_max_wall_overlap_ = step_wmo, t.run_max_overlap_ = run_mo;
+  *this = std::move(t);
+}
 
 }  // namespace ect::sim::dpm

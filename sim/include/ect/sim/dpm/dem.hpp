@@ -208,7 +208,29 @@ class DemSystem {
   double elastic_energy() const;     // normal springs of pair and wall contacts, sum kn delta^2 / 2 [J]
   double max_z() const;              // highest particle centre [m]
 
+  // Checkpoint of the whole dynamic state, for bit-identical restarts:
+  //   run(N); bytes = save_state();  DemSystem t(same options, any particles of the same count);
+  //   t.restore_state(bytes); t.run(M)   gives the same bits as run(N + M) uninterrupted,
+  // for any thread count on either side (DemOptions::threads is the one field that may differ).
+  // The state holds the particles (radius, mass and id included, and the forces/torques of the
+  // last evaluation that velocity Verlet reuses), the external force arrays, time and step,
+  // rebuild and contact-event counters, the rebuild-pending and forces-valid flags, the positions
+  // of the last list build (restore rebuilds the Verlet list from them, so the rebuild schedule
+  // and the list are those of the uninterrupted run), the tangential history (and previous
+  // normal) of every listed pair with non-zero history keyed by the pair (i, j), and the wall
+  // histories of the particles touching a wall. The hook is not state: set it again.
+  // Format (little-endian; docs/dpm.md section 2.6): magic "ECTDEMST", version, byte-order mark,
+  // payload size, payload, FNV-1a 64 checksum of everything before it.
+  static constexpr std::uint32_t kStateVersion = 1;
+  std::vector<std::uint8_t> save_state() const;
+  // Throws DataError, leaving this system unchanged, if the bytes are truncated or corrupt
+  // (size or checksum), of another format version, of another particle count, or saved with
+  // other options (the message names the first differing field).
+  void restore_state(const std::vector<std::uint8_t>& bytes);
+
  private:
+  // Inverse masses and inertias, and the cell grid (depends on R_max), from p_.
+  void setup_particles();
   void build_list();
   void pair_forces(bool update_history);
   void gather_particle(const ContactKernel& K, std::size_t i, bool update_history, double& fx, double& fy,
