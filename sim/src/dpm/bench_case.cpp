@@ -91,6 +91,15 @@ double printed(const char* fmt, double v) {
   return std::strtod(buf, nullptr);
 }
 
+std::uint64_t state_digest(const ParticleStore& p) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const auto* v : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz}) {
+    const auto* b = reinterpret_cast<const unsigned char*>(v->data());
+    for (std::size_t k = 0; k < v->size() * sizeof(double); ++k) h = (h ^ b[k]) * 1099511628211ull;
+  }
+  return h;
+}
+
 double cpu_seconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 }  // namespace
@@ -261,6 +270,7 @@ BenchCaseSummary run_bench_case(const BenchCaseOptions& o,
     b.bed_top_m = s.max_z();
     b.list_rebuilds = r.list_rebuilds;
     b.max_overlap_fraction = r.max_overlap_fraction;
+    b.state_digest = state_digest(s.particles());
     if (phase_done) phase_done(name, b);
     return b;
   };

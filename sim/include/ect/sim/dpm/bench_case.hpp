@@ -12,6 +12,7 @@
 //   cases:   20k (gen_data.py 20000 1.2; NSETTLE 5000, NRUN 20000) and 286k (286000 1.02;
 //            1000, 2000). Metric: particle-steps/s = N * NRUN / wall time of phase 2.
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <string_view>
@@ -70,6 +71,9 @@ struct BenchPhase {
   double bed_top_m = 0;     // highest particle centre
   long list_rebuilds = 0;
   double max_overlap_fraction = 0;
+  // FNV-1a 64 of the bits of positions, velocities and spins at the end of the phase: equal
+  // digests mean bit-identical runs (for comparing builds and thread counts).
+  std::uint64_t state_digest = 0;
 };
 
 struct BenchCaseSummary {
