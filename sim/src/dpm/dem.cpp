@@ -466,7 +466,7 @@ void DemSystem::setup_particles() {
 
 int DemSystem::threads() const { return options_.threads > 0 ? options_.threads : omp_get_max_threads(); }
 
-double DemSystem::wrap_and_displacement2(std::size_t i) {
+inline double DemSystem::wrap_and_displacement2(std::size_t i) {
   const auto& per = options_.periodic;
   const auto& lo = options_.box_lo_m;
   const auto& hi = options_.box_hi_m;
@@ -558,6 +558,7 @@ void DemSystem::build_list() {
   const std::size_t m = static_cast<std::size_t>(new_start[n]);
   std::vector<std::int32_t> new_i(m), new_j(m);
   std::vector<double> hx(m), hy(m), hz(m), nx0(m), ny0(m), nz0(m), ov(m);
+  std::vector<std::uint8_t> pt(m), ph(m);
 #pragma omp parallel for schedule(static) num_threads(threads()) if (parallel_)
   for (std::size_t i = 0; i < n; ++i) {
     std::int64_t k = new_start[i];
@@ -573,8 +574,10 @@ void DemSystem::build_list() {
         hx[q] = hist_x_[o], hy[q] = hist_y_[o], hz[q] = hist_z_[o];
         nx0[q] = n0_x_[o], ny0[q] = n0_y_[o], nz0[q] = n0_z_[o];
         ov[q] = pair_overlap_[o];
+        pt[q] = ptouch_[o], ph[q] = phist_[o];
       } else {
         hx[q] = hy[q] = hz[q] = nx0[q] = ny0[q] = nz0[q] = ov[q] = 0.0;
+        pt[q] = ph[q] = 0;
       }
     }
   }
@@ -584,16 +587,22 @@ void DemSystem::build_list() {
   hist_x_.swap(hx), hist_y_.swap(hy), hist_z_.swap(hz);
   n0_x_.swap(nx0), n0_y_.swap(ny0), n0_z_.swap(nz0);
   pair_overlap_.swap(ov);
+  ptouch_.swap(pt), phist_.swap(ph);
   // Transpose (pairs by their second particle, ascending pair index).
   col_start_.assign(n + 1, 0);
   for (std::size_t k = 0; k < m; ++k) ++col_start_[pair_j_[k] + 1];
   for (std::size_t i = 0; i < n; ++i) col_start_[i + 1] += col_start_[i];
-  col_pair_.resize(m);
+  col_slot_.resize(m);
+  ctouch_.assign(m, 0);
   {
     std::vector<std::int64_t> fill(col_start_.begin(), col_start_.end() - 1);
-    for (std::size_t k = 0; k < m; ++k) col_pair_[fill[pair_j_[k]]++] = static_cast<std::int64_t>(k);
+    for (std::size_t k = 0; k < m; ++k) {
+      col_slot_[k] = fill[pair_j_[k]]++;
+      ctouch_[static_cast<std::size_t>(col_slot_[k])] = ptouch_[k];
+    }
   }
-  pout_.assign(kPairStride * m, 0.0);
+  crec_.assign(kPairStride * m, 0.0);
+  row_sum_.resize(6 * n);
   x_build_ = p_.x;
   y_build_ = p_.y;
   z_build_ = p_.z;
@@ -603,54 +612,85 @@ void DemSystem::build_list() {
 
 void DemSystem::pair_forces(bool update_history) {
   const ContactKernel K = make_kernel(options_, derived_);
-  const std::size_t m = pair_i_.size();
+  const std::size_t n = p_.size();
+  const std::size_t m = pair_j_.size();
   const double* x = p_.x.data();
   const double* y = p_.y.data();
   const double* z = p_.z.data();
+  const double* rad = p_.radius.data();
   const bool px = options_.periodic[0], py = options_.periodic[1], pz = options_.periodic[2];
   const double lx = box_len_[0], ly = box_len_[1], lz = box_len_[2];
   long events = 0;
   double mo = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : events) reduction(max : mo) num_threads(threads()) if (parallel_)
-  for (std::size_t k = 0; k < m; ++k) {
-    const std::size_t i = pair_i_[k], j = pair_j_[k];
-    const double rx = min_image(x[j] - x[i], lx, px), ry = min_image(y[j] - y[i], ly, py),
-                 rz = min_image(z[j] - z[i], lz, pz);
-    const double rsq = rx * rx + ry * ry + rz * rz;
-    const double ri = p_.radius[i], rj = p_.radius[j];
-    const double radsum = ri + rj;
-    double* out = &pout_[kPairStride * k];
-    if (rsq >= radsum * radsum) {
-      // Apart: an exact zero contribution (the gather skips it) and no history.
-      if (pair_overlap_[k] != 0.0 || out[6] != 0.0) {
-        for (int q = 0; q < 7; ++q) out[q] = 0.0;
-        pair_overlap_[k] = 0.0;
+  // Rows (particles i) in contiguous blocks of about equal pair counts, one per thread. Each row
+  // is summed in its own order whatever the split, so the split changes no bit.
+#pragma omp parallel reduction(+ : events) reduction(max : mo) num_threads(threads()) if (parallel_)
+  {
+    const std::size_t nt = static_cast<std::size_t>(omp_get_num_threads()), t = static_cast<std::size_t>(omp_get_thread_num());
+    auto split = [&](std::size_t q) -> std::size_t {
+      if (q >= nt) return n;
+      const std::int64_t target = static_cast<std::int64_t>(m * q / nt);
+      return static_cast<std::size_t>(std::lower_bound(row_start_.begin(), row_start_.end() - 1, target) -
+                                      row_start_.begin());
+    };
+    const std::size_t i0 = split(t), i1 = split(t + 1);
+    for (std::size_t i = i0; i < i1; ++i) {
+      // The row sum of particle i (partners j > i in ascending j), in the order the gather used
+      // to add the pair records.
+      double sx = 0, sy = 0, sz = 0, cx = 0, cy = 0, cz = 0;
+      const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i];
+      const std::int64_t k1 = row_start_[i + 1];
+      for (std::int64_t kk = row_start_[i]; kk < k1; ++kk) {
+        const std::size_t k = static_cast<std::size_t>(kk);
+        const std::size_t j = static_cast<std::size_t>(pair_j_[k]);
+        const double rx = min_image(x[j] - xi, lx, px), ry = min_image(y[j] - yi, ly, py),
+                     rz = min_image(z[j] - zi, lz, pz);
+        const double rsq = rx * rx + ry * ry + rz * rz;
+        const double rj = rad[j];
+        const double radsum = ri + rj;
+        if (rsq >= radsum * radsum) {
+          // Apart: an exact zero contribution (both sums skip it) and no history.
+          if (ptouch_[k]) {
+            ptouch_[k] = 0;
+            ctouch_[static_cast<std::size_t>(col_slot_[k])] = 0;
+            pair_overlap_[k] = 0.0;
+          }
+          if (update_history && phist_[k]) {
+            hist_x_[k] = hist_y_[k] = hist_z_[k] = 0.0;
+            if (K.thesis) n0_x_[k] = n0_y_[k] = n0_z_[k] = 0.0;  // the previous normal is thesis-only
+            phist_[k] = 0;
+          }
+          continue;
+        }
+        const double r = std::sqrt(rsq);
+        const double inv_r = 1.0 / r;
+        const double nx = rx * inv_r, ny = ry * inv_r, nz = rz * inv_r;
+        const double mi = p_.mass[i], mj = p_.mass[j];
+        const double m_ab = mi * mj / (mi + mj);
+        double n0[3] = {0.0, 0.0, 0.0};
+        if (K.thesis) n0[0] = n0_x_[k], n0[1] = n0_y_[k], n0[2] = n0_z_[k];
+        const ContactResult c =
+            contact(K, nx, ny, nz, radsum - r, p_.vx[i] - p_.vx[j], p_.vy[i] - p_.vy[j], p_.vz[i] - p_.vz[j],
+                    ri * p_.wx[i] + rj * p_.wx[j], ri * p_.wy[i] + rj * p_.wy[j], ri * p_.wz[i] + rj * p_.wz[j],
+                    m_ab, hist_x_[k], hist_y_[k], hist_z_[k], n0, K.thesis, update_history);
+        if (update_history && K.thesis) n0_x_[k] = n0[0], n0_y_[k] = n0[1], n0_z_[k] = n0[2];
+        sx += c.fx, sy += c.fy, sz += c.fz;
+        cx += c.cx, cy += c.cy, cz += c.cz;
+        // The record for j's gather, at j's position in the transpose (read there in order).
+        const std::size_t q = static_cast<std::size_t>(col_slot_[k]);
+        double* out = &crec_[kPairStride * q];
+        out[0] = c.fx, out[1] = c.fy, out[2] = c.fz;
+        out[3] = c.cx, out[4] = c.cy, out[5] = c.cz;
+        ctouch_[q] = 1;
+        ptouch_[k] = 1;
+        if (update_history) phist_[k] = 1;
+        if (update_history && pair_overlap_[k] == 0.0) ++events;
+        pair_overlap_[k] = radsum - r;
+        mo = std::max(mo, radsum - r);
       }
-      if (update_history && (hist_x_[k] != 0.0 || hist_y_[k] != 0.0 || hist_z_[k] != 0.0 ||
-                             (K.thesis && (n0_x_[k] != 0.0 || n0_y_[k] != 0.0 || n0_z_[k] != 0.0)))) {
-        hist_x_[k] = hist_y_[k] = hist_z_[k] = 0.0;
-        if (K.thesis) n0_x_[k] = n0_y_[k] = n0_z_[k] = 0.0;  // the previous normal is thesis-only
-      }
-      continue;
+      double* rs = &row_sum_[6 * i];
+      rs[0] = sx, rs[1] = sy, rs[2] = sz, rs[3] = cx, rs[4] = cy, rs[5] = cz;
     }
-    const double r = std::sqrt(rsq);
-    const double inv_r = 1.0 / r;
-    const double nx = rx * inv_r, ny = ry * inv_r, nz = rz * inv_r;
-    const double mi = p_.mass[i], mj = p_.mass[j];
-    const double m_ab = mi * mj / (mi + mj);
-    double n0[3] = {0.0, 0.0, 0.0};
-    if (K.thesis) n0[0] = n0_x_[k], n0[1] = n0_y_[k], n0[2] = n0_z_[k];
-    const ContactResult c =
-        contact(K, nx, ny, nz, radsum - r, p_.vx[i] - p_.vx[j], p_.vy[i] - p_.vy[j], p_.vz[i] - p_.vz[j],
-                ri * p_.wx[i] + rj * p_.wx[j], ri * p_.wy[i] + rj * p_.wy[j], ri * p_.wz[i] + rj * p_.wz[j], m_ab,
-                hist_x_[k], hist_y_[k], hist_z_[k], n0, K.thesis, update_history);
-    if (update_history && K.thesis) n0_x_[k] = n0[0], n0_y_[k] = n0[1], n0_z_[k] = n0[2];
-    out[0] = c.fx, out[1] = c.fy, out[2] = c.fz;
-    out[3] = c.cx, out[4] = c.cy, out[5] = c.cz;
-    out[6] = 1.0;  // touching
-    if (update_history && pair_overlap_[k] == 0.0) ++events;
-    pair_overlap_[k] = radsum - r;
-    mo = std::max(mo, radsum - r);
   }
   contact_events_ += events;
   step_max_overlap_ = mo;
@@ -659,17 +699,14 @@ void DemSystem::pair_forces(bool update_history) {
 // Total force and torque on particle i: pairs (fixed order), walls, gravity, external force.
 void DemSystem::gather_particle(const ContactKernel& K, std::size_t i, bool update_history, double& fx, double& fy,
                                 double& fz, double& tx, double& ty, double& tz, double& wall_overlap_out) {
-  double sx = 0, sy = 0, sz = 0, cx = 0, cy = 0, cz = 0;
+  // Partners above i (summed by the pair pass), then partners below i in ascending order.
   // Touching pairs only: skipping an apart pair is adding an exact zero.
-  for (std::int64_t k = row_start_[i]; k < row_start_[i + 1]; ++k) {
-    const double* o = &pout_[kPairStride * k];
-    if (o[6] == 0.0) continue;
-    sx += o[0], sy += o[1], sz += o[2];
-    cx += o[3], cy += o[4], cz += o[5];
-  }
+  const double* rs = &row_sum_[6 * i];
+  double sx = rs[0], sy = rs[1], sz = rs[2], cx = rs[3], cy = rs[4], cz = rs[5];
+  const std::uint8_t* touching = ctouch_.data();
   for (std::int64_t q = col_start_[i]; q < col_start_[i + 1]; ++q) {
-    const double* o = &pout_[kPairStride * col_pair_[q]];
-    if (o[6] == 0.0) continue;
+    if (!touching[q]) continue;
+    const double* o = &crec_[kPairStride * static_cast<std::size_t>(q)];
     sx -= o[0], sy -= o[1], sz -= o[2];
     cx += o[3], cy += o[4], cz += o[5];
   }
@@ -774,19 +811,33 @@ void DemSystem::step_euler() {
   time_s_ += dt;
 }
 
-void DemSystem::step_velocity_verlet() {
+// First half of a velocity-Verlet step for particle i: half kick with the force of the last
+// evaluation, drift, wrap; returns whether i moved more than skin/2 since the list build.
+inline bool DemSystem::vv_kick_drift(std::size_t i, double fx, double fy, double fz, double tx, double ty,
+                                     double tz) {
+  const double h = 0.5 * options_.dt_s, dt = options_.dt_s;
+  const double hm = h * inv_mass_[i], hi = h * inv_inertia_[i];
+  p_.vx[i] += hm * fx, p_.vy[i] += hm * fy, p_.vz[i] += hm * fz;
+  p_.x[i] += dt * p_.vx[i], p_.y[i] += dt * p_.vy[i], p_.z[i] += dt * p_.vz[i];
+  p_.wx[i] += hi * tx, p_.wy[i] += hi * ty, p_.wz[i] += hi * tz;
+  return wrap_and_displacement2(i) > 0.25 * options_.skin_m * options_.skin_m;
+}
+
+// One velocity-Verlet step. With `drifted` the half kick and drift of this step were already
+// done (fused into the previous step's last pass, which returned `moved`); with `fuse_next` the
+// last pass also does the half kick and drift of the next step and returns whether a particle
+// moved more than skin/2. The same operations on the same values in the same order as unfused
+// steps: only the number of passes over memory changes.
+bool DemSystem::step_velocity_verlet(bool drifted, bool moved_in, bool fuse_next) {
   if (!forces_valid_) evaluate_forces(false);
   const std::size_t n = p_.size();
   const double dt = options_.dt_s, h = 0.5 * options_.dt_s;
-  const double limit = 0.25 * options_.skin_m * options_.skin_m;
-  int moved = 0;
+  int moved = moved_in ? 1 : 0;
+  if (!drifted) {
+    moved = 0;
 #pragma omp parallel for schedule(static) reduction(max : moved) num_threads(threads()) if (parallel_)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double hm = h * inv_mass_[i], hi = h * inv_inertia_[i];
-    p_.vx[i] += hm * p_.fx[i], p_.vy[i] += hm * p_.fy[i], p_.vz[i] += hm * p_.fz[i];
-    p_.x[i] += dt * p_.vx[i], p_.y[i] += dt * p_.vy[i], p_.z[i] += dt * p_.vz[i];
-    p_.wx[i] += hi * p_.tx[i], p_.wy[i] += hi * p_.ty[i], p_.wz[i] += hi * p_.tz[i];
-    if (wrap_and_displacement2(i) > limit) moved = 1;
+    for (std::size_t i = 0; i < n; ++i)
+      if (vv_kick_drift(i, p_.fx[i], p_.fy[i], p_.fz[i], p_.tx[i], p_.ty[i], p_.tz[i])) moved = 1;
   }
   time_s_ += dt;
   if (moved != 0) build_list();
@@ -794,7 +845,8 @@ void DemSystem::step_velocity_verlet() {
   pair_forces(true);
   const ContactKernel K = make_kernel(options_, derived_);
   double mo = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : mo) num_threads(threads()) if (parallel_)
+  int moved_next = 0;
+#pragma omp parallel for schedule(static) reduction(max : mo, moved_next) num_threads(threads()) if (parallel_)
   for (std::size_t i = 0; i < n; ++i) {
     double fx, fy, fz, tx, ty, tz, w;
     gather_particle(K, i, true, fx, fy, fz, tx, ty, tz, w);
@@ -803,8 +855,12 @@ void DemSystem::step_velocity_verlet() {
     const double hm = h * inv_mass_[i], hi = h * inv_inertia_[i];
     p_.vx[i] += hm * fx, p_.vy[i] += hm * fy, p_.vz[i] += hm * fz;
     p_.wx[i] += hi * tx, p_.wy[i] += hi * ty, p_.wz[i] += hi * tz;
+    // The next step's first half needs only particle i's own force: no other particle's gather
+    // reads i's position or velocity (pair records are already computed).
+    if (fuse_next && vv_kick_drift(i, fx, fy, fz, tx, ty, tz)) moved_next = 1;
   }
   step_max_wall_overlap_ = mo;
+  return moved_next != 0;
 }
 
 DemSummary DemSystem::run(long steps) {
@@ -813,11 +869,15 @@ DemSummary DemSystem::run(long steps) {
   const long rebuilds0 = rebuilds_;
   const long events0 = contact_events_;
   double max_overlap = 0;
+  bool drifted = false, moved = false;
   for (long s = 0; s < steps; ++s) {
-    if (options_.integrator == Integrator::kEuler)
+    if (options_.integrator == Integrator::kEuler) {
       step_euler();
-    else
-      step_velocity_verlet();
+    } else {
+      const bool fuse = s + 1 < steps;  // never across run() calls: the state between them is whole steps
+      moved = step_velocity_verlet(drifted, moved, fuse);
+      drifted = fuse;
+    }
     ++steps_;
     max_overlap = std::max({max_overlap, step_max_overlap_, step_max_wall_overlap_});
   }
@@ -1204,6 +1264,9 @@ void DemSystem::restore_state(const std::vector<std::uint8_t>& bytes) {
     t.hist_x_[k] = pr.v[0], t.hist_y_[k] = pr.v[1], t.hist_z_[k] = pr.v[2];
     t.n0_x_[k] = pr.v[3], t.n0_y_[k] = pr.v[4], t.n0_z_[k] = pr.v[5];
     t.pair_overlap_[k] = pr.v[6];
+    t.ptouch_[k] = pr.v[6] != 0.0 ? 1 : 0;  // the next pass zeroes the overlap of a pair now apart
+    t.ctouch_[static_cast<std::size_t>(t.col_slot_[k])] = t.ptouch_[k];
+    t.phist_[k] = 1;
   }
   t.p_.x = std::move(x_now), t.p_.y = std::move(y_now), t.p_.z = std::move(z_now);
   t.x_build_ = std::move(xb), t.y_build_ = std::move(yb), t.z_build_ = std::move(zb);

@@ -237,7 +237,8 @@ class DemSystem {
                        double& fz, double& tx, double& ty, double& tz, double& wall_overlap);
   void evaluate_forces(bool update_history);  // VV: fills p_.f/t
   void step_euler();
-  void step_velocity_verlet();
+  bool step_velocity_verlet(bool drifted, bool moved, bool fuse_next);
+  bool vv_kick_drift(std::size_t i, double fx, double fy, double fz, double tx, double ty, double tz);
   // Wraps particle i into [lo, hi) on the periodic axes and returns its squared displacement
   // since the last list build (minimum image).
   double wrap_and_displacement2(std::size_t i);
@@ -261,14 +262,23 @@ class DemSystem {
   // Half Verlet list in CSR form: pairs (i, j), i < j, rows sorted by j.
   std::vector<std::int64_t> row_start_;
   std::vector<std::int32_t> pair_i_, pair_j_;
-  std::vector<std::int64_t> col_start_;  // transpose: pairs k with pair_j_[k] == j, ascending k
-  std::vector<std::int64_t> col_pair_;
+  // Transpose: slots q in [col_start_[j], col_start_[j + 1]) are the pairs (i, j) of particle j
+  // in ascending pair index; col_slot_[k] is pair k's slot.
+  std::vector<std::int64_t> col_start_;
+  std::vector<std::int64_t> col_slot_;
   // Per-pair history (tangential displacement / shear and, thesis model, the previous normal).
   std::vector<double> hist_x_, hist_y_, hist_z_, n0_x_, n0_y_, n0_z_;
-  // Per-pair record of kPairStride doubles (one cache line): force on i (3), c = n_ab x F_t (3;
-  // torque on i is R_i c, on j R_j c), touching flag. The gather reads one line per pair.
+  // The pair pass walks the rows: it sums each particle's pairs with higher-index partners into
+  // row_sum_ (6 per particle: force, then c = n_ab x F_t; torque on i is R_i c, on j R_j c) and
+  // writes each touching pair's record (force on i, c) into its transpose slot, kPairStride
+  // doubles (one cache line) each, so the gather of the lower-index partners reads them in order.
+  // Records are written and read for touching pairs only (flags ctouch_, by slot).
   static constexpr std::size_t kPairStride = 8;
-  std::vector<double> pout_;
+  std::vector<double> crec_;
+  std::vector<double> row_sum_;
+  std::vector<std::uint8_t> ptouch_;  // per pair: touching at the last evaluation
+  std::vector<std::uint8_t> ctouch_;  // per transpose slot: the same (record valid)
+  std::vector<std::uint8_t> phist_;   // per pair: history may be non-zero (cleared when zeroed)
   std::vector<double> pair_overlap_;  // per-pair overlap of the last evaluation (0 if apart)
   // Per-wall, per-particle history: [wall][3 * i + k] (and the previous normal for the cylinder).
   std::vector<std::vector<double>> wall_hist_;
