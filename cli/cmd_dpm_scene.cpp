@@ -57,7 +57,7 @@ int run_scene(const DpmSceneArgs& a) {
     nlohmann::json j = {{"output", a.output},
                         {"name", scene.name},
                         {"preset", scene.preset},
-                        {"sha256", hash},
+                        {"scene_hash", hash},
                         {"particles", scene.particle_count},
                         {"pressure_bar", scene.pressure_bar},
                         {"gas_density_kg_m3", scene.gas_density_kg_m3()},
@@ -74,7 +74,7 @@ int run_scene(const DpmSceneArgs& a) {
                     scene.minimum_fluidization_velocity_m_s(), scene.u_mf_source().c_str(), scene.inflow_velocity_m_s);
     else
       std::snprintf(inflow, sizeof inflow, "absolute");
-    std::printf("%s: scene %s, %lld particles, %g bar, gas %.4g kg/m^3, u_sup %.4g m/s (%s), sha256 %s\n",
+    std::printf("%s: scene %s, %lld particles, %g bar, gas %.4g kg/m^3, u_sup %.4g m/s (%s), scene hash %s\n",
                 a.output.c_str(), scene.name.c_str(), static_cast<long long>(scene.particle_count), scene.pressure_bar,
                 scene.gas_density_kg_m3(), scene.superficial_velocity_m_s(), inflow, hash.c_str());
   }
@@ -116,7 +116,7 @@ const DpmCommandRegistrar kRegistrar("scene", [](CLI::App& dpm) {
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", a->output, "Scene file to write (TOML)")->required();
   cmd->add_flag("--json", a->json,
-                "Print JSON: output, name, preset, sha256, particles, pressure_bar, gas_density_kg_m3, "
+                "Print JSON: output, name, preset, scene_hash, particles, pressure_bar, gas_density_kg_m3, "
                 "gas_viscosity_pa_s, inflow_mode, superficial_velocity_m_s, u_mf_source, u_mf_m_s");
   return [a] { return run_scene(*a); };
 });

@@ -28,7 +28,9 @@
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
 #include "ect/sim/dpm/bench_case.hpp"
+#include "ect/sim/dpm/run.hpp"
 #include "ect/sim/dpm/scene.hpp"
+#include "ect/sim/dpm/verification.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #if __has_include("ect/studies/method_study.hpp")  // `ect bench` is built with the studies module
 #include "ect/studies/method_study.hpp"
@@ -71,6 +73,8 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"dpm bench", {"--json"}},
     // --from: a scene file to start from instead of the preset.
     {"dpm scene", {"--from", "--output", "--json"}},
+    {"dpm run", {"scene", "--quiet", "--json"}},
+    {"dpm verify", {"--json"}},
 #ifdef ECT_TEST_HAS_STUDIES
     // --quick selects studies::quick_study_options() instead of the full form.
     {"bench", {"--quick", "--output-dir", "--report", "--no-report", "--sensor-dir"}},
@@ -167,6 +171,22 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "overrides.collision_dt_s"] = optional_num(v.collision_dt_s);
     t[p + "overrides.seed"] = txt(v.seed ? std::to_string(*v.seed) : std::string());
     t[p + "overrides.name"] = txt(v.name.value_or(""));
+  }
+  {
+    const sim::dpm::DpmRunOptions o;
+    const std::string p = "sim::dpm::DpmRunOptions.";
+    t[p + "output_path"] = txt(o.output_path);
+    t[p + "threads"] = num(o.threads);
+    t[p + "end_time_s"] = num(o.end_time_s);
+    t[p + "checkpoint_every_s"] = num(o.checkpoint_every_s);
+    t[p + "checkpoint_path"] = txt(o.checkpoint_path);
+    t[p + "restart_path"] = txt(o.restart_path);
+    t[p + "float64"] = flag(o.float64);
+  }
+  {
+    const sim::dpm::VerificationOptions o;
+    t["sim::dpm::VerificationOptions.quick"] = flag(o.quick);
+    t["sim::dpm::VerificationOptions.threads"] = num(o.threads);
   }
   {
     const io::TomogramWriteOptions o;

@@ -52,7 +52,7 @@ TEST(CliDpmScene, OverridesAndJson) {
   const DpmScene lib = make_scene(o);
   EXPECT_TRUE(read_scene(out) == lib);
   const auto j = nlohmann::json::parse(r.out);
-  EXPECT_EQ(j["sha256"].get<std::string>(), scene_hash(lib));
+  EXPECT_EQ(j["scene_hash"].get<std::string>(), scene_hash(lib));
   EXPECT_EQ(j["superficial_velocity_m_s"].get<double>(), 0.3);
   EXPECT_EQ(j["inflow_mode"].get<std::string>(), "absolute");
   EXPECT_EQ(j["particles"].get<long>(), lib.particle_count);

@@ -2,6 +2,8 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <numbers>
 
@@ -338,6 +340,79 @@ UmfRampCase umf_ramp(double pressure_bar, double u_start, double settle_s, doubl
   r.predicted_m_s = closure_umf(o.drag, r.packed_phi, rho, mu, kD, kRho, kG);
   r.summary = s.summary();
   return r;
+}
+
+bool VerificationRow::passed() const { return std::isfinite(measured) && error() <= tolerance; }
+double VerificationRow::error() const {
+  return absolute ? std::abs(measured - expected) : std::abs(measured / expected - 1.0);
+}
+
+void VerificationOptions::validate() const {
+  require(threads >= 1, "dpm verification options", "threads", threads, ">= 1");
+}
+
+std::vector<VerificationRow> run_verification(const VerificationOptions& opt,
+                                              const std::function<void(const VerificationRow&)>& on_row) {
+  opt.validate();
+  std::vector<VerificationRow> rows;
+  auto t0 = std::chrono::steady_clock::now();
+  auto add = [&](VerificationRow r) {
+    const auto now = std::chrono::steady_clock::now();
+    r.wall_s = std::chrono::duration<double>(now - t0).count();
+    t0 = now;
+    rows.push_back(r);
+    if (on_row) on_row(rows.back());
+  };
+  double conservation = 0;
+  // 1.10.2 terminal velocity, one-way.
+  for (double bar : opt.quick ? std::vector<double>{1, 64} : std::vector<double>{1, 8, 64}) {
+    const TerminalVelocityCase c = terminal_velocity(nitrogen_density(bar), kNitrogenViscosity);
+    char name[96];
+    std::snprintf(name, sizeof name, "terminal velocity, one particle, one-way, %g bar", bar);
+    add({"1.10.2", name, c.expected_m_s, c.measured_m_s, 0.005, false, "m/s"});
+  }
+  // 1.10.3 restitution.
+  {
+    const RestitutionCase c = head_on_restitution(Integrator::kEuler, 1e-6);
+    add({"1.10.3", "head-on restitution e_n, euler, dt 1e-6 s (tol 0.5 dt/t_c)", c.expected, c.measured,
+         0.5 * 1e-6 / c.contact_time_s, true, ""});
+  }
+  // 1.10.4 tangential impacts.
+  {
+    const WallImpactCase st = wall_impact(0.05, 1e-7);
+    add({"1.10.4", "sticking wall impact: contact-point v_t after = -e_t v_t", st.expected_m_s, st.measured_m_s, 0.02,
+         false, "m/s"});
+    const WallImpactCase sl = wall_impact(1.0, 1e-7);
+    add({"1.10.4", "sliding wall impact: dv_t = mu (1 + e_n) v_n", sl.expected_m_s, sl.measured_m_s, 0.02, false, "m/s"});
+    add({"1.10.4", "sliding wall impact: spin = (5/2) dv_t / R", sl.expected_spin_rad_s, sl.measured_spin_rad_s, 0.02,
+         false, "rad/s"});
+  }
+  // 1.10.5 packed bed.
+  for (const auto& [bar, u] : {std::pair{1.0, 0.04}, std::pair{64.0, 0.02}}) {
+    const PackedBedCase c = packed_bed(bar, u);
+    conservation = std::max({conservation, c.summary.max_solids_volume_error, c.summary.max_momentum_exchange_error});
+    char name[96];
+    std::snprintf(name, sizeof name, "packed-bed dP/L, BCC phi %.4f, U %g m/s, %g bar", c.phi, u, bar);
+    add({"1.10.5", name, c.expected_pa_m, c.measured_pa_m, 1e-3, false, "Pa/m"});
+  }
+  // 1.10.6 fluidised bed.
+  {
+    const FluidisedBedCase c = fluidised_bed(64.0, 0.21, 0.1, opt.quick ? 0.25 : 1.0, opt.threads);
+    conservation = std::max({conservation, c.summary.max_solids_volume_error, c.summary.max_momentum_exchange_error});
+    add({"1.10.6", "fluidised bed mean dP = weight + gas head, 64 bar", c.expected_pa, c.measured_pa, 0.02, false, "Pa"});
+    add({"1.10.6", "  the same with the particles' momentum change (Newton)", c.expected_pa + c.momentum_rate_pa,
+         c.measured_pa, 0.01, false, "Pa"});
+  }
+  // 1.10.7 u_mf ramp.
+  if (!opt.quick) {
+    const UmfRampCase c = umf_ramp(1.0, 0.12, 0.05, 0.2, opt.threads);
+    conservation = std::max({conservation, c.summary.max_solids_volume_error, c.summary.max_momentum_exchange_error});
+    char name[96];
+    std::snprintf(name, sizeof name, "u_mf from a ramp vs the closure at phi %.3f, 1 bar", c.packed_phi);
+    add({"1.10.7", name, c.predicted_m_s, c.measured_m_s, 0.05, false, "m/s"});
+  }
+  add({"1.10.8-9", "solids volume and momentum exchange, worst relative error", 0.0, conservation, 1e-12, true, ""});
+  return rows;
 }
 
 }  // namespace ect::sim::dpm

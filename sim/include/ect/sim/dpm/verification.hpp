@@ -17,6 +17,7 @@
 //   umf_ramp            7  decreasing velocity ramp: intersection of the packed branch and the
 //                          weight, vs the closure's u_mf at the bed-mean packed phi
 // Conservation (8, 9) is part of every coupled case's summary.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -85,5 +86,33 @@ UmfRampCase umf_ramp(double pressure_bar, double u_start_m_s, double settle_s, d
 // 18 mu phi U F(phi, rho U d / mu) / d^2 = phi (rho_p - rho_g) g.
 double closure_umf(DragModel drag, double phi, double gas_density_kg_m3, double viscosity_pa_s, double d_m,
                    double particle_density_kg_m3, double gravity_m_s2 = 9.81);
+
+}  // namespace ect::sim::dpm
+
+namespace ect::sim::dpm {
+
+// One line of the verification table (`ect dpm verify`).
+struct VerificationRow {
+  std::string id;        // design-note case, e.g. "1.10.5"
+  std::string name;      // what is checked
+  double expected = 0;   // closed-form value
+  double measured = 0;
+  double tolerance = 0;  // on |measured / expected - 1| (relative) unless `absolute`
+  bool absolute = false;  // tolerance on |measured - expected|
+  std::string unit;
+  double wall_s = 0;
+  bool passed() const;
+  double error() const;  // relative or absolute, as the tolerance
+};
+
+struct VerificationOptions {
+  bool quick = false;  // the cheaper half: no u_mf ramp, one terminal-velocity pressure fewer, a shorter fluidised mean
+  int threads = 1;     // for the coupled cases (results do not depend on it)
+  void validate() const;
+};
+
+// Runs the cases and returns the table (in case order).
+std::vector<VerificationRow> run_verification(const VerificationOptions& options,
+                                              const std::function<void(const VerificationRow&)>& on_row = {});
 
 }  // namespace ect::sim::dpm
