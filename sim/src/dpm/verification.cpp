@@ -137,6 +137,36 @@ TerminalVelocityCase terminal_velocity(double rho_g, double mu) {
   return r;
 }
 
+TerminalVelocityCase terminal_velocity_two_way(double rho_g, double mu) {
+  const int n = 8;
+  const double l = n * kCell, h = 4 * n * kCell;
+  DpmOptions o;
+  o.dem.dt_s = 1e-4;  // no contacts
+  o.dem.max_dt_over_contact_time = 1e3;
+  o.dem.skin_m = 1e-3;
+  o.dem.threads = 1;
+  o.dem.box_lo_m = {0, 0, 0};
+  o.dem.box_hi_m = {l, l, h};
+  o.dem.add_box_walls();
+  o.gas.cells = {n, n, 4 * n};
+  o.gas.lo_m = {0, 0, 0};
+  o.gas.hi_m = {l, l, h};
+  o.gas.lower = o.gas.upper = {GasBoundary::kWall, GasBoundary::kWall, GasBoundary::kWall};
+  o.gas.density_kg_m3 = rho_g;
+  o.gas.viscosity_pa_s = mu;
+  o.gas.dt_s = 1e-4;
+  ParticleStore p;
+  p.add_sphere(0.5 * l + 0.1 * kCell, 0.5 * l + 0.1 * kCell, 0.85 * h, kD, kRho);
+  DpmSimulation s(o, p);
+  TerminalVelocityCase r;
+  r.expected_m_s = terminal_velocity(rho_g, mu).expected_m_s;
+  // Ten relaxation times of the Stokes particle (tau = 0.0128 s at mu = 1e-3), within the box.
+  const double tau = kRho * kD * kD / (18.0 * mu);
+  s.run_until(std::min(10.0 * tau, 0.5 * 0.85 * h / r.expected_m_s));
+  r.measured_m_s = -s.dem().particles().vz[0];
+  return r;
+}
+
 RestitutionCase head_on_restitution(Integrator integrator, double dt_s) {
   DemOptions o = free_space(integrator, dt_s);
   ParticleStore p;
@@ -370,6 +400,11 @@ std::vector<VerificationRow> run_verification(const VerificationOptions& opt,
     char name[96];
     std::snprintf(name, sizeof name, "terminal velocity, one particle, one-way, %g bar", bar);
     add({"1.10.2", name, c.expected_m_s, c.measured_m_s, 0.005, false, "m/s"});
+  }
+  if (!opt.quick) {
+    const TerminalVelocityCase c = terminal_velocity_two_way(1.15, 1e-3);
+    add({"1.10.2", "terminal velocity two-way in a closed box vs one-way, mu 1e-3 Pa s", c.expected_m_s,
+         c.measured_m_s, 0.03, false, "m/s"});
   }
   // 1.10.3 restitution.
   {

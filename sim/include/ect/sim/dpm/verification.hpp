@@ -36,6 +36,12 @@ struct TerminalVelocityCase {
 // One-way coupled (phi = 0 in the closure), Koch-Hill; particle d 0.5 mm, rho 925 kg/m^3.
 TerminalVelocityCase terminal_velocity(double gas_density_kg_m3, double viscosity_pa_s);
 
+// The same particle two-way coupled in a closed 10 x 10 x 40 mm box (8 x 8 x 32 cells): the
+// closure now sees the window's phi (about 0.004: +13 % drag in Koch-Hill's dilute F0) and the
+// particle drags its window of gas along (a smoothed Stokeslet, raising u); `expected_m_s` is
+// the one-way closure value. Stokes regime (mu = 1e-3 Pa s) keeps the fall inside the box.
+TerminalVelocityCase terminal_velocity_two_way(double gas_density_kg_m3, double viscosity_pa_s);
+
 struct RestitutionCase {
   double expected = 0, measured = 0;
   double contact_time_s = 0;
