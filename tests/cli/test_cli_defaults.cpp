@@ -70,7 +70,8 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     // The particle overrides default to the preset's values (--particles).
     {"umf", {"--diameter-m", "--density", "--sphericity", "--eps-mf", "--json"}},
     {"dpm", {}},
-    {"dpm bench", {"--json"}},
+    // The anchors (LAMMPS, LIGGGHTS) are programs, not library options: --ranks 1, --work-dir dpm-bench.
+    {"dpm bench", {"--lammps", "--liggghts", "--ranks", "--work-dir", "--json"}},
     // --from: a scene file to start from instead of the preset.
     {"dpm scene", {"--from", "--output", "--json"}},
     {"dpm run", {"scene", "--quiet", "--json"}},
