@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -73,6 +74,62 @@ void write_bytes_atomic(const std::string& path, const std::vector<std::uint8_t>
 
 bool due(double t, long k, double interval, double dt_flow) { return t >= k * interval - 0.5 * dt_flow; }
 
+DpmAnswer answer_of(const Samples& smp, const DpmScene& scene, const DpmOptions& o) {
+  DpmAnswer a;
+  a.from_s = scene.startup_time_s;
+  const std::size_t nc = o.gas.cell_count();
+  const int nx = o.gas.cells[0], ny = o.gas.cells[1];
+  const double h = o.gas.spacing(2);
+  std::vector<double> hist(101, 0.0);
+  double sum = 0, sum_h = 0, sum_h2 = 0;
+  long values = 0;
+  for (std::size_t f = 0; f < smp.frame_time.size(); ++f) {
+    if (smp.frame_time[f] < a.from_s - 1e-12) continue;
+    ++a.frames;
+    const double bed = smp.bed_height[f];
+    sum_h += bed;
+    sum_h2 += bed * bed;
+    for (std::size_t c = 0; c < nc; ++c) {
+      const int k = static_cast<int>(c / (static_cast<std::size_t>(nx) * ny));
+      if ((k + 0.5) * h > bed) continue;
+      const double e = smp.frames[f * nc + c];
+      hist[std::clamp(static_cast<int>(std::floor(e * 100.0)), 0, 100)] += 1;
+      sum += e;
+      ++values;
+    }
+  }
+  double dp = 0, dp2 = 0;
+  for (std::size_t k = 0; k < smp.pressure_time.size(); ++k) {
+    if (smp.pressure_time[k] < a.from_s - 1e-12) continue;
+    const double d = smp.p_bottom[k] - smp.p_top[k];
+    dp += d;
+    dp2 += d * d;
+    ++a.pressure_samples;
+  }
+  if (a.pressure_samples > 0) {
+    a.pressure_drop_mean_pa = dp / a.pressure_samples;
+    a.pressure_drop_std_pa = std::sqrt(std::max(0.0, dp2 / a.pressure_samples - a.pressure_drop_mean_pa * a.pressure_drop_mean_pa));
+  }
+  if (a.frames > 0) {
+    a.bed_height_mean_m = sum_h / a.frames;
+    a.bed_height_std_m = std::sqrt(std::max(0.0, sum_h2 / a.frames - a.bed_height_mean_m * a.bed_height_mean_m));
+  }
+  if (values > 0) {
+    a.bed_gas_fraction_mean = sum / values;
+    a.pdf.resize(101);
+    for (int k = 0; k <= 100; ++k) a.pdf[k] = hist[k] / values / 0.01;
+    double best = -1;
+    for (int k = 35; k < 70; ++k) {
+      const double sm = (a.pdf[k - 1] + a.pdf[k] + a.pdf[k + 1]) / 3.0;
+      if (sm > best) best = sm, a.emulsion_peak = (k + 0.5) / 100.0;
+    }
+    double above = 0;
+    for (int k = 90; k <= 100; ++k) above += hist[k];
+    a.fraction_above_0_9 = above / values;
+  }
+  return a;
+}
+
 }  // namespace
 
 DpmOptions dpm_options(const DpmScene& scene, int threads) {
@@ -128,6 +185,19 @@ nlohmann::json run_summary_json(const DpmScene& scene, const DpmRunSummary& r) {
               {"snapshots", r.snapshots},
               {"checkpoints", r.checkpoints},
               {"restarted_from_s", r.restarted_from_s}};
+  const DpmAnswer& a = r.answer;
+  j["answer"] = {{"from_s", a.from_s},
+                 {"frames", a.frames},
+                 {"pressure_samples", a.pressure_samples},
+                 {"pressure_drop_mean_pa", a.pressure_drop_mean_pa},
+                 {"pressure_drop_std_pa", a.pressure_drop_std_pa},
+                 {"bed_height_mean_m", a.bed_height_mean_m},
+                 {"bed_height_std_m", a.bed_height_std_m},
+                 {"bed_gas_fraction_mean", a.bed_gas_fraction_mean},
+                 {"emulsion_peak", a.emulsion_peak},
+                 {"fraction_above_0_9", a.fraction_above_0_9},
+                 {"pdf_bin", 0.01},
+                 {"pdf", a.pdf}};
   // Simplifications of the model for this scene; their measured effects are in docs/dpm.md.
   j["simplifications"] = nlohmann::json::array(
       {"constant gas density at the operating pressure (ideal-gas N2)",
@@ -234,6 +304,7 @@ DpmRunSummary run_dpm(const DpmScene& scene, const DpmRunOptions& options, const
   r.pressure_samples = static_cast<long>(smp.pressure_time.size());
   r.snapshots = static_cast<long>(smp.snap_time.size());
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  r.answer = answer_of(smp, scene, o);
 
   io::SimulationFile f;
   io::SimulationHeader& h = f.header;

@@ -48,15 +48,30 @@ struct DpmProgress {
 };
 using DpmProgressCallback = std::function<void(const DpmProgress&)>;
 
+// The scene's answer, after the start-up time (what a simplification must be measured against):
+// bed pressure drop and bed height statistics, and the gas fraction of the bed cells (cells whose
+// centre lies below that frame's bed height) as a PDF with bin 0.01.
+struct DpmAnswer {
+  double from_s = 0;                      // start of the statistics (the scene's start-up time)
+  long frames = 0, pressure_samples = 0;  // used
+  double pressure_drop_mean_pa = 0, pressure_drop_std_pa = 0;  // p_bottom - p_top
+  double bed_height_mean_m = 0, bed_height_std_m = 0;
+  double bed_gas_fraction_mean = 0;
+  double emulsion_peak = 0;         // mode of the 3-bin smoothed PDF in [0.35, 0.70]
+  double fraction_above_0_9 = 0;    // share of bed-cell values above 0.9 (bubbles)
+  std::vector<double> pdf;          // density per bin, bins [k/100, (k+1)/100), k = 0..100 (1.0 in the last)
+};
+
 struct DpmRunSummary {
   DpmSummary simulation;
+  DpmAnswer answer;
   long frames = 0, pressure_samples = 0, snapshots = 0, checkpoints = 0;
   double restarted_from_s = -1;  // simulated time of the checkpoint restarted from, < 0 if none
   double wall_s = 0;             // this process
   int threads = 0;
 };
 
-// The JSON summary stored in the file (speed, accuracy, simplifications).
+// The JSON summary stored in the file (speed, accuracy, run, answer, simplifications).
 nlohmann::json run_summary_json(const DpmScene& scene, const DpmRunSummary& summary);
 
 // Runs the scene and writes options.output_path. progress (if set) is called after every flow
