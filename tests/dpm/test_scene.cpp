@@ -16,6 +16,7 @@
 #include "ect/analysis/fluidization.hpp"
 #include "ect/core/error.hpp"
 #include "ect/core/hash.hpp"
+#include "ect/io/simulation_file.hpp"
 #include "ect/sim/dpm/scene.hpp"
 #include "support/support.hpp"
 
@@ -235,18 +236,12 @@ TEST(InvariantScene, TomlRoundTripIsExactForEveryPresetAndPressure) {
 TEST(InvariantScene, HashIsStableAndFollowsEveryValue) {
   const DpmScene s = preset_scene(ScenePreset::kSlab, 8);
   const std::string h = scene_hash(s);
-  EXPECT_EQ(h.size(), 64u);
+  EXPECT_EQ(h.size(), 16u);
   EXPECT_EQ(h.find_first_not_of("0123456789abcdef"), std::string::npos);
   EXPECT_EQ(scene_hash(preset_scene(ScenePreset::kSlab, 8)), h);
   EXPECT_EQ(scene_hash(scene_from_toml(scene_to_toml(s), "x")), h);
-  // The comment block (derived values) is not hashed: the same keys written by hand hash the same.
-  std::string keys_only;
-  {
-    std::istringstream in(scene_to_toml(s));
-    for (std::string line; std::getline(in, line);)
-      if (line.rfind("#", 0) != 0) keys_only += line + "\n";
-  }
-  EXPECT_EQ(ect::sha256_hex(keys_only), h);
+  // The hash a simulation file stores for its /scene text.
+  EXPECT_EQ(ect::io::scene_text_hash(scene_to_toml(s)), h);
   std::vector<DpmScene> changed(8, s);
   changed[0].contact.kn_n_m = 201;
   changed[1].seed = 2;
