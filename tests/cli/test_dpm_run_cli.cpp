@@ -64,6 +64,7 @@ TEST(CliDpmRun, FileEqualsTheLibraryRun) {
 TEST(CliDpmRun, InterruptLeavesNoOutputAndACheckpointThatRestarts) {
   const auto dir = ect::test::fresh_output_dir("cli_dpm_interrupt");
   DpmScene scene = preset_scene(ScenePreset::kCi, 1.0);  // minutes to the end: the signal comes first
+  // (sent once the first checkpoint exists, so the test does not depend on the machine's speed)
   write_scene(scene, (dir / "ci.toml").string());
   const std::string out = (dir / "run.h5").string(), ck = out + ".checkpoint";
   // SIGTERM to the running command (a background job of a non-interactive shell ignores SIGINT
@@ -71,7 +72,8 @@ TEST(CliDpmRun, InterruptLeavesNoOutputAndACheckpointThatRestarts) {
   const std::string err = (dir / "stderr").string();
   const std::string cmd = "sh -c '" + ect::test::ect_program() + " dpm run " + (dir / "ci.toml").string() + " -o " +
                           out + " --threads 1 --checkpoint-every 0.001 2>" + err +
-                          " & pid=$!; sleep 4; kill -TERM $pid; wait $pid'";
+                          " & pid=$!; i=0; while [ ! -f " + ck + " ] && [ $i -lt 600 ]; do sleep 0.1; i=$((i+1)); done;"
+                          " sleep 0.5; kill -TERM $pid; wait $pid'";
   const int status = std::system(cmd.c_str());
   ect::test::CommandResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
@@ -79,7 +81,7 @@ TEST(CliDpmRun, InterruptLeavesNoOutputAndACheckpointThatRestarts) {
   EXPECT_EQ(r.code, 143) << r.err;
   EXPECT_NE(r.err.find("interrupted"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
-  ASSERT_TRUE(fs::exists(ck)) << "no checkpoint within 4 s";
+  ASSERT_TRUE(fs::exists(ck)) << "no checkpoint within 60 s";
   EXPECT_FALSE(fs::exists(ck + ".tmp"));
   // The checkpoint restarts (to an end time it has already passed: the file holds its samples).
   const auto again = ect::test::run_ect("dpm run " + (dir / "ci.toml").string() + " -o " + out + " --restart " + ck +

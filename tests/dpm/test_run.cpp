@@ -160,3 +160,35 @@ TEST(BadInputDpmRun, AnAbandonedRunLeavesNoOutputAndKeepsItsCheckpoint) {
   EXPECT_TRUE(std::filesystem::exists(o.output_path + ".checkpoint"));
   EXPECT_FALSE(std::filesystem::exists(o.output_path + ".checkpoint.tmp"));
 }
+
+TEST(KnownAnswerDpmAnswer, StatisticsOfAKnownFile) {
+  // 2 x 1 x 10 cells of 1 mm; bed height 5 mm: rows 0-4 are bed cells. Row 0 is a bubble (1.0),
+  // rows 1-4 emulsion at 0.45; above the bed 1.0 (not counted). Frames at 0.1 (before from_s) and
+  // 0.2, 0.3 s; pressure drops 100 and 110 Pa after from_s.
+  ect::io::SimulationFile f;
+  auto& h = f.header;
+  h.grid.cells = {2, 1, 10};
+  h.grid.hi_m = {2e-3, 1e-3, 10e-3};
+  const long nc = 20;
+  f.frame_time_s = Eigen::Vector3d(0.1, 0.2, 0.3);
+  f.porosity = Eigen::MatrixXd::Constant(nc, 3, 1.0);
+  for (int fr = 0; fr < 3; ++fr)
+    for (int c = 2; c < 10; ++c) f.porosity(c, fr) = fr == 0 ? 0.6 : 0.45;
+  f.bed_height_time_s = f.frame_time_s;
+  f.bed_height_m = Eigen::Vector3d(5e-3, 5e-3, 5e-3);
+  f.pressure_time_s = Eigen::Vector3d(0.1, 0.2, 0.3);
+  f.p_bottom_pa = Eigen::Vector3d(1e5 + 50, 1e5 + 100, 1e5 + 110);
+  f.p_top_pa = Eigen::Vector3d::Constant(1e5);
+  const DpmAnswer a = scene_answer(f, 0.15);
+  EXPECT_EQ(a.frames, 2);
+  EXPECT_EQ(a.pressure_samples, 2);
+  EXPECT_NEAR(a.pressure_drop_mean_pa, 105.0, 1e-9);
+  EXPECT_NEAR(a.pressure_drop_std_pa, 5.0, 1e-6);
+  EXPECT_NEAR(a.bed_height_mean_m, 5e-3, 1e-15);
+  EXPECT_NEAR(a.bed_gas_fraction_mean, (2 * 1.0 + 8 * 0.45) / 10, 1e-12);
+  EXPECT_NEAR(a.fraction_above_0_9, 0.2, 1e-12);
+  EXPECT_NEAR(a.emulsion_peak, 0.455, 1e-12);
+  double integral = 0;
+  for (double p : a.pdf) integral += 0.01 * p;
+  EXPECT_NEAR(integral, 1.0, 1e-12);
+}

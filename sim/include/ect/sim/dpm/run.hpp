@@ -22,6 +22,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "ect/io/simulation_file.hpp"
 #include "ect/sim/dpm/scene.hpp"
 #include "ect/sim/dpm/simulation.hpp"
 
@@ -61,6 +62,9 @@ struct DpmAnswer {
   double fraction_above_0_9 = 0;    // share of bed-cell values above 0.9 (bubbles)
   std::vector<double> pdf;          // density per bin, bins [k/100, (k+1)/100), k = 0..100 (1.0 in the last)
 };
+
+// The answer of a simulation file's data from `from_s` on (the run stores it in its summary).
+DpmAnswer scene_answer(const io::SimulationFile& file, double from_s);
 
 struct DpmRunSummary {
   DpmSummary simulation;
