@@ -61,11 +61,12 @@ ect_module(analysis DEPS core data geometry metrics EXTERNAL PkgConfig::FFTW3 nl
 if(ECT_BUILD_PLOT)
   ect_module(plot DEPS core EXTERNAL PkgConfig::CAIRO PkgConfig::LIBPNG)
   ect_module(figures DEPS analysis core plot)
+  ect_module(comparison DEPS analysis core data figures io metrics plot EXTERNAL tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 endif()
 
 add_library(ect_all INTERFACE)
 add_library(ect::ect ALIAS ect_all)
-foreach(m core metrics data geometry forward sensitivity concentration calibration reconstruct pipeline io analysis plot figures)
+foreach(m core metrics data geometry forward sensitivity concentration calibration reconstruct pipeline io analysis plot figures comparison)
   if(TARGET ect_${m})
     target_link_libraries(ect_all INTERFACE ect_${m})
   endif()
