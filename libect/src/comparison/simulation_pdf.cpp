@@ -369,13 +369,22 @@ PdfFeatures pdf_features(const analysis::PorosityPdf& pdf, const FeatureOptions&
     const double c = pdf.bin_centre(static_cast<int>(k));
     return c >= lo - tol && c <= hi + tol;
   };
+  // Smoothed values equal to rounding (a delta spread over three bins) are told apart
+  // by the raw density, so that the peak of a delta is its own bin.
+  auto same = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b)); };
   f.emulsion_peak = kNaN;
   f.emulsion_height = 0.0;
-  for (long k = 0; k < n; ++k)
-    if (in(k, o.emulsion_lo, o.emulsion_hi) && s[k] > f.emulsion_height) {
+  long best = -1;
+  for (long k = 0; k < n; ++k) {
+    if (!in(k, o.emulsion_lo, o.emulsion_hi) || !(s[k] > 0.0)) continue;
+    const bool higher = best < 0 || (s[k] > f.emulsion_height && !same(s[k], f.emulsion_height)) ||
+                        (same(s[k], f.emulsion_height) && pdf.density[k] > pdf.density[best]);
+    if (higher) {
+      best = k;
       f.emulsion_height = s[k];
       f.emulsion_peak = pdf.bin_centre(static_cast<int>(k));
     }
+  }
   f.bubble_peak = kNaN;
   for (long k = 0; k < n; ++k) {
     if (!in(k, o.bubble_lo, o.bubble_hi) || !(s[k] > 0.0)) continue;
@@ -399,8 +408,12 @@ PdfFeatures pdf_features(const analysis::PorosityPdf& pdf, const FeatureOptions&
     if (jr >= n) rmin = 0.0;
     const double prom = s[k] - std::max(lmin, rmin);
     if (prom > f.bubble_prominence) {
+      // Location: the bin of the plateau with the largest raw density (first of equals).
+      long at = k;
+      for (long j = k + 1; j <= e; ++j)
+        if (pdf.density[j] > pdf.density[at]) at = j;
       f.bubble_prominence = prom;
-      f.bubble_peak = pdf.bin_centre(static_cast<int>(k));
+      f.bubble_peak = pdf.bin_centre(static_cast<int>(at));
     }
   }
   f.bubble_prominence_ratio = f.emulsion_height > 0.0 ? f.bubble_prominence / f.emulsion_height : kNaN;

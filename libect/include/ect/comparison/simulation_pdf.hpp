@@ -157,12 +157,14 @@ struct FeatureOptions {
 //  * the density is smoothed by a centred moving average of smoothing_bins bins (bins
 //    beyond the ends count as 0, i.e. the mass is not renormalised at the ends);
 //  * emulsion peak = the bin of largest smoothed density with centre in
-//    [emulsion_lo, emulsion_hi] (first of equal maxima); location = its centre;
+//    [emulsion_lo, emulsion_hi]; location = its centre. Equal smoothed maxima (a delta
+//    spreads over three equal bins) go to the bin of larger raw density, then the first;
 //  * bubble peak = a local maximum of the smoothed density (a bin, or a plateau of
 //    equal bins, higher than both neighbours) with centre in [bubble_lo, bubble_hi];
 //    its prominence is its height minus the higher of the two lowest points between it
 //    and the nearest higher bin on each side (or the PDF's end). The peak of largest
-//    prominence is reported; present when prominence > min_prominence x emulsion height;
+//    prominence is reported (on a plateau: at the bin of largest raw density); present
+//    when prominence > min_prominence x emulsion height;
 //  * fraction above 1, below the packed porosity, mean and variance: from the PDF's
 //    samples (analysis::PorosityPdf).
 struct PdfFeatures {
