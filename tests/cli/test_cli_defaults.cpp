@@ -22,6 +22,7 @@
 #include "ect/analysis/analyze.hpp"
 #include "ect/analysis/fluidization.hpp"
 #include "ect/calibration/build.hpp"
+#include "ect/comparison/compare.hpp"
 #include "ect/figures/analysis_figures.hpp"
 #include "ect/io/importer.hpp"
 #include "ect/io/tomogram_file.hpp"
@@ -69,6 +70,8 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"analyze velocity", {"tomograms", "--output-dir", "--sensor", "--json"}},
     // The particle overrides default to the preset's values (--particles).
     {"umf", {"--diameter-m", "--density", "--sphericity", "--eps-mf", "--json"}},
+    // --sim, --truth: input files.
+    {"compare", {"tomogram", "--sim", "--truth", "--output-dir", "--json"}},
     {"dpm", {}},
     {"dpm bench", {"--json"}},
     // --from: a scene file to start from instead of the preset.
@@ -263,6 +266,24 @@ std::map<std::string, Expected> library_defaults() {
     const figures::FigureOptions f;
     t["figures::FigureOptions.size.width"] = num(f.size.width);
     t["figures::FigureOptions.size.height"] = num(f.size.height);
+  }
+  {
+    const comparison::CompareOptions o;
+    const std::string p = "comparison::CompareOptions.";
+    t[p + "simulation.window"] = txt(o.simulation.window);
+    t[p + "simulation.slab"] = txt(o.simulation.slab);
+    t[p + "simulation.relative_slab"] = txt(o.simulation.relative_slab);
+    t[p + "simulation.bed_cut"] = flag(o.simulation.bed_cut);
+    t[p + "simulation.bed_height"] = txt(comparison::to_string(o.simulation.bed_height));
+    t[p + "simulation.solids_quantile"] = num(o.simulation.solids_quantile);
+    t[p + "simulation.sensitivity"] = flag(o.simulation.sensitivity);
+    t[p + "simulation.bin_width"] = num(o.simulation.bin_width);
+    t[p + "simulation.packed_porosity"] = num(o.simulation.packed_porosity);
+    t[p + "features.min_prominence"] = num(o.features.min_prominence);
+    t[p + "planes"] = txt(join(o.planes));
+    t[p + "time_axis"] = txt(comparison::to_string(o.time_axis));
+    t[p + "tomogram_window"] = txt(o.tomogram_window);
+    t[p + "non_finite"] = txt(analysis::to_string(o.non_finite));
   }
   {
     const analysis::UmfSeriesOptions o;
