@@ -330,6 +330,11 @@ TEST(KnownAnswerCompare, FilesAndOutputs) {
   const cmp::ComparisonReport m = cmp::compare(synthetic_tomogram(), synthetic_simulation(), nullptr, {});
   EXPECT_EQ(r.planes[0].pdfs[0].pdf.counts, m.planes[0].pdfs[0].pdf.counts);
   EXPECT_EQ(r.planes[0].pdfs[1].pdf.counts, m.planes[0].pdfs[1].pdf.counts);
+  // Either order of the two inputs; other kinds are refused.
+  EXPECT_EQ(cmp::to_json(cmp::compare(sim, tomo, "", {})), cmp::to_json(r));
+  expect_throw_with<ect::DataError>([&] { cmp::compare(tomo, tomo, "", {}); },
+                                    "is a tomogram file; compare needs a simulation file");
+  expect_throw_with<ect::DataError>([&] { cmp::compare(tomo, sim, sim, {}); }, "the truth must be a tomogram file");
   const auto files = cmp::write_comparison(r, dir / "out", {}, {tomo, sim});
   EXPECT_EQ(files.size(), 3u + 3u + 1u);
   for (const auto& f : files) EXPECT_TRUE(fs::exists(f)) << f;

@@ -13,6 +13,7 @@
 #include "ect/analysis/format.hpp"
 #include "ect/analysis/window.hpp"
 #include "ect/core/error.hpp"
+#include "ect/io/formats.hpp"
 #include "ect/io/tomogram_file.hpp"
 
 namespace ect::comparison {
@@ -181,9 +182,24 @@ ComparisonReport compare(const data::Tomogram& tomo, const io::SimulationFile& s
   return r;
 }
 
-ComparisonReport compare(const std::string& tomogram_path, const std::string& simulation_path,
+ComparisonReport compare(const std::string& tomogram_arg, const std::string& simulation_arg,
                          const std::string& truth_path, const CompareOptions& options) {
   options.validate();
+  // The two inputs may come in either order: the kinds decide which is which.
+  std::string tomogram_path = tomogram_arg, simulation_path = simulation_arg;
+  const io::FileKind ka = io::detect_file_kind(tomogram_arg), kb = io::detect_file_kind(simulation_arg);
+  if (ka == io::FileKind::kSimulation && kb == io::FileKind::kTomogram) std::swap(tomogram_path, simulation_path);
+  else {
+    if (ka != io::FileKind::kTomogram)
+      throw DataError(tomogram_arg + ": is a " + io::to_string(ka) + " file; compare needs a tomogram file (" +
+                      io::format_name(io::FileKind::kTomogram) + ") and a simulation file");
+    if (kb != io::FileKind::kSimulation)
+      throw DataError(simulation_arg + ": is a " + io::to_string(kb) + " file; compare needs a simulation file (" +
+                      io::format_name(io::FileKind::kSimulation) + ")");
+  }
+  if (!truth_path.empty() && io::detect_file_kind(truth_path) != io::FileKind::kTomogram)
+    throw DataError(truth_path + ": is a " + io::to_string(io::detect_file_kind(truth_path)) +
+                    " file; the truth must be a tomogram file");
   // The simulation is read whole (the comparison needs its window's frames and its
   // series); the particle snapshots are not used and not read.
   io::SimulationFile sim = io::read_simulation_header(simulation_path);

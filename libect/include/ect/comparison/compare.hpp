@@ -84,7 +84,8 @@ struct ComparisonReport {
   std::vector<PlaneComparison> planes;
 };
 
-// Reads the files and compares. The truth tomogram (truth_path non-empty) must have
+// Reads the files and compares. The tomogram and the simulation may be given in either
+// order (their `format` attributes decide; any other kind is a DataError). The truth tomogram (truth_path non-empty) must have
 // the compared planes and share the tomogram's time axis. Throws OptionError (options,
 // windows, slab, planes) and DataError (files, no overlap of the time axes, missing bed
 // height) with a message naming the file and the constraint.
