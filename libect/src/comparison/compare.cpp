@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -273,6 +274,8 @@ nlohmann::json to_json(const ComparisonReport& r) {
         {"solids_quantile", o.simulation.solids_quantile},
         {"bin_width", o.simulation.bin_width},
         {"packed_porosity", o.simulation.packed_porosity},
+        {"planes", o.planes},
+        {"min_prominence", o.features.min_prominence},
         {"time_axis", to_string(o.time_axis)},
         {"tomogram_window", o.tomogram_window},
         {"non_finite", ea::to_string(o.non_finite)}}},
@@ -416,12 +419,17 @@ std::vector<std::string> write_comparison(const ComparisonReport& r, const fs::p
   for (std::size_t i = 0; i < r.planes.size(); ++i) {
     // The plot module writes in place: write under a temporary stem, then rename.
     const fs::path tmp = dir / (".tmp-" + std::to_string(::getpid()) + "-" + stems[i].filename().string());
-    const std::vector<std::string> written = figures::write_figure(pdf_overlay_chart(r.planes[i]), tmp, fig);
+    try {
+      figures::write_figure(pdf_overlay_chart(r.planes[i]), tmp, fig);
+    } catch (...) {
+      std::error_code ec;
+      for (const char* ext : {".png", ".svg", ".csv"}) fs::remove(tmp.string() + ext, ec);
+      throw;
+    }
     for (const char* ext : {".png", ".svg", ".csv"}) {
       fs::rename(tmp.string() + ext, stems[i].string() + ext);
       files.push_back(stems[i].string() + ext);
     }
-    (void)written;
   }
   nlohmann::json j = to_json(r);
   files.push_back(outs.back().string());
