@@ -417,3 +417,24 @@ TEST(BadInputCompare, RefusesToOverwriteAnInput) {
   expect_throw_with<ect::OptionError>([&] { cmp::write_comparison(r, dir / "out", {}, {tomo}); }, "is the input");
   EXPECT_NO_THROW(ect::io::read_tomogram(tomo));
 }
+
+TEST(UnitCompareRange, FormsOfARange) {
+  const cmp::Range a = cmp::parse_range("0.1:0.5", "w", "slab");
+  EXPECT_DOUBLE_EQ(*a.lo, 0.1);
+  EXPECT_DOUBLE_EQ(*a.hi, 0.5);
+  const cmp::Range b = cmp::parse_range(":2", "w", "window");
+  EXPECT_FALSE(b.lo.has_value());
+  EXPECT_DOUBLE_EQ(*b.hi, 2.0);
+  EXPECT_FALSE(cmp::parse_range("", "w", "window").lo.has_value());
+  expect_throw_with<ect::OptionError>([] { cmp::parse_range("0.5:0.1", "w", "slab"); }, "slab = '0.5:0.1' violates a < b");
+  expect_throw_with<ect::OptionError>([] { cmp::parse_range("a:b", "w", "slab"); }, "violates the form a:b");
+  expect_throw_with<ect::OptionError>([] { cmp::parse_range("1:2:3", "w", "slab"); }, "violates the form a:b");
+}
+
+TEST(BadInputCompare, SceneThatIsNotToml) {
+  expect_throw_with<ect::DataError>([] { cmp::scene_facts("[time\nstartup_s = ", "sim.h5"); },
+                                    "sim.h5: /scene is not valid TOML");
+  const cmp::SceneFacts f = cmp::scene_facts(ect::test::kSyntheticScene, "sim.h5");
+  EXPECT_DOUBLE_EQ(*f.startup_time_s, 0.03);
+  EXPECT_DOUBLE_EQ(*f.packed_height_m, 0.05);
+}
