@@ -1,5 +1,6 @@
 // ect synth: a synthetic twin-plane rig recording (plus empty/full calibration
-// recordings) from the finite-difference solver on moving bubble shapes.
+// recordings) from the finite-difference solver on moving bubble shapes, or, with
+// --from-sim, from the porosity frames of a simulation file (sim/from_simulation.hpp).
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -7,7 +8,10 @@
 
 #include "command.hpp"
 #include "options.hpp"
+#include "ect/core/error.hpp"
 #include "ect/io/recording_file.hpp"
+#include "ect/io/tomogram_file.hpp"
+#include "ect/sim/from_simulation.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 
 namespace ect::cli {
@@ -17,12 +21,72 @@ struct SynthArgs {
   std::string sensor;
   std::string out_dir;
   sim::SyntheticRunOptions opt;  // library defaults, bound to the options below
+  std::string from_sim;          // simulation file: the --from-sim mode
+  sim::FromSimulationOptions sim_opt;
+  std::vector<CLI::Option*> bubble_only, sim_only;  // options of one mode, refused in the other
   bool json = false;
 };
 
+int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
+  namespace fs = std::filesystem;
+  const auto r = sim::synthesize_from_simulation_file(a.from_sim, sensor, a.sim_opt);
+  fs::create_directories(a.out_dir);
+  const fs::path dir(a.out_dir);
+  const std::string run_path = (dir / "run.h5").string(), empty_path = (dir / "empty.h5").string(),
+                    full_path = (dir / "full.h5").string(), truth_path = (dir / "truth.h5").string(),
+                    json_path = (dir / "synth.json").string();
+  io::write_recording(run_path, r.run);
+  io::write_recording(empty_path, r.empty);
+  io::write_recording(full_path, r.full);
+  io::write_tomogram(truth_path, r.truth);
+  const auto& s = r.summary;
+  nlohmann::json j;
+  j["sensor"] = sensor.name;
+  j["simulation"] = a.from_sim;
+  j["map"] = s.map;
+  j["scale"] = s.scale;
+  j["height_map"] = sim::to_string(a.sim_opt.height_map);
+  j["rule"] = sim::to_string(a.sim_opt.rule);
+  j["slices"] = a.sim_opt.slices;
+  j["mesh_spacing_m"] = a.sim_opt.mesh.spacing_m;
+  j["planes"] = s.planes;
+  j["bed_heights_m"] = s.bed_heights_m;
+  j["slice_layers"] = s.slice_layers;
+  j["eps_gas"] = s.eps_gas;
+  j["eps_packed"] = s.eps_packed;
+  j["noise_fraction"] = a.sim_opt.noise_fraction;
+  j["drift_fraction"] = a.sim_opt.drift_fraction;
+  j["jump_fraction"] = a.sim_opt.jump_fraction;
+  j["seed"] = a.sim_opt.seed;
+  j["frames"] = s.frames;
+  j["fd_solves"] = s.fd_solves;
+  j["seconds_fd"] = s.seconds_fd;
+  j["frames_per_s"] = s.seconds_fd > 0 ? s.frames / s.seconds_fd : 0.0;
+  j["seconds"] = s.seconds;
+  j["provenance"] = s.provenance;
+  j["files"] = {run_path, empty_path, full_path, truth_path, json_path};
+  write_text_file_atomic(json_path, j.dump(1) + "\n");
+  if (a.json) {
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << "synthetic recording of " << sensor.name << " from " << a.from_sim << ": " << s.frames
+              << " simulation frames x " << s.planes.size() << " planes, map " << s.map << ", rule "
+              << sim::to_string(a.sim_opt.rule) << ", " << a.sim_opt.slices << " slices, " << s.fd_solves
+              << " FD solves in " << s.seconds_fd << " s (" << (s.seconds_fd > 0 ? s.frames / s.seconds_fd : 0.0)
+              << " frames/s)\nwrote " << run_path << ", " << empty_path << ", " << full_path << ", " << truth_path
+              << ", synth.json\n";
+  }
+  return kExitOk;
+}
+
 int run(SynthArgs a) {
   namespace fs = std::filesystem;
+  const bool from_sim = !a.from_sim.empty();
+  for (const auto* o : from_sim ? a.bubble_only : a.sim_only)
+    if (o->count() > 0)
+      throw OptionError("synth: " + o->get_name() + (from_sim ? " does not apply with --from-sim" : " needs --from-sim"));
   const auto sensor = geometry::load_sensor(a.sensor);
+  if (from_sim) return run_from_sim(a, sensor);
   const auto r = sim::make_synthetic_run(sensor, a.opt);
   fs::create_directories(a.out_dir);
   const std::string run_path = (fs::path(a.out_dir) / "run.h5").string();
@@ -67,7 +131,8 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   auto a = std::make_shared<SynthArgs>();
   auto* sub = app.add_subcommand("synth",
                                  "Make a synthetic twin-plane recording (run.h5) and calibration recordings "
-                                 "(empty.h5, full.h5) with the finite-difference solver on rising bubbles");
+                                 "(empty.h5, full.h5) with the finite-difference solver on rising bubbles, or "
+                                 "with --from-sim from a simulation file's porosity frames (+ truth.h5)");
   sub->add_option("--sensor", a->sensor, "Sensor file (TOML)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output-dir", a->out_dir, "Output directory")->required();
   auto& o = a->opt;
@@ -89,6 +154,52 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   bind.scaled("--spacing-mm", o.mesh.spacing_m, 1e-3, "mesh.spacing_m",
               "FD grid spacing for the synthetic capacitances [mm]");
   bind.value("--seed", o.seed, "seed", "Random seed");
+  for (auto* opt : sub->get_options())
+    if (opt->get_name() != "--sensor" && opt->get_name() != "--output-dir" && opt->get_name() != "--help")
+      a->bubble_only.push_back(opt);
+
+  sub->add_option("--from-sim", a->from_sim, "Simulation file (libect-simulation): synthesize from its porosity frames")
+      ->check(CLI::ExistingFile);
+  auto& f = a->sim_opt;
+  Binder fb(sub, "sim::FromSimulationOptions");
+  std::vector<CLI::Option*>& so = a->sim_only;
+  so.push_back(fb.choice("--map", f.map, sim::bed_map_from_string, "map",
+                         "Bed -> sensor map: auto, similarity, concentric, extrude (--from-sim)"));
+  so.push_back(fb.flag("--extrude", f.extrude, "extrude",
+                       "Allow a pseudo-2D slab: its profile extruded across the pipe, a visual aid only (--from-sim)"));
+  so.push_back(fb.choice("--height-map", f.height_map, sim::height_map_from_string, "height_map",
+                         "Plane height -> bed height: relative (h/H0) or scale (1/s) (--from-sim)"));
+  so.push_back(fb.value("--rig-packed-height", f.rig_packed_height_m, "rig_packed_height_m",
+                        "Packed bed height of the rig H0 [m] (--from-sim)"));
+  so.push_back(fb.value("--bed-packed-height", f.bed_packed_height_m, "bed_packed_height_m",
+                        "Packed height of the simulated bed [m], 0 = the scene's packed_height_m (--from-sim)"));
+  so.push_back(fb.value("--slices", f.slices, "slices", "Axial slices through the electrode length (--from-sim)"));
+  so.push_back(fb.choice("--rule", f.rule, sim::mixing_rule_from_string, "rule",
+                         "Mixing rule solids fraction -> permittivity: maxwell-garnett, looyenga, parallel (--from-sim)"));
+  so.push_back(fb.scaled("--sim-spacing-mm", f.mesh.spacing_m, 1e-3, "mesh.spacing_m",
+                         "FD grid spacing of the forward solves [mm] (--from-sim)"));
+  so.push_back(fb.value("--sim-noise", f.noise_fraction, "noise_fraction",
+                        "Noise std as a fraction of C_H - C_L (--from-sim)"));
+  so.push_back(fb.value("--sim-drift", f.drift_fraction, "drift_fraction",
+                        "Linear drift over the run, fraction of C_H - C_L (--from-sim)"));
+  so.push_back(fb.value("--sim-jump", f.jump_fraction, "jump_fraction",
+                        "Step at --sim-jump-time, fraction of C_H - C_L (--from-sim)"));
+  so.push_back(fb.value("--sim-jump-time", f.jump_time_s, "jump_time_s", "Time of the jump in the run [s] (--from-sim)"));
+  so.push_back(fb.value("--sim-packed-start", f.packed_start_s, "packed_start_s",
+                        "Packed bed before the simulation frames [s] (--from-sim)"));
+  so.push_back(fb.value("--sim-packed-end", f.packed_end_s, "packed_end_s",
+                        "Packed bed after the simulation frames [s] (--from-sim)"));
+  so.push_back(fb.choice("--packed", f.packed, sim::packed_source_from_string, "packed",
+                         "Packed segments: uniform (phi = alpha) or simulation (first/last frame) (--from-sim)"));
+  so.push_back(fb.value("--calibration-s", f.calibration_s, "calibration_s",
+                        "Length of the empty/full calibration recordings [s] (--from-sim)"));
+  so.push_back(fb.value("--first-frame", f.first_frame, "first_frame", "First simulation frame used (--from-sim)"));
+  so.push_back(fb.value("--frames", f.frames, "frames", "Simulation frames used, 0 = all (--from-sim)"));
+  so.push_back(fb.value("--planes", f.planes, "planes", "Sensor planes, default the first two (--from-sim)")
+                   ->delimiter(','));
+  so.push_back(fb.value("--truth-subsamples", f.truth_subsamples, "truth_subsamples",
+                        "Sub-samples per pixel and direction of the truth tomogram (--from-sim)"));
+  so.push_back(fb.value("--sim-seed", f.seed, "seed", "Random seed (--from-sim)"));
   sub->add_flag("--json", a->json, "Print a JSON summary");
   return std::function<int()>([a] { return run(*a); });
 });

@@ -31,6 +31,7 @@
 #include "ect/sim/dpm/run.hpp"
 #include "ect/sim/dpm/scene.hpp"
 #include "ect/sim/dpm/verification.hpp"
+#include "ect/sim/from_simulation.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #if __has_include("ect/studies/method_study.hpp")  // `ect bench` is built with the studies module
 #include "ect/studies/method_study.hpp"
@@ -57,7 +58,7 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"import", {"files", "--sensor", "--units", "--plane", "--segment", "--particles", "--output", "--json"}},
     {"reconstruct", {"recording", "--sensitivity", "--calibration", "--output", "--json"}},
     {"sensitivity", {"sensor", "--output", "--check", "--json"}},  // --check: pixels to verify, none by default
-    {"synth", {"--sensor", "--output-dir", "--json"}},
+    {"synth", {"--sensor", "--output-dir", "--from-sim", "--json"}},
     {"validate", {"recording", "--calibration", "--sensitivity", "--json"}},
     // --sensor: plane spacing and pipe radius come from the sensor file.
     {"analyze", {}},
@@ -218,6 +219,31 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "frame_rate_hz"] = num(o.frame_rate_hz);
     t[p + "bubble_shapes"] = num(o.bubble_shapes);
     t[p + "mesh.spacing_m"] = num(o.mesh.spacing_m);
+    t[p + "seed"] = num(static_cast<double>(o.seed));
+  }
+  {
+    const sim::FromSimulationOptions o;
+    const std::string p = "sim::FromSimulationOptions.";
+    t[p + "map"] = txt(sim::to_string(o.map));
+    t[p + "extrude"] = flag(o.extrude);
+    t[p + "height_map"] = txt(sim::to_string(o.height_map));
+    t[p + "rig_packed_height_m"] = num(o.rig_packed_height_m);
+    t[p + "bed_packed_height_m"] = num(o.bed_packed_height_m);
+    t[p + "slices"] = num(o.slices);
+    t[p + "rule"] = txt(sim::to_string(o.rule));
+    t[p + "mesh.spacing_m"] = num(o.mesh.spacing_m);
+    t[p + "noise_fraction"] = num(o.noise_fraction);
+    t[p + "drift_fraction"] = num(o.drift_fraction);
+    t[p + "jump_fraction"] = num(o.jump_fraction);
+    t[p + "jump_time_s"] = num(o.jump_time_s);
+    t[p + "packed_start_s"] = num(o.packed_start_s);
+    t[p + "packed_end_s"] = num(o.packed_end_s);
+    t[p + "packed"] = txt(sim::to_string(o.packed));
+    t[p + "calibration_s"] = num(o.calibration_s);
+    t[p + "first_frame"] = num(static_cast<double>(o.first_frame));
+    t[p + "frames"] = num(static_cast<double>(o.frames));
+    t[p + "planes"] = txt(join(o.planes));
+    t[p + "truth_subsamples"] = num(o.truth_subsamples);
     t[p + "seed"] = num(static_cast<double>(o.seed));
   }
   {
