@@ -31,6 +31,9 @@ std::string num_text(double v) {
   return o.str();
 }
 
+// mixing_permittivity without the checks (inner loops; inputs checked once).
+double mix(MixingRule rule, double phi, double eps_p, double eps_g);
+
 // A bed column (ix, iy) with the weight of the samples that fell in it.
 struct ColumnWeight {
   long column;
@@ -104,6 +107,11 @@ double mixing_permittivity(MixingRule rule, double phi, double eps_p, double eps
           "solids_fraction", phi, "0 <= phi <= 0.74");
   require(std::isfinite(eps_g) && eps_g > 0.0, "mixing_permittivity", "eps_gas", eps_g, "> 0");
   require(std::isfinite(eps_p) && eps_p >= eps_g, "mixing_permittivity", "eps_particle", eps_p, ">= eps_gas");
+  return mix(rule, phi, eps_p, eps_g);
+}
+
+namespace {
+double mix(MixingRule rule, double phi, double eps_p, double eps_g) {
   switch (rule) {
     case MixingRule::kMaxwellGarnett: {
       const double b = (eps_p - eps_g) / (eps_p + 2.0 * eps_g);
@@ -116,8 +124,9 @@ double mixing_permittivity(MixingRule rule, double phi, double eps_p, double eps
     case MixingRule::kParallel:
       return phi * eps_p + (1.0 - phi) * eps_g;
   }
-  throw OptionError("mixing_permittivity: unknown rule");
+  return eps_g;
 }
+}  // namespace
 
 std::array<double, 2> square_to_disc(double a, double b) {
   a = std::clamp(a, -1.0, 1.0);
@@ -372,7 +381,7 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
   summary.eps_packed = eps_packed;
   auto eps_of_gas_fraction = [&](double gf) {
     const double phi = std::clamp(1.0 - gf, 0.0, kMaxSolidsFraction);
-    return mixing_permittivity(opt.rule, phi, eps_p, eps_g);
+    return mix(opt.rule, phi, eps_p, eps_g);
   };
 
   // 4. Solver, and the bed columns under every interior mesh cell.
@@ -457,9 +466,11 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
       const long f = k / nl, l = k % nl;
       const long iz = layers[l];
       Eigen::VectorXd e = base_run;
-      const auto col = gas.col(f);
+      const long layer_cells = g.cells[0] * g.cells[1], layer0 = iz * layer_cells;
+      Eigen::VectorXd layer_eps(layer_cells);
+      for (long k2 = 0; k2 < layer_cells; ++k2) layer_eps[k2] = eps_of_gas_fraction(gas(layer0 + k2, f));
       for (long c = 0; c < ni; ++c)
-        e[c] = layer_mean(cell_w[c], g, iz, [&](long cell) { return eps_of_gas_fraction(col[cell]); }, eps_g);
+        e[c] = layer_mean(cell_w[c], g, iz, [&](long cell) { return layer_eps[cell - layer0]; }, eps_g);
       media[k] = std::move(e);
     }
     const auto sols = solver.solve_batch(media, false);
