@@ -60,7 +60,7 @@ long axis_index(const io::SimulationGrid& g, int axis, double v) {
 void add_point(Weights& w, const CrossSectionMap& map, const io::SimulationGrid& g, double x_s, double y_s,
                double weight) {
   const auto p = map.to_bed(x_s, y_s);
-  const long nx = g.cells[0], ny = g.cells[1];
+  const long nx = g.cells[0];
   if (map.map == BedMap::kExtrude) {
     const int a = map.profile_axis, d = 1 - a;
     const long ia = axis_index(g, a, p[a]);
@@ -71,7 +71,6 @@ void add_point(Weights& w, const CrossSectionMap& map, const io::SimulationGrid&
     }
     return;
   }
-  (void)ny;
   add_weight(w, axis_index(g, 1, p[1]) * nx + axis_index(g, 0, p[0]), weight);
 }
 
