@@ -413,3 +413,28 @@ TEST(UnitFromSimulation, FileAndMemoryAgree) {
   EXPECT_NEAR(from_file.summary.bed_heights_m[0], 0.025 * 0.025 / 0.6, 1e-12);
   std::filesystem::remove_all(dir);
 }
+
+// The instrument's jump reaches the drift check as it would on the rig (design note 3.6.4 with
+// a step instead of a ramp, so the expected change is the step itself): a 2 % step between the
+// packed segments passes the 5 % check, a 6 % step fails it.
+TEST(VerificationFromSimulation, JumpBetweenPackedSegmentsMeetsTheDriftCheck) {
+  BedSpec b;
+  const auto s = make_sim(b, 4, [](double, double, double, long) { return 0.45; });
+  for (const double jump : {0.02, 0.06}) {
+    auto o = quick_options();
+    o.noise_fraction = 0.01;
+    o.jump_fraction = jump;
+    o.jump_time_s = o.packed_start_s;  // at the first simulation frame
+    const auto r = sim::synthesize_from_simulation(s, "jump.h5", pvc(), o);
+    const auto cal = calibration::calibration_from_recordings(r.empty, r.full);
+    pipeline::ReconstructRunOptions ro;
+    ro.force = true;  // image anyway, to read the report
+    const auto res = pipeline::reconstruct_run(r.run, coarse_sensitivity(), cal, ro);
+    ASSERT_TRUE(res.summary.validated);
+    for (const auto& p : res.summary.validation.planes) EXPECT_NEAR(p.plane_mean_delta, jump, 0.003) << p.name;
+    EXPECT_EQ(res.summary.validation.passed, jump < 0.05) << jump;
+    ro.force = false;
+    if (jump > 0.05)
+      EXPECT_THROW(pipeline::reconstruct_run(r.run, coarse_sensitivity(), cal, ro), pipeline::ValidationFailed);
+  }
+}
