@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numbers>
 
+#include <omp.h>
+
 #include "ect/core/error.hpp"
 #include "state_bytes.hpp"
 
@@ -99,11 +101,14 @@ DpmSimulation::DpmSimulation(DpmOptions options, ParticleStore particles)
   }
   m.k.assign(nc, 0.0);
   m.rate.assign(nc, 0.0);
-  // Drag and pressure force through the DEM's external-force hook, at the current velocity.
+  // Drag and pressure force through the DEM's external-force hook, at the current velocity. The
+  // per-particle loops use the DEM's thread count (one thread: no parallel region at all; an
+  // OpenMP region per collision step with idle threads spinning costs more than the loop).
+  threads_ = opt_.dem.threads > 0 ? opt_.dem.threads : omp_get_max_threads();
   dem_->set_external_force_hook([this](double, const ParticleStore& s, ExternalForce& f) {
     const Impl& q = *impl_;
     const long np = static_cast<long>(s.size());
-#pragma omp parallel for schedule(static) if (np > 4096)
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && np > 4096)
     for (long i = 0; i < np; ++i) {
       f.fx[i] = q.coef[i] * (q.ux[i] - s.vx[i]) - q.volume[i] * q.gx[i];
       f.fy[i] = q.coef[i] * (q.uy[i] - s.vy[i]) - q.volume[i] * q.gy[i];
@@ -226,7 +231,7 @@ void DpmSimulation::update_coefficients() {
   const double mu = g.viscosity_pa_s, rho = g.density_kg_m3, floor = opt_.min_gas_fraction;
   const long np = static_cast<long>(s.size());
   const bool two_way = opt_.two_way;
-#pragma omp parallel for schedule(static) if (np > 4096)
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1 && np > 4096)
   for (long i = 0; i < np; ++i) {
     double u[3] = {0, 0, 0}, gp[3] = {0, 0, 0}, e = 0.0;
     for (std::int64_t q = m.start[i]; q < m.start[i + 1]; ++q) {

@@ -137,6 +137,7 @@ class DpmSimulation {
   std::unique_ptr<Impl> impl_;
   std::vector<double> eps_, eps_prev_;
   double time_s_ = 0;
+  int threads_ = 1;  // of the per-particle loops (the DEM's)
   DpmSummary summary_;
 };
 
