@@ -17,31 +17,10 @@
 using namespace ect::sim::dpm;
 namespace fs = std::filesystem;
 
-namespace {
-
-DpmScene small_scene(double end_s) {
-  DpmScene s = preset_scene(ScenePreset::kCi, 1.0);
-  s.name = "small";
-  s.preset = "custom";
-  s.hi_m = {5e-3, 2.5e-3, 20e-3};
-  s.cells = {4, 2, 16};
-  s.particle_count = 400;
-  s.packed_height_m = 6e-3;
-  s.bubble_radius_m = 0.0;
-  s.bubble_height_m = 3e-3;
-  s.end_time_s = end_s;
-  s.startup_time_s = 0.0;
-  s.porosity_frame_interval_s = 0.005;
-  s.pressure_sample_interval_s = 0.002;
-  s.snapshot_interval_s = 0.01;
-  return s;
-}
-
-}  // namespace
 
 TEST(CliDpmRun, FileEqualsTheLibraryRun) {
   const auto dir = ect::test::fresh_output_dir("cli_dpm_run");
-  const DpmScene scene = small_scene(0.01);
+  const DpmScene scene = ect::test::small_dpm_scene(0.01);
   write_scene(scene, (dir / "s.toml").string());
   const auto r = ect::test::run_ect("dpm run " + (dir / "s.toml").string() + " -o " + (dir / "cli.h5").string() +
                                     " --float64 --threads 2 --json");
@@ -94,7 +73,7 @@ TEST(CliDpmRun, InterruptLeavesNoOutputAndACheckpointThatRestarts) {
 TEST(CliDpmRun, BadInputIsOneLineAndNoOutput) {
   const auto dir = ect::test::fresh_output_dir("cli_dpm_run_bad");
   const std::string scene = (dir / "s.toml").string();
-  write_scene(small_scene(0.01), scene);
+  write_scene(ect::test::small_dpm_scene(0.01), scene);
   {
     const auto r = ect::test::run_ect("dpm run " + scene + " -o " + scene);
     EXPECT_EQ(r.code, 1);

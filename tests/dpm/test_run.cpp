@@ -15,25 +15,6 @@ using namespace ect::sim::dpm;
 
 namespace {
 
-// A few hundred particles in a 5 x 2.5 x 20 mm column, periodic in y (a cut-down ci preset).
-DpmScene tiny_scene() {
-  DpmScene s = preset_scene(ScenePreset::kCi, 1.0);
-  s.name = "tiny";
-  s.preset = "custom";
-  s.hi_m = {5e-3, 2.5e-3, 20e-3};
-  s.cells = {4, 2, 16};
-  s.particle_count = 400;
-  s.packed_height_m = 6e-3;
-  s.bubble_radius_m = 0.0;
-  s.bubble_height_m = 3e-3;
-  s.end_time_s = 0.02;
-  s.startup_time_s = 0.0;
-  s.porosity_frame_interval_s = 0.005;
-  s.pressure_sample_interval_s = 0.002;
-  s.snapshot_interval_s = 0.01;
-  s.validate();
-  return s;
-}
 
 void expect_same_data(const ect::io::SimulationFile& a, const ect::io::SimulationFile& b) {
   ASSERT_EQ(a.frame_count(), b.frame_count());
@@ -55,7 +36,7 @@ void expect_same_data(const ect::io::SimulationFile& a, const ect::io::Simulatio
 }  // namespace
 
 TEST(InvariantDpmRestart, SimulationStateContinuesBitForBit) {
-  const DpmScene scene = tiny_scene();
+  const DpmScene scene = ect::test::small_dpm_scene(0.02);
   const DpmOptions o = dpm_options(scene, 1);
   DpmSimulation whole(o, initial_particles(scene));
   whole.run_until(0.006);
@@ -75,7 +56,7 @@ TEST(InvariantDpmRestart, SimulationStateContinuesBitForBit) {
 }
 
 TEST(InvariantDpmRestart, RestartedRunWritesTheSameFileAsAnUninterruptedOne) {
-  const DpmScene scene = tiny_scene();
+  const DpmScene scene = ect::test::small_dpm_scene(0.02);
   const auto dir = ect::test::fresh_output_dir("dpm_restart");
   DpmRunOptions whole;
   whole.output_path = (dir / "whole.h5").string();
@@ -111,7 +92,7 @@ TEST(InvariantDpmRestart, RestartedRunWritesTheSameFileAsAnUninterruptedOne) {
 }
 
 TEST(BadInputDpmRestart, OtherSceneOrDamagedCheckpointIsRefused) {
-  const DpmScene scene = tiny_scene();
+  const DpmScene scene = ect::test::small_dpm_scene(0.02);
   const auto dir = ect::test::fresh_output_dir("dpm_restart_bad");
   DpmRunOptions part;
   part.output_path = (dir / "part.h5").string();
@@ -145,7 +126,7 @@ TEST(BadInputDpmRestart, OtherSceneOrDamagedCheckpointIsRefused) {
 }
 
 TEST(BadInputDpmRun, AnAbandonedRunLeavesNoOutputAndKeepsItsCheckpoint) {
-  const DpmScene scene = tiny_scene();
+  const DpmScene scene = ect::test::small_dpm_scene(0.02);
   const auto dir = ect::test::fresh_output_dir("dpm_abandon");
   DpmRunOptions o;
   o.output_path = (dir / "run.h5").string();

@@ -28,6 +28,25 @@ std::filesystem::path fresh_output_dir(const std::string& name) {
   return dir;
 }
 
+sim::dpm::DpmScene small_dpm_scene(double end_time_s) {
+  sim::dpm::DpmScene s = sim::dpm::preset_scene(sim::dpm::ScenePreset::kCi, 1.0);
+  s.name = "small";
+  s.preset = "custom";
+  s.hi_m = {5e-3, 2.5e-3, 20e-3};
+  s.cells = {4, 2, 16};
+  s.particle_count = 400;
+  s.packed_height_m = 6e-3;
+  s.bubble_radius_m = 0.0;
+  s.bubble_height_m = 3e-3;
+  s.end_time_s = end_time_s;
+  s.startup_time_s = 0.0;
+  s.porosity_frame_interval_s = 0.005;
+  s.pressure_sample_interval_s = 0.002;
+  s.snapshot_interval_s = 0.01;
+  s.validate();
+  return s;
+}
+
 sim::SyntheticRunOptions short_synthetic_run(double drift_fraction, int bubble_shapes) {
   sim::SyntheticRunOptions o;
   o.packed_start_s = 1.0;

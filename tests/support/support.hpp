@@ -6,6 +6,7 @@
 #include <string>
 
 #include "ect/geometry/sensor.hpp"
+#include "ect/sim/dpm/scene.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 
 namespace ect::test {
@@ -22,6 +23,9 @@ const geometry::Sensor& thesis_sensor();
 // bed, 0.5 s ramp, 3 s bubbling, 1 s packed bed, `bubble_shapes` FD-solved bubble shapes on a
 // 6 mm mesh, the given drift of the calibration span between the packed beds.
 sim::SyntheticRunOptions short_synthetic_run(double drift_fraction, int bubble_shapes = 3);
+// A DPM scene of 400 particles in a 5 x 2.5 x 20 mm column periodic in y (a cut-down ci preset,
+// seconds to run), samples every 5 ms (frames), 2 ms (pressure) and 10 ms (snapshots).
+sim::dpm::DpmScene small_dpm_scene(double end_time_s);
 // <build>/test-output/<name>, emptied and created: each test writes only below it.
 std::filesystem::path fresh_output_dir(const std::string& name);
 // The whole content of a file ("" if it cannot be read).
