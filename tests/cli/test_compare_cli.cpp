@@ -27,7 +27,9 @@ struct Files {
 const Files& files() {
   static const Files f = [] {
     Files x;
-    x.dir = ect::test::fresh_output_dir("cli_compare");
+    // One folder per test: ctest runs the tests of this file in parallel processes.
+    x.dir = ect::test::fresh_output_dir(std::string("cli_compare_") +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     x.sim = (x.dir / "sim.h5").string();
     x.sim_no_bed = (x.dir / "sim_no_bed.h5").string();
     x.tomo = (x.dir / "tomo.h5").string();
