@@ -484,6 +484,16 @@ void write_file_atomic(const std::string& path, const std::function<void(const N
   }
 }
 
+void commit_streamed_file(std::optional<Node>& root, const std::string& tmp, const std::string& path) {
+  if (H5Fflush(root->id(), H5F_SCOPE_GLOBAL) < 0) throw Error("file " + path + ": cannot flush to disk");
+  // Closing writes the file's last metadata; a failure must not be renamed into place.
+  if (!root->close()) throw Error("file " + path + ": cannot close the temporary " + tmp + " (disk full?)");
+  root.reset();
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw Error("file " + path + ": cannot rename temporary " + tmp + " into place: " + ec.message());
+}
+
 std::string utc_now_iso8601() {
   const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
   std::tm tm{};

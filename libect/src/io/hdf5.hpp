@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -211,6 +212,11 @@ class Node {
 // Opens an existing file read-only. Throws DataError
 //   "file X: does not exist" / "file X: cannot open as HDF5 (truncated or corrupt?)".
 Node open_file(const std::string& path);
+
+// Finishes a file written in steps under the temporary name `tmp` (a streaming writer): flushes,
+// closes `root` (a failure to write the last metadata is an Error, not a renamed file) and
+// renames `tmp` to `path`. The caller closes its datasets first and removes `tmp` on an Error.
+void commit_streamed_file(std::optional<Node>& root, const std::string& tmp, const std::string& path);
 
 // Creates `path` atomically: `body` fills a new HDF5 file "<path>.tmp-<pid>",
 // which is closed and renamed to `path` only if everything succeeded. On any

@@ -439,14 +439,8 @@ void SimulationWriter::finish(const nlohmann::json& summary) {
     m.write_series("bed_height", m.height_t, {{"height_m", &m.height}}, "m", "bed height time");
     write_string_dataset(*m.root, "summary", summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     m.root->open_dataset("summary").set_attr("content_type", std::string("application/json"));
-    if (H5Fflush(m.root->id(), H5F_SCOPE_GLOBAL) < 0) throw Error("file " + m.path + ": cannot flush to disk");
     for (auto* n : {&m.time, &m.porosity, &m.p_time, &m.p_count, &m.p_id, &m.p_pos, &m.p_vel, &m.p_diam}) n->reset();
-    // Closing writes the file's last metadata; a failure must not be renamed into place.
-    if (!m.root->close()) throw Error("file " + m.path + ": cannot close the temporary " + m.tmp + " (disk full?)");
-    m.root.reset();
-    std::error_code ec;
-    std::filesystem::rename(m.tmp, m.path, ec);
-    if (ec) throw Error("file " + m.path + ": cannot rename temporary " + m.tmp + " into place: " + ec.message());
+    h5::commit_streamed_file(m.root, m.tmp, m.path);
     m.done = true;
   } catch (...) {
     m.discard();

@@ -395,15 +395,9 @@ void TomogramWriter::finish(const std::vector<long>& clamped_pixels) {
       fds.set_attr("bits", std::string("0 = ok; bit value 1: input had NaN/inf; bit value 2: saturated"));
       detail::attach_time(fds, *m.time, {"time"});
     }
-    if (H5Fflush(m.root->id(), H5F_SCOPE_GLOBAL) < 0) throw Error("file " + m.path + ": cannot flush to disk");
     m.planes.clear();
     m.time.reset();
-    // Closing writes the file's last metadata; a failure must not be renamed into place.
-    if (!m.root->close()) throw Error("file " + m.path + ": cannot close the temporary " + m.tmp + " (disk full?)");
-    m.root.reset();
-    std::error_code ec;
-    std::filesystem::rename(m.tmp, m.path, ec);
-    if (ec) throw Error("file " + m.path + ": cannot rename temporary " + m.tmp + " into place: " + ec.message());
+    h5::commit_streamed_file(m.root, m.tmp, m.path);
     m.done = true;
   } catch (...) {
     m.discard();
