@@ -215,6 +215,8 @@ nlohmann::json run_summary_json(const DpmScene& scene, const DpmRunSummary& r) {
        "drag " + to_string(scene.drag), "gas convection " + to_string(scene.convection)});
   if (scene.cylinder_diameter_m > 0)
     j["simplifications"].push_back("cylinder wall for the particles only: the gas grid is the whole box");
+  // Their effect is measured by pairs of runs that differ in one of them, not per run.
+  j["simplifications_measured_in"] = "docs/dpm.md section 9.1 (collision step, convection scheme, drag form)";
   return j;
 }
 
