@@ -32,6 +32,9 @@
 #include "ect/sim/dpm/run.hpp"
 #include "ect/sim/dpm/scene.hpp"
 #include "ect/sim/dpm/verification.hpp"
+#include "ect/sim/tfm/run.hpp"
+#include "ect/sim/tfm/scene.hpp"
+#include "ect/sim/tfm/verification.hpp"
 #include "ect/sim/from_simulation.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #if __has_include("ect/studies/method_study.hpp")  // `ect bench` is built with the studies module
@@ -80,6 +83,10 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"dpm scene", {"--from", "--output", "--json"}},
     {"dpm run", {"scene", "--quiet", "--json"}},
     {"dpm verify", {"--json"}},
+    {"tfm", {}},
+    {"tfm scene", {"--output", "--json"}},
+    {"tfm run", {"scene", "--quiet", "--json"}},
+    {"tfm verify", {"--json"}},
 #ifdef ECT_TEST_HAS_STUDIES
     // --quick selects studies::quick_study_options() instead of the full form.
     {"bench", {"--quick", "--output-dir", "--report", "--no-report", "--sensor-dir"}},
@@ -192,6 +199,32 @@ std::map<std::string, Expected> library_defaults() {
     const sim::dpm::VerificationOptions o;
     t["sim::dpm::VerificationOptions.quick"] = flag(o.quick);
     t["sim::dpm::VerificationOptions.threads"] = num(o.threads);
+  }
+  {
+    const sim::tfm::TfmSceneOptions o;
+    const std::string p = "sim::tfm::TfmSceneOptions.";
+    t[p + "preset"] = txt(sim::tfm::to_string(o.preset));
+    t[p + "pressure_bar"] = num(o.pressure_bar);
+    t[p + "excess_velocity_m_s"] = optional_num(o.excess_velocity_m_s);
+    t[p + "velocity_m_s"] = optional_num(o.velocity_m_s);
+    t[p + "end_s"] = optional_num(o.end_s);
+    t[p + "name"] = txt(o.name.value_or(""));
+  }
+  {
+    const sim::tfm::TfmRunOptions o;
+    const std::string p = "sim::tfm::TfmRunOptions.";
+    t[p + "output_path"] = txt(o.output_path);
+    t[p + "threads"] = num(o.threads);
+    t[p + "end_time_s"] = num(o.end_time_s);
+    t[p + "checkpoint_every_s"] = num(o.checkpoint_every_s);
+    t[p + "checkpoint_path"] = txt(o.checkpoint_path);
+    t[p + "restart_path"] = txt(o.restart_path);
+    t[p + "float64"] = flag(o.float64);
+  }
+  {
+    const sim::tfm::TfmVerificationOptions o;
+    t["sim::tfm::TfmVerificationOptions.quick"] = flag(o.quick);
+    t["sim::tfm::TfmVerificationOptions.threads"] = num(o.threads);
   }
   {
     const io::TomogramWriteOptions o;

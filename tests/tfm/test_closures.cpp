@@ -352,3 +352,35 @@ TEST(BadInputTfmClosures, ClosureOptionsValidateTheSelectedParts) {
   o.ktgf.restitution = 0.0;
   expect_option_error([&] { o.validate(); }, {"ktgf options", "restitution", "0 < restitution"});
 }
+
+TEST(UnitTfmClosures, SolidsPressureDerivativeMatchesFiniteDifferences) {
+  for (RadialModel m : {RadialModel::kMaAhmadi, RadialModel::kCarnahanStarling, RadialModel::kSinclairJackson,
+                        RadialModel::kLunSavage}) {
+    KtgfOptions o;
+    o.radial = m;
+    for (double eps : {0.05, 0.3, 0.55, 0.62}) {
+      const double h = 1e-6;
+      const double fd_g0 = (radial_g0(o, eps + h) - radial_g0(o, eps - h)) / (2 * h);
+      EXPECT_NEAR(radial_g0_derivative(m, eps, o.eps_s_max) / fd_g0, 1.0, 1e-6) << to_string(m) << " " << eps;
+      const double fd = (solids_pressure(o, eps + h, 1e-2) - solids_pressure(o, eps - h, 1e-2)) / (2 * h);
+      EXPECT_NEAR(solids_pressure_derivative(o, eps, 1e-2) / fd, 1.0, 1e-6) << to_string(m) << " " << eps;
+      EXPECT_NEAR(ktgf_point(o, eps, 1e-2).dp_s_deps / fd, 1.0, 1e-6);
+    }
+  }
+  // Ma-Ahmadi at eps_s = 0: dg0/deps = 2.5 (the virial coefficient), so dp_s/deps = rho_s theta.
+  EXPECT_NEAR(radial_g0_derivative(RadialModel::kMaAhmadi, 0.0), 2.5, 1e-12);
+  EXPECT_NEAR(solids_pressure_derivative(KtgfOptions{}, 0.0, 1e-2), 925.0 * 1e-2, 1e-12);
+}
+
+TEST(UnitTfmClosures, PlasticLimiterIsZeroBelowStarAndStiffAbove) {
+  PlasticFrictionOptions p;  // MFiX constants: 1e25 Pa, exponent 10, eps_s* 0.63
+  EXPECT_EQ(p.pressure(0.62), 0.0);
+  EXPECT_EQ(p.derivative(0.63), 0.0);
+  EXPECT_NEAR(p.pressure(0.64), 1e25 * std::pow(0.01, 10), 1e-6 * 1e5);  // 1e5 Pa
+  EXPECT_NEAR(p.derivative(0.64), 1e26 * std::pow(0.01, 9), 1e-6 * 1e8);
+  TfmClosureOptions o;
+  o.friction = FrictionModel::kPlastic;
+  o.plastic.exponent = 1.0;
+  expect_option_error([&] { o.validate(); }, {"closures.plastic", "exponent", "[2, 20]"});
+  EXPECT_EQ(friction_model_from_string("plastic"), FrictionModel::kPlastic);
+}

@@ -14,6 +14,7 @@
 #include "ect/version.hpp"
 #include "ect/io/simulation_file.hpp"
 #include "state_bytes.hpp"
+#include "../run_samples.hpp"
 
 namespace ect::sim::dpm {
 
@@ -22,57 +23,10 @@ namespace {
 constexpr char kCheckpointMagic[9] = "ECTDPMCK";
 constexpr std::uint32_t kCheckpointVersion = 1;
 
-// Every sample of the run so far (kept for the checkpoint and written at the end).
-struct Samples {
-  std::vector<double> frame_time, frames;  // frames: cells per frame, concatenated
-  std::vector<double> pressure_time, p_bottom, p_top;
-  std::vector<double> bed_time, bed_height;
-  std::vector<double> snap_time;
-  std::vector<std::uint64_t> snap_size;
-  std::vector<double> snap_data;  // per snapshot: x, y, z, vx, vy, vz, d (size each)
-  std::vector<std::int64_t> snap_id;  // per snapshot: the particles' ids (size each)
-  long next_frame = 1, next_pressure = 1, next_snapshot = 1;  // k of the next t = k dt sample
-
-  void put(state::ByteWriter& w) const {
-    for (const auto* v : {&frame_time, &frames, &pressure_time, &p_bottom, &p_top, &bed_time, &bed_height, &snap_time,
-                          &snap_data})
-      w.put_array(*v);
-    w.put_array(snap_size);
-    w.put_array(snap_id);
-    w.put<std::int64_t>(next_frame);
-    w.put<std::int64_t>(next_pressure);
-    w.put<std::int64_t>(next_snapshot);
-  }
-  void get(state::ByteReader& r) {
-    for (auto* v : {&frame_time, &frames, &pressure_time, &p_bottom, &p_top, &bed_time, &bed_height, &snap_time,
-                    &snap_data})
-      *v = r.get_array<double>();
-    snap_size = r.get_array<std::uint64_t>();
-    snap_id = r.get_array<std::int64_t>();
-    next_frame = r.get<std::int64_t>();
-    next_pressure = r.get<std::int64_t>();
-    next_snapshot = r.get<std::int64_t>();
-  }
-};
-
-std::vector<std::uint8_t> read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError("checkpoint '" + path + "': cannot open");
-  return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(in), {});
-}
-
-void write_bytes_atomic(const std::string& path, const std::vector<std::uint8_t>& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error("checkpoint '" + path + "': cannot write " + tmp);
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    if (!out) throw Error("checkpoint '" + path + "': write failed");
-  }
-  std::filesystem::rename(tmp, path);
-}
-
-bool due(double t, long k, double interval, double dt_flow) { return t >= k * interval - 0.5 * dt_flow; }
+using run_io::due;
+using run_io::read_bytes;
+using run_io::Samples;
+using run_io::write_bytes_atomic;
 
 }  // namespace
 
@@ -85,69 +39,6 @@ DpmOptions dpm_options(const DpmScene& scene, int threads) {
   o.drag = scene.drag;
   o.window_semi_width_m = scene.window_semi_width_m;
   return o;
-}
-
-DpmAnswer scene_answer(const io::SimulationFile& f, double from_s) {
-  DpmAnswer a;
-  a.from_s = from_s;
-  const io::SimulationGrid& g = f.header.grid;
-  const long nc = g.cell_count();
-  const long layer = g.cells[0] * g.cells[1];
-  const double h = g.cell_size_m(2);
-  std::vector<double> hist(101, 0.0);
-  double sum = 0, sum_h = 0, sum_h2 = 0;
-  long values = 0;
-  if (f.bed_height_time_s.size() != f.frame_time_s.size())
-    throw DataError("scene answer: " + std::to_string(f.bed_height_time_s.size()) + " bed heights for " +
-                    std::to_string(f.frame_time_s.size()) + " frames (one per frame expected)");
-  for (long fr = 0; fr < f.frame_count(); ++fr) {
-    if (f.frame_time_s[fr] < from_s - 1e-12) continue;
-    ++a.frames;
-    const double bed = f.bed_height_m[fr] - g.lo_m[2];
-    sum_h += bed;
-    sum_h2 += bed * bed;
-    for (long c = 0; c < nc; ++c) {
-      if ((c / layer + 0.5) * h > bed) continue;
-      const double e = f.porosity(c, fr);
-      hist[std::clamp(static_cast<int>(std::floor(e * 100.0)), 0, 100)] += 1;
-      sum += e;
-      ++values;
-    }
-  }
-  double dp = 0, dp2 = 0;
-  for (long k = 0; k < f.pressure_time_s.size(); ++k) {
-    if (f.pressure_time_s[k] < from_s - 1e-12) continue;
-    const double d = f.p_bottom_pa[k] - f.p_top_pa[k];
-    dp += d;
-    dp2 += d * d;
-    ++a.pressure_samples;
-  }
-  if (a.pressure_samples > 0) {
-    a.pressure_drop_mean_pa = dp / a.pressure_samples;
-    a.pressure_drop_std_pa =
-        std::sqrt(std::max(0.0, dp2 / a.pressure_samples - a.pressure_drop_mean_pa * a.pressure_drop_mean_pa));
-  }
-  if (a.frames > 0) {
-    a.bed_height_mean_m = sum_h / a.frames;
-    a.bed_height_std_m = std::sqrt(std::max(0.0, sum_h2 / a.frames - a.bed_height_mean_m * a.bed_height_mean_m));
-  }
-  if (values > 0) {
-    a.bed_gas_fraction_mean = sum / values;
-    a.pdf.resize(101);
-    for (int k = 0; k <= 100; ++k) a.pdf[k] = hist[k] / values / 0.01;
-    // Mode of the 3-bin smoothed PDF in [0.35, 0.70); equal smoothed values go to the higher raw bin.
-    double best = -1;
-    int best_k = 35;
-    for (int k = 35; k < 70; ++k) {
-      const double sm = (a.pdf[k - 1] + a.pdf[k] + a.pdf[k + 1]) / 3.0;
-      if (sm > best || (sm == best && a.pdf[k] > a.pdf[best_k])) best = sm, best_k = k;
-    }
-    a.emulsion_peak = (best_k + 0.5) / 100.0;
-    double above = 0;
-    for (int k = 90; k <= 100; ++k) above += hist[k];
-    a.fraction_above_0_9 = above / values;
-  }
-  return a;
 }
 
 void DpmRunOptions::validate() const {
@@ -335,28 +226,7 @@ DpmRunSummary run_dpm(const DpmScene& scene, const DpmRunOptions& options, const
   h.frame_interval_s = scene.porosity_frame_interval_s;
   h.pressure_interval_s = scene.pressure_sample_interval_s;
   h.provenance = std::string("libect ") + kVersion + " ect dpm run";
-  f.frame_time_s = Eigen::Map<const Eigen::VectorXd>(smp.frame_time.data(), static_cast<long>(smp.frame_time.size()));
-  f.porosity = Eigen::Map<const Eigen::MatrixXd>(smp.frames.data(), static_cast<long>(nc), r.frames);
-  auto vec = [](const std::vector<double>& v) { return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<long>(v.size())); };
-  f.pressure_time_s = vec(smp.pressure_time);
-  f.p_bottom_pa = vec(smp.p_bottom);
-  f.p_top_pa = vec(smp.p_top);
-  f.bed_height_time_s = vec(smp.bed_time);
-  f.bed_height_m = vec(smp.bed_height);
-  std::size_t off = 0, id_off = 0;
-  for (std::size_t k = 0; k < smp.snap_time.size(); ++k) {
-    io::ParticleSnapshot ps;
-    ps.time_s = smp.snap_time[k];
-    const std::size_t m = smp.snap_size[k];
-    std::vector<double>* dst[7] = {&ps.x, &ps.y, &ps.z, &ps.vx, &ps.vy, &ps.vz, &ps.diameter};
-    for (auto* d : dst) {
-      d->assign(smp.snap_data.begin() + static_cast<long>(off), smp.snap_data.begin() + static_cast<long>(off + m));
-      off += m;
-    }
-    ps.id.assign(smp.snap_id.begin() + static_cast<long>(id_off), smp.snap_id.begin() + static_cast<long>(id_off + m));
-    id_off += m;
-    f.snapshots.push_back(std::move(ps));
-  }
+  run_io::fill_series(f, smp, static_cast<long>(nc));
   r.answer = scene_answer(f, scene.startup_time_s);
   f.summary = run_summary_json(scene, r);
   io::SimulationWriteOptions wo;

@@ -18,9 +18,17 @@
 #include "ect/analysis/fluidization.hpp"
 #include "ect/core/error.hpp"
 #include "ect/core/hash.hpp"
+#include "../scene_toml.hpp"
 
 namespace ect::sim::dpm {
 namespace {
+
+using scene_toml::num;
+using scene_toml::short_num;
+using scene_toml::fmt;
+using scene_toml::TableReader;
+using scene_toml::triple_text;
+using scene_toml::quoted;
 
 constexpr double kCell = 1.25e-3;             // cell size of every preset (thesis Table 4.1: 25 mm / 20)
 constexpr double kThesisWidth = 0.025;        // W of Table 4.1 [m]
@@ -29,160 +37,10 @@ constexpr double kThesisCount = 286000.0;     // Table 4.1
 constexpr double kScaledCollisionDt = 2e-6;   // t_c / 19.4: 50 collision steps per flow step
 constexpr const char* kAxes = "xyz";
 
-// Shortest text that reads back to the same double, always with a '.' or an exponent so that
-// TOML reads it as a float.
-std::string num(double v) {
-  char buf[400];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest, fixed or scientific
-  std::string s(buf, r.ptr);
-  if (s.find('e') != std::string::npos) {  // 0.0005 reads better than 5e-04 while it is short
-    r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed);
-    if (r.ec == std::errc() && r.ptr - buf <= 12) s.assign(buf, r.ptr);
-  }
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // 'n': inf/nan never get here
-  return s;
-}
-
-std::string short_num(double v) {  // for names and messages: 8, 2.5
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 bool whole_multiple(double big, double small) {
   const double r = big / small;
   return std::abs(r - std::round(r)) <= 1e-9 * r && std::round(r) >= 1.0;
 }
-
-// ---------------------------------------------------------------------------------------------
-// Reading: one table at a time, remembering the keys it knows (in order) so that a leftover key is
-// reported with the list of allowed ones.
-class TableReader {
- public:
-  TableReader(const toml::table& t, std::string prefix, std::string source)
-      : t_(t), prefix_(std::move(prefix)), source_(std::move(source)) {}
-
-  std::string key_name(const std::string& k) const { return prefix_.empty() ? k : prefix_ + "." + k; }
-
-  const toml::node* get(const std::string& k) {
-    if (std::find(known_.begin(), known_.end(), k) == known_.end()) known_.push_back(k);
-    return t_.get(k);
-  }
-  [[noreturn]] void type_error(const std::string& k, const char* what, const toml::node& n) const {
-    std::ostringstream os;
-    os << source_ << ": " << key_name(k) << " must be " << what << " (got " << n.type() << ")";
-    throw OptionError(os.str());
-  }
-  void number(const std::string& k, double& out) {
-    if (const toml::node* n = get(k)) {
-      if (!n->is_number()) type_error(k, "a number", *n);
-      out = *n->value<double>();
-    }
-  }
-  void optional_number(const std::string& k, std::optional<double>& out) {
-    if (const toml::node* n = get(k)) {
-      if (!n->is_number()) type_error(k, "a number", *n);
-      out = *n->value<double>();
-    }
-  }
-  void integer(const std::string& k, std::int64_t& out) {
-    if (const toml::node* n = get(k)) {
-      if (!n->is_integer()) type_error(k, "an integer", *n);
-      out = *n->value<std::int64_t>();
-    }
-  }
-  void boolean(const std::string& k, bool& out) {
-    if (const toml::node* n = get(k)) {
-      if (!n->is_boolean()) type_error(k, "true or false", *n);
-      out = *n->value<bool>();
-    }
-  }
-  void string(const std::string& k, std::string& out) {
-    if (const toml::node* n = get(k)) {
-      if (!n->is_string()) type_error(k, "a string", *n);
-      out = *n->value<std::string>();
-    }
-  }
-  template <class E, std::size_t N>
-  void choice(const std::array<std::pair<E, std::string_view>, N>& table, const std::string& k, E& out) {
-    if (const toml::node* n = get(k)) {
-      if (!n->is_string()) type_error(k, "a string", *n);
-      try {
-        out = enum_from_string(table, *n->value<std::string>(), key_name(k));
-      } catch (const OptionError& e) {
-        throw OptionError(source_ + ": " + e.what());
-      }
-    }
-  }
-  // An array of three numbers / integers / booleans.
-  template <class T>
-  void triple(const std::string& k, std::array<T, 3>& out) {
-    const toml::node* n = get(k);
-    if (!n) return;
-    const char* what = std::is_same_v<T, bool>  ? "an array of 3 booleans [x, y, z]"
-                       : std::is_same_v<T, int> ? "an array of 3 integers [x, y, z]"
-                                                : "an array of 3 numbers [x, y, z]";
-    const toml::array* a = n->as_array();
-    if (!a || a->size() != 3) type_error(k, what, *n);
-    for (std::size_t i = 0; i < 3; ++i) {
-      const toml::node& e = *a->get(i);
-      if constexpr (std::is_same_v<T, bool>) {
-        if (!e.is_boolean()) type_error(k, what, *n);
-        out[i] = *e.value<bool>();
-      } else if constexpr (std::is_same_v<T, int>) {
-        if (!e.is_integer()) type_error(k, what, *n);
-        const std::int64_t v = *e.value<std::int64_t>();
-        if (v < -1000000000 || v > 1000000000) type_error(k, what, *n);
-        out[i] = static_cast<int>(v);
-      } else {
-        if (!e.is_number()) type_error(k, what, *n);
-        out[i] = *e.value<double>();
-      }
-    }
-  }
-  const toml::table* table(const std::string& k) {
-    const toml::node* n = get(k);
-    if (!n) return nullptr;
-    if (!n->is_table()) type_error(k, "a table", *n);
-    return n->as_table();
-  }
-  void reject_unknown() const {
-    for (const auto& [k, v] : t_) {
-      const std::string key(k.str());
-      if (std::find(known_.begin(), known_.end(), key) != known_.end()) continue;
-      std::string allowed;
-      for (const auto& a : known_) allowed += (allowed.empty() ? "" : ", ") + a;
-      throw OptionError(source_ + ": unknown key '" + key_name(key) + "' (allowed " +
-                        (prefix_.empty() ? std::string("at the top level") : "in [" + prefix_ + "]") + ": " +
-                        allowed + ")");
-    }
-  }
-
- private:
-  const toml::table& t_;
-  std::string prefix_;
-  std::string source_;
-  std::vector<std::string> known_;
-};
-
-// ---------------------------------------------------------------------------------------------
-// Writing.
-template <class T>
-std::string triple_text(const std::array<T, 3>& v) {
-  std::string s = "[";
-  for (int i = 0; i < 3; ++i) {
-    if (i) s += ", ";
-    if constexpr (std::is_same_v<T, bool>)
-      s += v[i] ? "true" : "false";
-    else if constexpr (std::is_same_v<T, int>)
-      s += std::to_string(v[i]);
-    else
-      s += num(v[i]);
-  }
-  return s + "]";
-}
-
-std::string quoted(const std::string& s) { return "\"" + s + "\""; }  // validated: no quotes or escapes
 
 // The keys, in canonical order (the hash covers exactly this text).
 std::string body_text(const DpmScene& s) {
@@ -235,12 +93,6 @@ std::string body_text(const DpmScene& s) {
     << num(s.inflow_velocity_m_s) << "\n";
   if (s.u_mf_m_s) o << "u_mf_m_s = " << num(*s.u_mf_m_s) << "\n";
   return o.str();
-}
-
-std::string fmt(double v, int sig) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*g", sig, v);
-  return buf;
 }
 
 std::string header_text(const DpmScene& s) {
@@ -521,14 +373,7 @@ std::string scene_to_toml(const DpmScene& scene) {
 std::string scene_hash(const DpmScene& scene) { return io::scene_text_hash(scene_to_toml(scene)); }
 
 DpmScene scene_from_toml(const std::string& text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << source << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
-    throw OptionError(os.str());
-  }
+  const toml::table root = scene_toml::parse(text, source);
   DpmScene s;
   TableReader top(root, "", source);
   top.string("name", s.name);
@@ -610,35 +455,10 @@ DpmScene scene_from_toml(const std::string& text, const std::string& source) {
   return s;
 }
 
-DpmScene read_scene(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError(path + ": cannot open scene file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return scene_from_toml(ss.str(), path);
-}
+DpmScene read_scene(const std::string& path) { return scene_from_toml(scene_toml::read_text_file(path), path); }
 
 void write_scene(const DpmScene& scene, const std::string& path) {
-  const std::string text = scene_to_toml(scene);
-  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw Error(path + ": cannot open " + tmp + " for writing");
-    out << text;
-    out.close();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw Error(path + ": write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw Error(path + ": cannot rename temporary " + tmp + " into place: " + ec.message());
-  }
+  scene_toml::write_text_atomic(path, scene_to_toml(scene));
 }
 
 // -------------------------------------------------------------------------------------------------

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "ect/core/error.hpp"
@@ -15,8 +16,8 @@ constexpr double kMuDiluteFactor = 1.01600 * 5.0 / 96.0 * kPi;       // Table 2.
 constexpr double kKappaDiluteFactor = 1.02513 * 75.0 / 384.0 * kPi;  // Table 2.3, kappa_s
 
 void check_eps(double eps_s, double limit, const char* where) {
-  require(std::isfinite(eps_s) && eps_s >= 0.0 && eps_s < limit, where, "eps_s (solids fraction)", eps_s,
-          "finite and 0 <= eps_s < " + detail::to_text(limit));
+  if (!(std::isfinite(eps_s) && eps_s >= 0.0 && eps_s < limit)) [[unlikely]]
+    require(false, where, "eps_s (solids fraction)", eps_s, "finite and 0 <= eps_s < " + detail::to_text(limit));
 }
 
 // theta must be a temperature; below kThetaMin it is evaluated at the thesis minimum.
@@ -89,6 +90,36 @@ double radial_g0(RadialModel model, double eps_s, double eps_s_max) {
   throw Error("internal: unknown radial model");
 }
 
+double radial_g0_derivative(RadialModel model, double eps_s, double eps_s_max) {
+  const double g0 = radial_g0(model, eps_s, eps_s_max);
+  const double x = eps_s / eps_s_max;
+  switch (model) {
+    case RadialModel::kMaAhmadi: {
+      const double num = 1.0 + eps_s * (2.5 + eps_s * (4.5904 + eps_s * 4.515439));
+      const double dnum = 2.5 + eps_s * (2.0 * 4.5904 + eps_s * 3.0 * 4.515439);
+      return g0 * (dnum / num + 0.67802 * 3.0 * x * x / (eps_s_max * (1.0 - x * x * x)));
+    }
+    case RadialModel::kCarnahanStarling: {
+      const double ef = 1.0 - eps_s;
+      return -0.5 / (ef * ef * ef) + 3.0 * (1.0 - 0.5 * eps_s) / (ef * ef * ef * ef);
+    }
+    case RadialModel::kSinclairJackson:
+      // d/dx (1 - x^(1/3))^-1 = g0^2 x^(-2/3) / 3; infinite at eps_s = 0 (not analytic there).
+      return eps_s > 0.0 ? g0 * g0 / (3.0 * eps_s_max * std::cbrt(x * x)) : std::numeric_limits<double>::infinity();
+    case RadialModel::kLunSavage:
+      return 2.5 * std::pow(1.0 - x, -2.5 * eps_s_max - 1.0);
+  }
+  throw Error("internal: unknown radial model");
+}
+
+double solids_pressure_derivative(const KtgfOptions& o, double eps_s, double theta) {
+  const double th = checked_theta(theta, "solids pressure derivative");
+  const double g0 = checked_g0(o, eps_s, "solids pressure derivative");
+  const double dg0 = radial_g0_derivative(o.radial, eps_s, o.eps_s_max);
+  const double e1 = 1.0 + o.restitution;
+  return o.rho_s_kg_m3 * th * (1.0 + 4.0 * e1 * eps_s * g0 + 2.0 * e1 * eps_s * eps_s * dg0);
+}
+
 double solids_pressure(const KtgfOptions& o, double eps_s, double theta) {
   const double th = checked_theta(theta, "solids pressure");
   const double g0 = checked_g0(o, eps_s, "solids pressure");
@@ -146,6 +177,10 @@ KtgfPoint ktgf_point(const KtgfOptions& o, double eps_s, double theta) {
   p.eps_mu_s = eps_mu(o, eps_s, p.g0, scale);
   p.eps_kappa_s = eps_kappa(o, eps_s, p.g0, scale);
   p.gamma_coef = gamma_coef(o, eps_s, p.g0, th, 0.0);
+  const double dg0 = o.radial == RadialModel::kSinclairJackson && eps_s == 0.0
+                         ? 0.0
+                         : radial_g0_derivative(o.radial, eps_s, o.eps_s_max);
+  p.dp_s_deps = o.rho_s_kg_m3 * th * (1.0 + 4.0 * e1 * eps_s * p.g0 + 2.0 * e1 * eps_s * eps_s * dg0);
   return p;
 }
 
@@ -204,6 +239,23 @@ double JohnsonJacksonFriction::viscosity(double eps_s) const { return 0.5 * pres
 void TfmClosureOptions::validate() const {
   ktgf.validate();
   if (friction == FrictionModel::kJohnsonJackson) johnson_jackson.validate();
+  if (friction == FrictionModel::kPlastic) plastic.validate();
+}
+
+void PlasticFrictionOptions::validate() const {
+  const std::string w = "closures.plastic";
+  require(std::isfinite(coef_pa) && coef_pa > 0.0, w, "coef_pa", coef_pa, "finite and > 0");
+  require(std::isfinite(exponent) && exponent >= 2.0 && exponent <= 20.0, w, "exponent", exponent, "in [2, 20]");
+  require(std::isfinite(eps_s_star) && eps_s_star > 0.0 && eps_s_star < 1.0, w, "eps_s_star", eps_s_star,
+          "in (0, 1)");
+}
+
+double PlasticFrictionOptions::pressure(double eps_s) const {
+  return eps_s > eps_s_star ? coef_pa * std::pow(eps_s - eps_s_star, exponent) : 0.0;
+}
+
+double PlasticFrictionOptions::derivative(double eps_s) const {
+  return eps_s > eps_s_star ? coef_pa * exponent * std::pow(eps_s - eps_s_star, exponent - 1.0) : 0.0;
 }
 
 }  // namespace ect::sim::tfm

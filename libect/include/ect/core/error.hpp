@@ -35,15 +35,22 @@ std::string to_text(const T& v) {
 }
 }  // namespace detail
 
-// Throws OptionError("<where>: <field> = <value> violates <constraint>") unless ok.
-template <class T>
-void require(bool ok, const std::string& where, const std::string& field, const T& value,
-             const std::string& constraint) {
-  if (!ok) {
-    std::string msg = where.empty() ? "" : where + ": ";
-    msg += field + " = " + detail::to_text(value) + " violates " + constraint;
-    throw OptionError(msg);
-  }
+// Throws OptionError("<where>: <field> = <value> violates <constraint>") unless ok. The strings are
+// only built on failure (the checks sit in per-cell loops of the solvers); where, field and constraint
+// may be anything a std::string can be made from.
+namespace detail {
+[[noreturn]] inline void fail_require(const std::string& where, const std::string& field, const std::string& value,
+                                      const std::string& constraint) {
+  std::string msg = where.empty() ? "" : where + ": ";
+  msg += field + " = " + value + " violates " + constraint;
+  throw OptionError(msg);
+}
+}  // namespace detail
+
+template <class W, class F, class T, class C>
+inline void require(bool ok, const W& where, const F& field, const T& value, const C& constraint) {
+  if (!ok) [[unlikely]]
+    detail::fail_require(std::string(where), std::string(field), detail::to_text(value), std::string(constraint));
 }
 
 }  // namespace ect

@@ -54,6 +54,9 @@
 //            nu_f = 0.5 s (p_f / rho) sin(phi_f) to the phase stress; the 0.5 s factor and delta_min = 0.05
 //            (alphaDeltaMin) are recalled from OpenFOAM's source, not re-read: docs/tfm.md section 4)
 //   phi_f is given in degrees and converted to radians once, in the JohnsonJacksonFriction constructor.
+//   plastic (the packing limiter of MFiX's Schaeffer model, P* = 1e25 (eps_g* - eps_g)^10 Pa):
+//     p_f = coef (eps_s - eps_s*)^n for eps_s > eps_s*, else 0; no frictional viscosity. It only keeps
+//     eps_s from reaching the radial limit where theta is too small for p_s to resist compaction.
 #include <array>
 #include <string>
 #include <string_view>
@@ -88,10 +91,11 @@ inline constexpr std::array<std::pair<TfmDrag, std::string_view>, 4> kTfmDragNam
 inline std::string to_string(TfmDrag m) { return enum_to_string(kTfmDragNames, m); }
 inline TfmDrag tfm_drag_from_string(std::string_view s) { return enum_from_string(kTfmDragNames, s, "drag"); }
 
-enum class FrictionModel { kNone, kJohnsonJackson };
-inline constexpr std::array<std::pair<FrictionModel, std::string_view>, 2> kFrictionModelNames{{
+enum class FrictionModel { kNone, kJohnsonJackson, kPlastic };
+inline constexpr std::array<std::pair<FrictionModel, std::string_view>, 3> kFrictionModelNames{{
     {FrictionModel::kNone, "none"},
     {FrictionModel::kJohnsonJackson, "johnson-jackson"},
+    {FrictionModel::kPlastic, "plastic"},
 }};
 inline std::string to_string(FrictionModel m) { return enum_to_string(kFrictionModelNames, m); }
 inline FrictionModel friction_model_from_string(std::string_view s) {
@@ -116,9 +120,15 @@ double radial_limit(RadialModel model, double eps_s_max);
 double radial_g0(RadialModel model, double eps_s, double eps_s_max = kMaAhmadiEpsMax);
 inline double radial_g0(const KtgfOptions& o, double eps_s) { return radial_g0(o.radial, eps_s, o.eps_s_max); }
 
+// dg0/deps_s [-] (analytic); same domain as radial_g0 (sinclair-jackson: infinite at eps_s = 0).
+double radial_g0_derivative(RadialModel model, double eps_s, double eps_s_max = kMaAhmadiEpsMax);
+
 // Table 2.3 closures. eps_s as radial_g0 (mu_s, kappa_s additionally eps_s > 0); theta finite and >= 0,
 // evaluated as max(theta, kThetaMin). The options are not re-validated here (call validate() once).
 double solids_pressure(const KtgfOptions& o, double eps_s, double theta);   // p_s [Pa], total
+// dp_s/deps_s at fixed theta [Pa]: rho_s theta [1 + 4(1+e) eps_s g0 + 2(1+e) eps_s^2 dg0/deps_s]; the
+// solids compressibility of the solver's eps_s correction.
+double solids_pressure_derivative(const KtgfOptions& o, double eps_s, double theta);
 double bulk_viscosity(const KtgfOptions& o, double eps_s, double theta);    // lambda_s [Pa s], per unit eps_s
 double shear_viscosity(const KtgfOptions& o, double eps_s, double theta);   // mu_s [Pa s], per unit eps_s
 double conductivity(const KtgfOptions& o, double eps_s, double theta);      // kappa_s [kg/(m s)], per unit eps_s
@@ -137,6 +147,7 @@ struct KtgfPoint {
   double eps_mu_s = 0;     // eps_s mu_s [Pa s]
   double eps_kappa_s = 0;  // eps_s kappa_s [kg/(m s)]
   double gamma_coef = 0;   // gamma / theta [kg m^-3 s^-1], div u_s = 0 part
+  double dp_s_deps = 0;    // dp_s/deps_s at fixed theta [Pa] (sinclair-jackson at eps_s = 0: the dg0 term taken as 0)
 };
 KtgfPoint ktgf_point(const KtgfOptions& o, double eps_s, double theta);
 
@@ -173,12 +184,23 @@ class JohnsonJacksonFriction {
   double sin_angle_ = 0;
 };
 
+// Packing limiter (FrictionModel::kPlastic), MFiX constants by default.
+struct PlasticFrictionOptions {
+  double coef_pa = 1e25;     // P*
+  double exponent = 10.0;    // n
+  double eps_s_star = 0.63;  // solids fraction where it starts (MFiX ep_star = 1 - eps_g*)
+  void validate() const;
+  double pressure(double eps_s) const;    // p_f [Pa]
+  double derivative(double eps_s) const;  // dp_f/deps_s [Pa]
+};
+
 // The closure choices of one TFM run (what the solver's Options will embed).
 struct TfmClosureOptions {
   KtgfOptions ktgf{};
   TfmDrag drag = TfmDrag::kKochHill;
   FrictionModel friction = FrictionModel::kNone;
   JohnsonJacksonOptions johnson_jackson{};  // used when friction = johnson-jackson
+  PlasticFrictionOptions plastic{};          // used when friction = plastic
   // Validates ktgf always and johnson_jackson when it is selected (messages name the nested field).
   void validate() const;
 };
