@@ -315,7 +315,13 @@ TfmScene make_tfm_scene(const TfmSceneOptions& o) {
     s.excess_mode = false;
     s.velocity_m_s = *o.velocity_m_s;
   }
-  if (o.end_s) s.end_s = *o.end_s;
+  if (o.end_s) {
+    s.end_s = *o.end_s;
+    // A run shorter than the preset's start-up keeps a fifth of it for the statistics' start-up.
+    if (s.startup_s >= s.end_s) s.startup_s = 0.2 * s.end_s;
+    for (double* iv : {&s.porosity_frame_interval_s, &s.pressure_sample_interval_s, &s.tracer_interval_s})
+      *iv = std::min(*iv, s.end_s);
+  }
   if (o.name) s.name = *o.name;
   s.validate();
   return s;

@@ -131,7 +131,7 @@ struct TfmSceneOptions {
   double pressure_bar = 1.0;
   std::optional<double> excess_velocity_m_s;  // excludes velocity_m_s
   std::optional<double> velocity_m_s;         // u_sup
-  std::optional<double> end_s;
+  std::optional<double> end_s;  // at or below the preset's start-up: start-up = end_s / 5
   std::optional<std::string> name;
 };
 // A preset at a pressure; the domain is twice as high at >= 32 bar for table5.4/ci (thesis 5.4:
