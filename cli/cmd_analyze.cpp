@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "analyze_simulation.hpp"
 #include "command.hpp"
 #include "options.hpp"
 #include "ect/analysis/analyze.hpp"
@@ -43,6 +44,9 @@ int run(K kind, const AnalyzeArgs& a) {
   // Everything is checked and analysed before the output folder is made.
   a.opt.validate();
   a.fig.validate();
+  // Simulation files go to the simulation PDF (pdf) or are refused with the subcommands that take them.
+  if (simulation_inputs(ea::to_string(kind), a.tomograms))
+    return analyze_simulation_pdf(a.tomograms, a.opt.labels, a.opt.window, a.opt.bin_width, a.out_dir, a.json);
   std::optional<geometry::Sensor> sensor;
   if (!a.sensor.empty()) sensor = geometry::load_sensor(a.sensor);
   const ea::AnalysisReport report = ea::analyse(
@@ -78,7 +82,9 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
   const bool pictures = kind == K::kAll;
   ea::AnalyzeOptions& o = a.opt;
   Binder b(sub, "analysis::AnalyzeOptions");
-  sub->add_option("tomograms", a.tomograms, "Tomogram files (HDF5), one run each")
+  sub->add_option("tomograms", a.tomograms,
+                  pdf && !pictures ? "Tomogram files (HDF5), one run each, or simulation files (bed-cell PDF)"
+                                   : "Tomogram files (HDF5), one run each")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--output-dir", a.out_dir, "Output directory (JSON, CSV, PNG, SVG)")->required();
@@ -131,7 +137,8 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
 
 const CommandRegistrar kRegistrar("analyze", [](CLI::App& app) {
   auto* cmd = app.add_subcommand("analyze", "Porosity PDF, radial profiles, fluctuation, twin-plane velocity and "
-                                            "spectra of tomograms (thesis section 6.3)");
+                                            "spectra of tomograms (thesis section 6.3); bubbles, pressure spectra, "
+                                            "granular temperature and mixing of simulations (chapters 4, 5)");
   cmd->require_subcommand(1);
   static const std::array<std::pair<K, const char*>, 6> kHelp{{
       {K::kPdf, "Porosity PDF per plane (bin width 0.01, values above 1 kept) and series overlay"},
@@ -154,7 +161,9 @@ const CommandRegistrar kRegistrar("analyze", [](CLI::App& app) {
     add_options(sub, kind, *args);
     subs->push_back({kind, sub, args});
   }
-  return std::function<int()>([subs] {
+  auto simulation = add_simulation_analyses(cmd);
+  return std::function<int()>([subs, simulation] {
+    if (const auto code = simulation()) return *code;
     for (const auto& s : *subs)
       if (s.app->parsed()) return run(s.kind, *s.args);
     return kExitUsage;

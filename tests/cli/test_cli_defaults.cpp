@@ -28,6 +28,7 @@
 #include "ect/io/tomogram_file.hpp"
 #include "ect/pipeline/reconstruct_run.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
+#include "ect/sim/analytics/simulation_analytics.hpp"
 #include "ect/sim/dpm/bench_case.hpp"
 #include "ect/sim/dpm/run.hpp"
 #include "ect/sim/dpm/scene.hpp"
@@ -69,6 +70,11 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"analyze radial", {"tomograms", "--output-dir", "--json"}},
     {"analyze spectrum", {"tomograms", "--output-dir", "--json"}},
     {"analyze velocity", {"tomograms", "--output-dir", "--sensor", "--json"}},
+    // Simulation analyses: the input file (positional `run`) and the outputs.
+    {"analyze bubbles", {"run", "--output-dir", "--json"}},
+    {"analyze pressure", {"run", "--output-dir", "--json"}},
+    {"analyze granular", {"run", "--output-dir", "--json"}},
+    {"analyze mixing", {"run", "--output-dir", "--json"}},
     // The particle overrides default to the preset's values (--particles).
     {"umf", {"--diameter-m", "--density", "--sphericity", "--eps-mf", "--json"}},
     // --sim, --truth: input files.
@@ -264,6 +270,20 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "header"] = txt(io::to_string(o.header));
     t[p + "time_column"] = txt(io::to_string(o.time_column));
     t[p + "importer"] = txt(o.importer);
+  }
+  {
+    const sim::analytics::SimulationAnalysisOptions o;
+    const std::string p = "sim::analytics::SimulationAnalysisOptions.";
+    t[p + "window"] = txt(o.window);
+    t[p + "bubbles.eps_min"] = num(o.bubbles.eps_min);
+    t[p + "bubbles.eps_max"] = num(o.bubbles.eps_max);
+    t[p + "bubbles.min_radius_m"] = num(o.bubbles.min_radius_m);
+    t[p + "bubbles.equivalent_shape"] = txt(analysis::to_string(o.bubbles.equivalent_shape));
+    t[p + "passage_relative_height"] = num(o.passage_relative_height);
+    t[p + "pressure.fft_points"] = num(o.pressure.fft_points);
+    t[p + "pressure.welch.segment_length"] = num(o.pressure.welch.segment_length);
+    t[p + "mixing_windows"] = num(o.mixing_windows);
+    t[p + "mixing.neighbours"] = num(o.mixing.neighbours);
   }
   {
     const analysis::AnalyzeOptions o;

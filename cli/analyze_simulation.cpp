@@ -1,0 +1,182 @@
+// ect analyze bubbles|pressure|granular|mixing (simulation files) and ect analyze pdf on
+// simulation files. Thin: the analyses, their JSON and CSV tables are in
+// ect::sim::analytics (simulation_analytics.hpp) and ect::comparison (simulation PDF);
+// this file binds the options, checks the file kinds and writes the outputs.
+#include "analyze_simulation.hpp"
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "command.hpp"
+#include "ect/analysis/porosity_pdf.hpp"
+#include "ect/comparison/simulation_pdf.hpp"
+#include "ect/core/error.hpp"
+#include "ect/io/formats.hpp"
+#include "ect/sim/analytics/simulation_analytics.hpp"
+#include "options.hpp"
+
+namespace ect::cli {
+namespace {
+
+namespace fs = std::filesystem;
+namespace an = ect::sim::analytics;
+using SK = an::SimulationAnalysisKind;
+
+constexpr const char* kSimulationCommands = "pdf, bubbles, pressure, granular, mixing";
+constexpr const char* kTomogramCommands = "pdf, radial, fluctuation, velocity, spectrum, all";
+
+struct SimArgs {
+  std::string file;
+  std::string out_dir;
+  bool json = false;
+  an::SimulationAnalysisOptions opt;
+};
+
+void write_outputs(const fs::path& dir, const nlohmann::json& summary,
+                   const std::vector<std::pair<std::string, std::string>>& tables, bool json) {
+  fs::create_directories(dir);
+  nlohmann::json j = summary;
+  std::vector<std::string> files;
+  for (const auto& [name, text] : tables) {
+    write_text_file_atomic((dir / name).string(), text);
+    files.push_back((dir / name).string());
+  }
+  j["files"] = files;
+  write_text_file_atomic((dir / "analysis.json").string(), j.dump(2) + "\n");
+  if (json)
+    std::cout << j.dump(2) << "\n";
+  else
+    std::cout << "wrote " << files.size() + 1 << " files to " << dir.string() << " (summary: analysis.json)\n";
+}
+
+int run(SK kind, const SimArgs& a) {
+  const io::FileKind k = io::detect_file_kind(a.file);
+  if (k != io::FileKind::kSimulation)
+    throw OptionError("ect analyze " + an::to_string(kind) + ": " + a.file + " is a " + io::to_string(k) +
+                      " file; " + an::to_string(kind) + " analyses simulation files (tomograms: ect analyze " +
+                      kTomogramCommands + ")");
+  const an::SimulationAnalysis r = an::analyse_simulation(kind, a.file, a.opt);
+  write_outputs(a.out_dir, r.summary, r.tables, a.json);
+  return kExitOk;
+}
+
+void add_options(CLI::App* sub, SK kind, SimArgs& a) {
+  an::SimulationAnalysisOptions& o = a.opt;
+  Binder b(sub, "sim::analytics::SimulationAnalysisOptions");
+  sub->add_option("run", a.file, "Simulation file (HDF5) of a DPM or TFM run")->required()->check(CLI::ExistingFile);
+  sub->add_option("-o,--output-dir", a.out_dir, "Output directory (JSON, CSV)")->required();
+  b.value("--window", o.window, "window",
+          "Analysis window begin:end in seconds of the run (default: from the scene's start-up time to the end)");
+  if (kind == SK::kBubbles) {
+    b.value("--eps-min", o.bubbles.eps_min, "bubbles.eps_min", "Lower limit of the local threshold (eq. 4.6)");
+    b.value("--eps-max", o.bubbles.eps_max, "bubbles.eps_max", "Upper limit of the local threshold (eq. 4.7)");
+    b.value("--min-radius-m", o.bubbles.min_radius_m, "bubbles.min_radius_m",
+            "Bubbles with a smaller equivalent radius are dropped [m]");
+    b.choice("--shape", o.bubbles.equivalent_shape, ect::analysis::equivalent_shape_from_string,
+             "bubbles.equivalent_shape", "Equivalent radius of a sphere or of a circle through the depth: sphere | circle");
+    b.value("--passage-relative-height", o.passage_relative_height, "passage_relative_height",
+            "Plane of the passage frequency, in units of the packed bed height");
+  }
+  if (kind == SK::kPressure) {
+    b.value("--fft-points", o.pressure.fft_points, "pressure.fft_points", "Periodogram length [samples]");
+    b.value("--segment-length", o.pressure.welch.segment_length, "pressure.welch.segment_length",
+            "Welch segment length [samples]");
+  }
+  if (kind == SK::kMixing) {
+    b.value("--windows", o.mixing_windows, "mixing_windows", "Overlapping windows for the t95 error margins");
+    b.value("--neighbours", o.mixing.neighbours, "mixing.neighbours", "Nearest neighbours of eq. 5.26");
+  }
+  sub->add_flag("--json", a.json, "Print the JSON summary on stdout");
+}
+
+}  // namespace
+
+std::function<std::optional<int>()> add_simulation_analyses(CLI::App* analyze) {
+  static const std::array<std::pair<SK, const char*>, 4> kHelp{{
+      {SK::kBubbles, "Bubbles of a simulation's porosity field (eq. 4.6-4.9): sizes, rise velocity, passage frequency"},
+      {SK::kPressure, "Spectra of a simulation's bed pressure drop (2048-point and Welch), dominant frequency, std"},
+      {SK::kGranular, "Granular temperature of a simulation's particles on sampling cells (eq. 4.10-4.14)"},
+      {SK::kMixing, "Mixing indices of a simulation's particles (section 5.3), fits and t95 over windows"},
+  }};
+  struct Sub {
+    SK kind;
+    CLI::App* app;
+    std::shared_ptr<SimArgs> args;
+  };
+  auto subs = std::make_shared<std::vector<Sub>>();
+  for (const auto& [kind, help] : kHelp) {
+    auto args = std::make_shared<SimArgs>();
+    auto* sub = analyze->add_subcommand(an::to_string(kind), help);
+    add_options(sub, kind, *args);
+    subs->push_back({kind, sub, args});
+  }
+  return [subs]() -> std::optional<int> {
+    for (const auto& s : *subs)
+      if (s.app->parsed()) return run(s.kind, *s.args);
+    return std::nullopt;
+  };
+}
+
+bool simulation_inputs(const std::string& command, const std::vector<std::string>& files) {
+  long sims = 0;
+  for (const auto& f : files) {
+    const io::FileKind k = io::detect_file_kind(f);
+    if (k == io::FileKind::kSimulation) {
+      if (command != "pdf")
+        throw OptionError("ect analyze " + command + ": " + f + " is a simulation file; " + command +
+                          " analyses tomograms (simulation files: ect analyze " + kSimulationCommands + ")");
+      ++sims;
+    } else if (k != io::FileKind::kTomogram) {
+      throw OptionError("ect analyze " + command + ": " + f + " is a " + io::to_string(k) +
+                        " file, not a tomogram or simulation file");
+    }
+  }
+  if (sims > 0 && sims != static_cast<long>(files.size()))
+    throw OptionError("ect analyze pdf: the inputs mix tomogram and simulation files; analyse each kind on its own "
+                      "(ect compare overlays them)");
+  return sims > 0;
+}
+
+int analyze_simulation_pdf(const std::vector<std::string>& files, const std::vector<std::string>& labels,
+                           const std::string& window, double bin_width, const std::string& out_dir, bool json) {
+  if (!labels.empty() && labels.size() != files.size())
+    throw OptionError("ect analyze pdf: " + std::to_string(labels.size()) + " labels for " +
+                      std::to_string(files.size()) + " files");
+  comparison::SimulationPdfOptions o;
+  o.window = window;
+  o.bin_width = bin_width;
+  o.sensitivity = false;
+  o.validate();
+  std::vector<comparison::SimulationPdf> pdfs;
+  for (const auto& f : files) pdfs.push_back(comparison::simulation_porosity_pdf(f, o));
+  nlohmann::json runs = nlohmann::json::array();
+  std::vector<std::pair<std::string, std::string>> tables;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    const std::string label = labels.empty() ? fs::path(files[i]).stem().string() : labels[i];
+    const auto& p = pdfs[i];
+    nlohmann::json r = {{"file", files[i]},
+                        {"label", label},
+                        {"pdf", analysis::to_json(p.pdf)},
+                        {"bed_height_rule", p.bed_height_rule},
+                        {"window_s", {p.selection.window_begin_s, std::isfinite(p.selection.window_end_s)
+                                                                      ? nlohmann::json(p.selection.window_end_s)
+                                                                      : nlohmann::json(nullptr)}},
+                        {"frames", p.selection.frames()},
+                        {"cells_per_frame", p.cells_per_frame}};
+    runs.push_back(r);
+    std::ostringstream csv;
+    csv.precision(10);
+    csv << "porosity_lo,porosity_hi,count,density\n";
+    for (int k = 0; k < p.pdf.bin_count(); ++k)
+      csv << p.pdf.lower_edge + k * p.pdf.bin_width << ',' << p.pdf.lower_edge + (k + 1) * p.pdf.bin_width << ','
+          << p.pdf.counts[static_cast<std::size_t>(k)] << ',' << p.pdf.density[k] << '\n';
+    tables.emplace_back("pdf_" + label + ".csv", csv.str());
+  }
+  write_outputs(out_dir, {{"command", "pdf"}, {"kind", "simulation"}, {"runs", runs}}, tables, json);
+  return kExitOk;
+}
+
+}  // namespace ect::cli

@@ -1,0 +1,327 @@
+#include "ect/sim/analytics/simulation_analytics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <optional>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "ect/core/error.hpp"
+#include "ect/io/simulation_file.hpp"
+
+namespace ect::sim::analytics {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+struct Window {
+  double begin = 0.0, end = kInf;
+  std::string rule;
+};
+
+std::optional<double> side(const std::string& s, const std::string& text) {
+  if (s.empty()) return std::nullopt;
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(s, &used);
+  } catch (const std::logic_error&) {
+    used = 0;
+  }
+  if (used != s.size() || !std::isfinite(v))
+    throw OptionError("simulation analysis: window = '" + text + "' violates the form begin:end (numbers in s, either side may be empty)");
+  return v;
+}
+
+struct SceneFacts {
+  std::optional<double> startup_s, packed_height_m;
+};
+SceneFacts scene_facts(const std::string& text, const std::string& path) {
+  SceneFacts f;
+  toml::table t;
+  try {
+    t = toml::parse(text);
+  } catch (const toml::parse_error& e) {
+    throw DataError(path + ": /scene is not valid TOML: " + std::string(e.description()));
+  }
+  if (auto v = t["time"]["startup_s"].value<double>()) f.startup_s = *v;
+  if (auto v = t["particles"]["packed_height_m"].value<double>()) f.packed_height_m = *v;
+  return f;
+}
+
+Window resolve_window(const std::string& text, const SceneFacts& facts) {
+  Window w;
+  if (text.empty()) {
+    w.begin = facts.startup_s.value_or(0.0);
+    w.rule = facts.startup_s ? "startup" : "all";
+    return w;
+  }
+  const auto colon = text.find(':');
+  if (colon == std::string::npos || text.find(':', colon + 1) != std::string::npos)
+    throw OptionError("simulation analysis: window = '" + text + "' violates the form begin:end");
+  w.begin = side(text.substr(0, colon), text).value_or(-kInf);
+  w.end = side(text.substr(colon + 1), text).value_or(kInf);
+  if (!(w.begin < w.end)) throw OptionError("simulation analysis: window = '" + text + "' violates begin < end");
+  w.rule = "option";
+  return w;
+}
+
+bool inside(double t, const Window& w) { return t >= w.begin && t < w.end; }
+
+std::string csv_number(double v) {
+  if (!std::isfinite(v)) return "";
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+
+// Rows of a snapshot sorted by id (snapshots may reorder particles).
+std::vector<std::size_t> id_order(const io::ParticleSnapshot& s) {
+  std::vector<std::size_t> order(static_cast<std::size_t>(s.size()));
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  if (!s.id.empty())
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return s.id[a] < s.id[b]; });
+  return order;
+}
+
+Box file_box(const io::SimulationGrid& g) { return {{g.lo_m[0], g.lo_m[1], g.lo_m[2]}, {g.hi_m[0], g.hi_m[1], g.hi_m[2]}}; }
+
+nlohmann::json window_json(const Window& w) {
+  return {{"begin_s", num(w.begin)}, {"end_s", num(w.end)}, {"rule", w.rule}};
+}
+
+SimulationAnalysis bubbles(const std::string& path, const SimulationAnalysisOptions& o, const Window& w,
+                           const SceneFacts& facts) {
+  const io::SimulationFile head = io::read_simulation_header(path);
+  const io::SimulationGrid& g = head.header.grid;
+  analysis::FieldGrid fg;
+  fg.cells = g.cells;
+  fg.lo_m = g.lo_m;
+  for (int a = 0; a < 3; ++a) fg.cell_size_m[static_cast<std::size_t>(a)] = g.cell_size_m(a);
+  fg.mask = g.mask;
+  analysis::BubbleOptions bo = o.bubbles;
+  if (std::isnan(bo.passage_height_m) && facts.packed_height_m && *facts.packed_height_m > 0.0)
+    bo.passage_height_m = o.passage_relative_height * *facts.packed_height_m;
+  long begin = -1, end = -1;
+  for (long f = 0; f < head.frame_count(); ++f)
+    if (inside(head.frame_time_s[f], w)) {
+      if (begin < 0) begin = f;
+      end = f + 1;
+    }
+  if (begin < 0)
+    throw OptionError(path + ": the window [" + csv_number(w.begin) + ", " + csv_number(w.end) +
+                      ") s holds none of the " + std::to_string(head.frame_count()) + " porosity frames");
+  analysis::BubbleAnalysis an(fg, bo);
+  const long chunk = 32;  // frames read at a time (memory: chunk x cells)
+  for (long f0 = begin; f0 < end; f0 += chunk) {
+    const long f1 = std::min(end, f0 + chunk);
+    const Eigen::MatrixXd frames = io::read_porosity_frames(path, f0, f1);
+    for (long f = f0; f < f1; ++f)
+      an.add_frame(head.frame_time_s[f],
+                   std::span<const double>(frames.col(f - f0).data(), static_cast<std::size_t>(frames.rows())));
+  }
+  const analysis::BubbleSummary s = an.summary();
+  SimulationAnalysis out;
+  out.summary = analysis::to_json(s);
+  out.summary["passage_relative_height"] = o.passage_relative_height;
+  std::ostringstream rows, vel, pdf, rh, vr;
+  rows << "frame,time_s,x_m,y_m,z_m,radius_m,cells\n";
+  for (const auto& r : s.rows)
+    rows << r.frame << ',' << csv_number(r.time_s) << ',' << csv_number(r.centroid_m[0]) << ','
+         << csv_number(r.centroid_m[1]) << ',' << csv_number(r.centroid_m[2]) << ',' << csv_number(r.radius_m) << ','
+         << r.cells << '\n';
+  vel << "time_s,height_m,radius_m,vx_m_s,vy_m_s,vz_m_s,davidson_harrison_m_s\n";
+  for (const auto& v : s.velocities)
+    vel << csv_number(v.time_s) << ',' << csv_number(v.height_m) << ',' << csv_number(v.radius_m) << ','
+        << csv_number(v.velocity_m_s[0]) << ',' << csv_number(v.velocity_m_s[1]) << ','
+        << csv_number(v.velocity_m_s[2]) << ',' << csv_number(v.davidson_harrison_m_s) << '\n';
+  pdf << "radius_lo_m,radius_hi_m,count,density_per_m\n";
+  for (const auto& b : s.size_pdf)
+    pdf << csv_number(b.lo) << ',' << csv_number(b.hi) << ',' << b.count << ',' << csv_number(b.value) << '\n';
+  rh << "height_lo_m,height_hi_m,count,mean_radius_m\n";
+  for (const auto& b : s.radius_vs_height)
+    rh << csv_number(b.lo) << ',' << csv_number(b.hi) << ',' << b.count << ',' << csv_number(b.value) << '\n';
+  vr << "radius_lo_m,radius_hi_m,count,mean_vz_m_s,davidson_harrison_m_s\n";
+  for (const auto& b : s.velocity_vs_radius)
+    vr << csv_number(b.lo) << ',' << csv_number(b.hi) << ',' << b.count << ',' << csv_number(b.value) << ','
+       << csv_number(b.value2) << '\n';
+  out.tables = {{"bubbles.csv", rows.str()},
+                {"bubble_velocities.csv", vel.str()},
+                {"bubble_size_pdf.csv", pdf.str()},
+                {"bubble_radius_vs_height.csv", rh.str()},
+                {"bubble_velocity_vs_radius.csv", vr.str()}};
+  return out;
+}
+
+SimulationAnalysis pressure(const std::string& path, const SimulationAnalysisOptions& o, const Window& w) {
+  const io::SimulationFile head = io::read_simulation_header(path);
+  analysis::PressureSpectrumOptions po = o.pressure;
+  po.window_begin_s = w.begin;
+  po.window_end_s = w.end;
+  if (head.pressure_time_s.size() == 0) throw DataError(path + ": /pressure holds no samples");
+  const analysis::PressureSpectrum s =
+      analysis::pressure_drop_spectrum(head.pressure_time_s, head.p_bottom_pa, head.p_top_pa, po);
+  SimulationAnalysis out;
+  out.summary = analysis::to_json(s);
+  out.summary["pressure_pa"] = head.header.pressure_pa;
+  auto table = [](const analysis::PowerSpectrum& p) {
+    std::ostringstream os;
+    os << "frequency_hz,psd_pa2_per_hz\n";
+    for (Eigen::Index k = 0; k < p.psd.size(); ++k)
+      os << csv_number(p.frequency_hz[k]) << ',' << csv_number(p.psd[k]) << '\n';
+    return os.str();
+  };
+  out.tables = {{"pressure_welch.csv", table(s.welch)}, {"pressure_periodogram.csv", table(s.periodogram)}};
+  return out;
+}
+
+std::vector<long> snapshots_in(const io::SimulationFile& head, const Window& w, const std::string& path) {
+  std::vector<long> idx;
+  for (long s = 0; s < static_cast<long>(head.snapshot_time_s.size()); ++s)
+    if (inside(head.snapshot_time_s[s], w)) idx.push_back(s);
+  if (idx.empty())
+    throw OptionError(path + ": the window [" + csv_number(w.begin) + ", " + csv_number(w.end) + ") s holds none of the " +
+                      std::to_string(head.snapshot_time_s.size()) + " particle snapshots");
+  return idx;
+}
+
+SimulationAnalysis granular(const std::string& path, const SimulationAnalysisOptions& o, const Window& w) {
+  const io::SimulationFile head = io::read_simulation_header(path);
+  const std::vector<long> idx = snapshots_in(head, w, path);
+  GranularOptions go = o.granular;
+  if (!(go.default_diameter_m > 0.0)) go.default_diameter_m = head.header.particle_diameter_m;
+  GranularTemperature gt(file_box(head.header.grid), go);
+  for (long i : idx) {
+    const io::ParticleSnapshot s = io::read_particle_snapshot(path, i);
+    gt.add_snapshot({s.x, s.y, s.z, s.vx, s.vy, s.vz, s.diameter});
+  }
+  const GranularSummary g = gt.summary();
+  SimulationAnalysis out;
+  out.summary = to_json(g);
+  out.summary["pressure_pa"] = head.header.pressure_pa;
+  std::ostringstream tc, pc, vd;
+  tc << "theta_lo_m2_s2,theta_hi_m2_s2,cell_samples\n";
+  for (std::size_t k = 0; k < g.theta_class_counts.size(); ++k)
+    tc << csv_number(g.theta_class_edges[k]) << ',' << csv_number(g.theta_class_edges[k + 1]) << ','
+       << g.theta_class_counts[k] << '\n';
+  pc << "porosity_lo,porosity_hi,cell_samples,mean_theta_m2_s2\n";
+  for (std::size_t k = 0; k < g.porosity_class_counts.size(); ++k)
+    pc << csv_number(g.porosity_class_edges[k]) << ',' << csv_number(g.porosity_class_edges[k + 1]) << ','
+       << g.porosity_class_counts[k] << ',' << csv_number(g.porosity_class_mean_theta[k]) << '\n';
+  vd << "theta_class,component,class,count\n";
+  static const char* kComp[4] = {"x", "y", "z", "abs"};
+  for (std::size_t k = 0; k < g.velocity_distribution.size(); ++k)
+    for (int c = 0; c < 4; ++c)
+      for (int b = 0; b < 25; ++b)
+        vd << k << ',' << kComp[c] << ',' << b << ',' << g.velocity_distribution[k][static_cast<std::size_t>(c)][static_cast<std::size_t>(b)] << '\n';
+  out.tables = {{"granular_theta_classes.csv", tc.str()},
+                {"granular_porosity_classes.csv", pc.str()},
+                {"granular_velocity_distribution.csv", vd.str()}};
+  return out;
+}
+
+SimulationAnalysis mixing(const std::string& path, const SimulationAnalysisOptions& o, const Window& w) {
+  const io::SimulationFile head = io::read_simulation_header(path);
+  const std::vector<long> idx = snapshots_in(head, w, path);
+  MixingOptions mo = o.mixing;
+  if (!(mo.particle_diameter_m > 0.0)) mo.particle_diameter_m = head.header.particle_diameter_m;
+  std::vector<double> times;
+  for (long i : idx) times.push_back(head.snapshot_time_s[i]);
+  MixingWindowOptions wo;
+  wo.begin_s = times.front();
+  wo.end_s = times.back();
+  wo.windows = o.mixing_windows;
+  if (!(wo.end_s > wo.begin_s))
+    throw OptionError(path + ": the window holds one particle snapshot; mixing needs several");
+  std::vector<std::int64_t> ids0;
+  auto positions = [&](std::size_t k) {
+    const io::ParticleSnapshot s = io::read_particle_snapshot(path, idx[k]);
+    const auto order = id_order(s);
+    PositionArrays p;
+    std::vector<std::int64_t> ids;
+    for (std::size_t r : order) {
+      p.x.push_back(s.x[r]), p.y.push_back(s.y[r]), p.z.push_back(s.z[r]);
+      ids.push_back(s.id.empty() ? static_cast<std::int64_t>(r) : s.id[r]);
+    }
+    if (ids0.empty()) ids0 = ids;
+    if (ids != ids0)
+      throw DataError(path + ": particle snapshot " + std::to_string(idx[k]) +
+                      " holds other particle ids than the first snapshot of the window (mixing needs the same particles)");
+    return p;
+  };
+  const MixingSummary m = mixing_windows(file_box(head.header.grid), times, positions, mo, wo);
+  SimulationAnalysis out;
+  out.summary = to_json(m);
+  out.summary["pressure_pa"] = head.header.pressure_pa;
+  std::ostringstream mi, t95;
+  mi << "window,time_s,average_height,lacey,nearest_neighbours,neighbour_distance,neighbour_distance_x,"
+        "neighbour_distance_y,neighbour_distance_z,sphere_spreading\n";
+  for (std::size_t k = 0; k < m.windows.size(); ++k)
+    for (std::size_t s = 0; s < m.windows[k].values.size(); ++s) {
+      const MixingValues& v = m.windows[k].values[s];
+      mi << k << ',' << csv_number(m.windows[k].time_s[s]) << ',' << csv_number(v.average_height) << ','
+         << csv_number(v.lacey) << ',' << csv_number(v.nearest_neighbours) << ',' << csv_number(v.neighbour_distance)
+         << ',' << csv_number(v.neighbour_distance_axis[0]) << ',' << csv_number(v.neighbour_distance_axis[1]) << ','
+         << csv_number(v.neighbour_distance_axis[2]) << ',' << csv_number(v.sphere_spreading) << '\n';
+    }
+  t95 << "index,fit,window,begin_s,end_s,t95_s,rms\n";
+  for (std::size_t i = 0; i < 5; ++i)
+    for (std::size_t k = 0; k < m.windows.size(); ++k) {
+      const auto& win = m.windows[k];
+      t95 << to_string(static_cast<MixingIndex>(i)) << ',' << to_string(table_5_1_fit(static_cast<MixingIndex>(i)))
+          << ',' << k << ',' << csv_number(win.begin_s) << ',' << csv_number(win.end_s) << ','
+          << (win.fitted[i] ? csv_number(win.fits[i].t95_s) : "") << ','
+          << (win.fitted[i] ? csv_number(win.fits[i].rms) : "") << '\n';
+    }
+  out.tables = {{"mixing_indices.csv", mi.str()}, {"mixing_t95.csv", t95.str()}};
+  return out;
+}
+}  // namespace
+
+void SimulationAnalysisOptions::validate() const {
+  const std::string at = "simulation analysis options";
+  bubbles.validate();
+  require(passage_relative_height > 0.0 && std::isfinite(passage_relative_height), at, "passage_relative_height",
+          passage_relative_height, "> 0");
+  pressure.validate();
+  granular.validate();
+  require(mixing_windows >= 1, at, "mixing_windows", mixing_windows, ">= 1");
+  // The mixing options are checked once the diameter is known (0 = the file's).
+  MixingOptions m = mixing;
+  if (!(m.particle_diameter_m > 0.0)) m.particle_diameter_m = 1.0;
+  m.validate();
+}
+
+SimulationAnalysis analyse_simulation(SimulationAnalysisKind kind, const std::string& path,
+                                      const SimulationAnalysisOptions& options) {
+  options.validate();
+  const io::SimulationFile head = io::read_simulation_header(path);
+  const SceneFacts facts = scene_facts(head.header.scene_text, path);
+  const Window w = resolve_window(options.window, facts);
+  SimulationAnalysis out;
+  switch (kind) {
+    case SimulationAnalysisKind::kBubbles:
+      out = bubbles(path, options, w, facts);
+      break;
+    case SimulationAnalysisKind::kPressure:
+      out = pressure(path, options, w);
+      break;
+    case SimulationAnalysisKind::kGranular:
+      out = granular(path, options, w);
+      break;
+    case SimulationAnalysisKind::kMixing:
+      out = mixing(path, options, w);
+      break;
+  }
+  out.summary["file"] = path;
+  out.summary["analysis"] = to_string(kind);
+  out.summary["model"] = io::to_string(head.header.model);
+  out.summary["window_s"] = window_json(w);
+  return out;
+}
+
+}  // namespace ect::sim::analytics
