@@ -104,6 +104,20 @@ TEST(KnownAnswerBubbles, SmoothingWithinTheBubbleKeepsUniformFieldsFree) {
   EXPECT_EQ(all[0].cells, g.cell_count());
 }
 
+TEST(KnownAnswerBubbles, TheFreeboardAboveTheBedHeightIsNoBubble) {
+  // Emulsion up to 30 cells, gas above; one 4^3 bubble at 10..13 cells.
+  const auto g = grid(24, 24, 48);
+  std::vector<double> eps(static_cast<std::size_t>(g.cell_count()), 0.4);
+  for (long c = g.cell_index(0, 0, 30); c < g.cell_count(); ++c) eps[static_cast<std::size_t>(c)] = 1.0;
+  add_cube(g, eps, 10, 10, 10, 4);
+  const auto all = ea::detect_bubbles(g, eps, unsmoothed());
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[1].cells, 24 * 24 * 18);  // the freeboard
+  const auto bed = ea::detect_bubbles(g, eps, unsmoothed(), nullptr, 30.0 * kH);
+  ASSERT_EQ(bed.size(), 1u);
+  EXPECT_EQ(bed[0].cells, 64);
+}
+
 TEST(KnownAnswerBubbles, MaskedCellsAreNeitherAveragedNorBubbles) {
   auto g = grid(8, 8, 8);
   g.mask.assign(static_cast<std::size_t>(g.cell_count()), 1);

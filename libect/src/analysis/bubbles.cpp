@@ -149,7 +149,7 @@ Eigen::VectorXd moving_average(const FieldGrid& g, std::span<const double> value
 }
 
 std::vector<Bubble> detect_bubbles(const FieldGrid& g, std::span<const double> eps, const BubbleOptions& o,
-                                   BubbleFields* fields) {
+                                   BubbleFields* fields, double bed_height_m) {
   g.validate("bubble grid");
   o.validate();
   const long n = g.cell_count();
@@ -173,9 +173,14 @@ std::vector<Bubble> detect_bubbles(const FieldGrid& g, std::span<const double> e
       moving_average(g, std::span<const double>(threshold.data(), static_cast<std::size_t>(n)),
                      o.threshold_smoothing_cells);
 
+  if (std::isnan(bed_height_m)) throw DataError("bubble detection: the bed height is NaN");
   std::vector<std::uint8_t> is_bubble(static_cast<std::size_t>(n), 0);
-  for (long c = 0; c < n; ++c)
-    is_bubble[static_cast<std::size_t>(c)] = g.inside(c) && smoothed[c] > smoothed_threshold[c] ? 1 : 0;
+  const long layer = g.cells[0] * g.cells[1];
+  for (long c = 0; c < n; ++c) {
+    const double zc = (static_cast<double>(c / layer) + 0.5) * g.cell_size_m[2];
+    is_bubble[static_cast<std::size_t>(c)] =
+        g.inside(c) && zc < bed_height_m && smoothed[c] > smoothed_threshold[c] ? 1 : 0;
+  }
 
   // Face-connected components, scanned in cell order (deterministic).
   const long nx = g.cells[0], ny = g.cells[1], nz = g.cells[2];
@@ -261,11 +266,11 @@ BubbleAnalysis::BubbleAnalysis(FieldGrid grid, BubbleOptions options)
   options_.validate();
 }
 
-void BubbleAnalysis::add_frame(double time_s, std::span<const double> gas_fraction) {
+void BubbleAnalysis::add_frame(double time_s, std::span<const double> gas_fraction, double bed_height_m) {
   if (!std::isfinite(time_s) || (frames_ > 0 && !(time_s > last_time_)))
     throw DataError("bubble analysis: frame time " + detail::to_text(time_s) +
                     " s is not finite or not after the previous frame (" + detail::to_text(last_time_) + " s)");
-  std::vector<Bubble> now = detect_bubbles(grid_, gas_fraction, options_);
+  std::vector<Bubble> now = detect_bubbles(grid_, gas_fraction, options_, nullptr, bed_height_m);
   for (const Bubble& b : now) rows_.push_back({frames_, time_s, b.centroid_m, b.radius_m, b.cells});
   per_frame_.push_back(static_cast<long>(now.size()));
   if (frames_ > 0) {

@@ -115,6 +115,19 @@ SimulationAnalysis bubbles(const std::string& path, const SimulationAnalysisOpti
   if (begin < 0)
     throw OptionError(path + ": the window [" + csv_number(w.begin) + ", " + csv_number(w.end) +
                       ") s holds none of the " + std::to_string(head.frame_count()) + " porosity frames");
+  // Bed height at a frame time: the file's series, linearly interpolated (held at the ends);
+  // no cut without a series.
+  const Eigen::VectorXd& ht = head.bed_height_time_s;
+  const Eigen::VectorXd& hv = head.bed_height_m;
+  auto bed_height = [&](double t) {
+    if (ht.size() == 0) return kInf;
+    if (t <= ht[0]) return hv[0];
+    if (t >= ht[ht.size() - 1]) return hv[hv.size() - 1];
+    const auto it = std::upper_bound(ht.data(), ht.data() + ht.size(), t);
+    const long k = static_cast<long>(it - ht.data());
+    const double a = (t - ht[k - 1]) / (ht[k] - ht[k - 1]);
+    return hv[k - 1] + a * (hv[k] - hv[k - 1]);
+  };
   analysis::BubbleAnalysis an(fg, bo);
   const long chunk = 32;  // frames read at a time (memory: chunk x cells)
   for (long f0 = begin; f0 < end; f0 += chunk) {
@@ -122,12 +135,14 @@ SimulationAnalysis bubbles(const std::string& path, const SimulationAnalysisOpti
     const Eigen::MatrixXd frames = io::read_porosity_frames(path, f0, f1);
     for (long f = f0; f < f1; ++f)
       an.add_frame(head.frame_time_s[f],
-                   std::span<const double>(frames.col(f - f0).data(), static_cast<std::size_t>(frames.rows())));
+                   std::span<const double>(frames.col(f - f0).data(), static_cast<std::size_t>(frames.rows())),
+                   bed_height(head.frame_time_s[f]));
   }
   const analysis::BubbleSummary s = an.summary();
   SimulationAnalysis out;
   out.summary = analysis::to_json(s);
   out.summary["passage_relative_height"] = o.passage_relative_height;
+  out.summary["bed_cut"] = ht.size() > 0 ? "file bed-height series" : "none (no bed-height series)";
   std::ostringstream rows, vel, pdf, rh, vr;
   rows << "frame,time_s,x_m,y_m,z_m,radius_m,cells\n";
   for (const auto& r : s.rows)

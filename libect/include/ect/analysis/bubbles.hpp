@@ -15,7 +15,10 @@
 //      centroid = mean of its cell centres, volume V = n V_cell, equivalent radius
 //      r = (3 V / (4 pi))^(1/3) (sphere) or r = sqrt(V / (pi L_depth)) (circle: a
 //      pseudo-2D bed of depth L_depth = the grid's y extent);
-//   7. bubbles with r < min_radius_m are dropped (the thesis does not count bubbles
+//   7. cells whose centre lies at or above the bed height h (above the grid bottom; a
+//      frame's argument, default +inf) are not bubble cells: the freeboard above a bed is
+//      gas-filled and would otherwise be one large "bubble" (the thesis analyses the bed);
+//   8. bubbles with r < min_radius_m are dropped (the thesis does not count bubbles
 //      smaller than 1 mm: they are of the size of a few cells).
 // Windows are centred and clipped at the grid's faces; a moving average is the mean over
 // the window's cells inside the domain (mask 1), so the walls do not pull the average
@@ -106,14 +109,15 @@ struct BubbleFields {
   Eigen::VectorXd smoothed;           // eps_s
   Eigen::VectorXd threshold;          // eps_th (eq. 4.6) before its smoothing
   Eigen::VectorXd smoothed_threshold; // eps_th,s
-  std::vector<std::uint8_t> bubble;   // 1 = bubble cell (before min_radius_m)
+  std::vector<std::uint8_t> bubble;   // 1 = bubble cell (after the bed cut, before min_radius_m)
 };
 
 // Bubbles of one frame, sorted by centroid height, then x, then y. `gas_fraction` has
 // grid.cell_count() finite values (DataError otherwise); `fields`, when given, receives the
 // intermediate fields.
 std::vector<Bubble> detect_bubbles(const FieldGrid& grid, std::span<const double> gas_fraction,
-                                   const BubbleOptions& options, BubbleFields* fields = nullptr);
+                                   const BubbleOptions& options, BubbleFields* fields = nullptr,
+                                   double bed_height_m = std::numeric_limits<double>::infinity());
 
 // Centred moving average of edge `width` cells (odd) over the cells inside the domain,
 // clipped at the grid's faces (exposed for tests). Cells outside the domain keep their value.
@@ -171,8 +175,10 @@ struct BubbleSummary {
 class BubbleAnalysis {
  public:
   BubbleAnalysis(FieldGrid grid, BubbleOptions options);
-  // Adds the next frame (times strictly increasing, else DataError).
-  void add_frame(double time_s, std::span<const double> gas_fraction);
+  // Adds the next frame (times strictly increasing, else DataError), bed height h above
+  // the grid bottom (step 7).
+  void add_frame(double time_s, std::span<const double> gas_fraction,
+                 double bed_height_m = std::numeric_limits<double>::infinity());
   BubbleSummary summary() const;
 
  private:
