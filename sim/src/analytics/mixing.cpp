@@ -88,21 +88,21 @@ std::vector<std::vector<long>> nearest_neighbours(const Positions& p, int k) {
   const long n = p.size();
   require(k >= 1 && k < n, "nearest neighbours", "k", k, "in [1, particles - 1 = " + std::to_string(n - 1) + "]");
   std::array<double, 3> lo{}, hi{};
-  for (int a = 0; a < 3; ++a) {
-    lo[static_cast<std::size_t>(a)] = std::numeric_limits<double>::infinity();
-    hi[static_cast<std::size_t>(a)] = -std::numeric_limits<double>::infinity();
+  for (std::size_t a = 0; a < 3; ++a) {
+    lo[a] = std::numeric_limits<double>::infinity();
+    hi[a] = -std::numeric_limits<double>::infinity();
     for (long i = 0; i < n; ++i) {
-      const double v = coord(p, a, static_cast<std::size_t>(i));
-      lo[static_cast<std::size_t>(a)] = std::min(lo[static_cast<std::size_t>(a)], v);
-      hi[static_cast<std::size_t>(a)] = std::max(hi[static_cast<std::size_t>(a)], v);
+      const double v = coord(p, static_cast<int>(a), static_cast<std::size_t>(i));
+      lo[a] = std::min(lo[a], v), hi[a] = std::max(hi[a], v);
     }
   }
-  // Bins of about 2 points: edge from the bounding volume (thin axes get 1 bin).
+  // Bins of about 4 points (the 12 nearest then lie within the 27 bins around a point in
+  // most cases); an axis thinner than a bin gets one bin.
   double vol = 1.0;
   int dims = 0;
   for (std::size_t a = 0; a < 3; ++a)
     if (hi[a] > lo[a]) vol *= hi[a] - lo[a], ++dims;
-  const double edge = dims == 0 ? 1.0 : std::pow(vol * 2.0 / static_cast<double>(n), 1.0 / dims);
+  const double edge = dims == 0 ? 1.0 : std::pow(vol * 4.0 / static_cast<double>(n), 1.0 / dims);
   std::array<long, 3> nb{};
   for (std::size_t a = 0; a < 3; ++a) nb[a] = std::max(1L, std::min(1024L, static_cast<long>((hi[a] - lo[a]) / edge)));
   std::array<double, 3> h{};
@@ -126,40 +126,58 @@ std::vector<std::vector<long>> nearest_neighbours(const Positions& p, int k) {
       order[static_cast<std::size_t>(fill[static_cast<std::size_t>((b[u][2] * nb[1] + b[u][1]) * nb[0] + b[u][0])]++)] = i;
     }
   }
-  // Smallest bin edge among the axes with more than one bin (the shells grow only along those).
-  double hmin = std::numeric_limits<double>::infinity();
-  for (std::size_t a = 0; a < 3; ++a)
-    if (nb[a] > 1) hmin = std::min(hmin, h[a]);
+  const long rmax = std::max({nb[0], nb[1], nb[2]});
   std::vector<std::vector<long>> out(static_cast<std::size_t>(n));
-  std::vector<std::pair<double, long>> cand;
-  for (long i = 0; i < n; ++i) {
-    const auto u = static_cast<std::size_t>(i);
-    cand.clear();
-    for (long r = 0;; ++r) {
-      // Bins on the Chebyshev shell r around i's bin.
-      for (long dz = -r; dz <= r; ++dz)
-        for (long dy = -r; dy <= r; ++dy)
-          for (long dx = -r; dx <= r; ++dx) {
-            if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
-            const long bx = b[u][0] + dx, by = b[u][1] + dy, bz = b[u][2] + dz;
-            if (bx < 0 || by < 0 || bz < 0 || bx >= nb[0] || by >= nb[1] || bz >= nb[2]) continue;
-            const long bin = (bz * nb[1] + by) * nb[0] + bx;
-            for (long q = start[static_cast<std::size_t>(bin)]; q < start[static_cast<std::size_t>(bin + 1)]; ++q) {
-              const long j = order[static_cast<std::size_t>(q)];
-              if (j != i) cand.emplace_back(dist(p, u, static_cast<std::size_t>(j)), j);
+  // Each point is independent: the result does not depend on the thread count.
+#pragma omp parallel
+  {
+    // The k best so far, ascending by (distance^2, index).
+    std::vector<std::pair<double, long>> best;
+    best.reserve(static_cast<std::size_t>(k) + 1);
+#pragma omp for schedule(dynamic, 256)
+    for (long i = 0; i < n; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      const double pi[3] = {p.x[u], p.y[u], p.z[u]};
+      best.clear();
+      auto offer = [&](double d2, long j) {
+        const std::pair<double, long> c(d2, j);
+        if (static_cast<long>(best.size()) == k && !(c < best.back())) return;
+        best.insert(std::upper_bound(best.begin(), best.end(), c), c);
+        if (static_cast<long>(best.size()) > k) best.pop_back();
+      };
+      for (long r = 0; r <= rmax; ++r) {
+        for (long dz = -r; dz <= r; ++dz)
+          for (long dy = -r; dy <= r; ++dy)
+            for (long dx = -r; dx <= r; ++dx) {
+              if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
+              const long bx = b[u][0] + dx, by = b[u][1] + dy, bz = b[u][2] + dz;
+              if (bx < 0 || by < 0 || bz < 0 || bx >= nb[0] || by >= nb[1] || bz >= nb[2]) continue;
+              const long bin = (bz * nb[1] + by) * nb[0] + bx;
+              for (long q = start[static_cast<std::size_t>(bin)]; q < start[static_cast<std::size_t>(bin + 1)]; ++q) {
+                const long j = order[static_cast<std::size_t>(q)];
+                if (j == i) continue;
+                const auto v = static_cast<std::size_t>(j);
+                const double ddx = p.x[v] - pi[0], ddy = p.y[v] - pi[1], ddz = p.z[v] - pi[2];
+                offer(ddx * ddx + ddy * ddy + ddz * ddz, j);
+              }
             }
-          }
-      const bool covered = r >= std::max({nb[0], nb[1], nb[2]});
-      if (static_cast<long>(cand.size()) >= k || covered) {
-        std::nth_element(cand.begin(), cand.begin() + (k - 1), cand.end());
-        const double kth = cand[static_cast<std::size_t>(k - 1)].first;
-        // Every point not yet seen is at least r * hmin away.
-        if (covered || kth <= static_cast<double>(r) * hmin) break;
+        if (static_cast<long>(best.size()) < k) continue;
+        // Every point not yet seen lies outside the cube of bins [b - r, b + r]: at least the
+        // distance from the point to that cube's nearest face (axes with one bin have none).
+        double gap = std::numeric_limits<double>::infinity();
+        for (std::size_t a = 0; a < 3; ++a) {
+          if (nb[a] == 1) continue;
+          const double cube_lo = lo[a] + static_cast<double>(b[u][a] - r) * h[a];
+          const double cube_hi = lo[a] + static_cast<double>(b[u][a] + r + 1) * h[a];
+          if (b[u][a] - r > 0) gap = std::min(gap, pi[a] - cube_lo);
+          if (b[u][a] + r + 1 < nb[a]) gap = std::min(gap, cube_hi - pi[a]);
+        }
+        if (!(gap < std::numeric_limits<double>::infinity()) || best.back().first <= gap * gap) break;
       }
+      auto& o = out[u];
+      o.reserve(static_cast<std::size_t>(k));
+      for (const auto& c : best) o.push_back(c.second);
     }
-    std::sort(cand.begin(), cand.end());
-    auto& o = out[u];
-    for (int q = 0; q < k; ++q) o.push_back(cand[static_cast<std::size_t>(q)].second);
   }
   return out;
 }
