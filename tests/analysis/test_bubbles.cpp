@@ -213,3 +213,37 @@ TEST(BadInputBubbles, OptionsAndSizesAreChecked) {
   an.add_frame(1.0, std::vector<double>(64, 0.4));
   EXPECT_THROW(an.add_frame(1.0, std::vector<double>(64, 0.4)), ect::DataError);
 }
+
+TEST(KnownAnswerBubbles, SlipVelocitySubtractsTheEmulsionLayerVelocity) {
+  // A 4^3 bubble rising 2 cells per 10 ms (0.25 m/s). Particles in the one-cell layer around
+  // it move at 0.05 m/s upward; particles inside the bubble and two cells away move at 1 m/s
+  // and must not count: eq. 4.8 gives 0.25 - 0.05 = 0.20 m/s.
+  const auto g = grid(24, 24, 48);
+  ea::BubbleAnalysis an(g, unsmoothed());
+  for (int f = 0; f < 2; ++f) {
+    std::vector<double> eps(static_cast<std::size_t>(g.cell_count()), 0.4);
+    const long z0 = 10 + 2 * f;
+    add_cube(g, eps, 10, 10, z0, 4);
+    std::vector<double> x, y, z, vx, vy, vz;
+    auto put = [&](double cx, double cy, double cz, double w) {
+      x.push_back(cx * kH), y.push_back(cy * kH), z.push_back(cz * kH), vx.push_back(0.0), vy.push_back(0.0),
+          vz.push_back(w);
+    };
+    put(9.5, 12.0, z0 + 2.0, 0.05);   // layer, -x side
+    put(14.5, 12.0, z0 + 2.0, 0.05);  // layer, +x side
+    put(12.0, 12.0, z0 + 4.5, 0.05);  // layer, above
+    put(9.5, 9.5, z0 - 0.5, 0.05);    // layer, corner cell
+    put(12.0, 12.0, z0 + 2.0, 1.0);   // inside the bubble
+    put(7.5, 12.0, z0 + 2.0, 1.0);    // two cells away
+    const ea::FrameParticles p{x, y, z, vx, vy, vz};
+    an.add_frame(0.01 * f, eps, std::numeric_limits<double>::infinity(), f == 0 ? &p : nullptr);
+  }
+  const auto s = an.summary();
+  ASSERT_EQ(s.matched_pairs, 1);
+  ASSERT_TRUE(s.velocities[0].has_slip);
+  EXPECT_NEAR(s.velocities[0].velocity_m_s[2], 0.25, 1e-12);
+  EXPECT_NEAR(s.velocities[0].emulsion_velocity_m_s[2], 0.05, 1e-15);
+  EXPECT_NEAR(s.velocities[0].slip_velocity_m_s[2], 0.20, 1e-12);
+  EXPECT_EQ(s.slip_pairs, 1);
+  EXPECT_NEAR(s.mean_slip_velocity_m_s, 0.20, 1e-12);
+}

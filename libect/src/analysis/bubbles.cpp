@@ -239,6 +239,64 @@ std::vector<Bubble> detect_bubbles(const FieldGrid& g, std::span<const double> e
   return bubbles;
 }
 
+void emulsion_velocities(const FieldGrid& g, std::vector<Bubble>& bubbles, const FrameParticles& p) {
+  const std::size_t n = p.x.size();
+  for (const auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz})
+    if (a->size() != n)
+      throw DataError("emulsion velocity: particle arrays of " + std::to_string(n) + " and " +
+                      std::to_string(a->size()) + " values");
+  const long nx = g.cells[0], ny = g.cells[1], nz = g.cells[2];
+  const long ncell = g.cell_count();
+  std::vector<int> owner(static_cast<std::size_t>(ncell), -1);  // bubble of a cell
+  for (std::size_t b = 0; b < bubbles.size(); ++b)
+    for (long c : bubbles[b].cell_indices) owner[static_cast<std::size_t>(c)] = static_cast<int>(b);
+  // Layer cells of each bubble: within one cell of one of its cells, in no bubble.
+  std::vector<std::vector<int>> layer_of(static_cast<std::size_t>(ncell));
+  for (std::size_t b = 0; b < bubbles.size(); ++b) {
+    for (long c : bubbles[b].cell_indices) {
+      const long ix = c % nx, iy = (c / nx) % ny, iz = c / (nx * ny);
+      for (long dz = -1; dz <= 1; ++dz)
+        for (long dy = -1; dy <= 1; ++dy)
+          for (long dx = -1; dx <= 1; ++dx) {
+            const long qx = ix + dx, qy = iy + dy, qz = iz + dz;
+            if (qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny || qz >= nz) continue;
+            const long d = (qz * ny + qy) * nx + qx;
+            auto& l = layer_of[static_cast<std::size_t>(d)];
+            if (owner[static_cast<std::size_t>(d)] < 0 && g.inside(d) &&
+                (l.empty() || l.back() != static_cast<int>(b)))
+              l.push_back(static_cast<int>(b));
+          }
+    }
+  }
+  std::vector<std::array<double, 3>> sum(bubbles.size(), {0.0, 0.0, 0.0});
+  std::vector<long> count(bubbles.size(), 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double pos[3] = {p.x[i], p.y[i], p.z[i]};
+    const double vel[3] = {p.vx[i], p.vy[i], p.vz[i]};
+    for (int a = 0; a < 3; ++a)
+      if (!std::isfinite(pos[a]) || !std::isfinite(vel[a]))
+        throw DataError("emulsion velocity: particle " + std::to_string(i) + " is not finite");
+    long idx[3];
+    bool in = true;
+    for (std::size_t a = 0; a < 3; ++a) {
+      const double f = (pos[a] - g.lo_m[a]) / g.cell_size_m[a];
+      if (!(f >= 0.0) || f >= static_cast<double>(g.cells[a])) in = false;
+      idx[a] = in ? std::min(g.cells[a] - 1, static_cast<long>(f)) : 0;
+    }
+    if (!in) continue;
+    for (int b : layer_of[static_cast<std::size_t>((idx[2] * ny + idx[1]) * nx + idx[0])]) {
+      const auto u = static_cast<std::size_t>(b);
+      for (std::size_t a = 0; a < 3; ++a) sum[u][a] += vel[a];
+      ++count[u];
+    }
+  }
+  for (std::size_t b = 0; b < bubbles.size(); ++b) {
+    bubbles[b].emulsion_particles = count[b];
+    for (std::size_t a = 0; a < 3; ++a)
+      bubbles[b].emulsion_velocity_m_s[a] = count[b] > 0 ? sum[b][a] / static_cast<double>(count[b]) : 0.0;
+  }
+}
+
 std::vector<std::pair<long, long>> match_bubbles(const std::vector<Bubble>& a, const std::vector<Bubble>& b) {
   std::vector<std::pair<long, long>> pairs;
   if (a.empty() || b.empty()) return pairs;
@@ -266,11 +324,13 @@ BubbleAnalysis::BubbleAnalysis(FieldGrid grid, BubbleOptions options)
   options_.validate();
 }
 
-void BubbleAnalysis::add_frame(double time_s, std::span<const double> gas_fraction, double bed_height_m) {
+void BubbleAnalysis::add_frame(double time_s, std::span<const double> gas_fraction, double bed_height_m,
+                               const FrameParticles* particles) {
   if (!std::isfinite(time_s) || (frames_ > 0 && !(time_s > last_time_)))
     throw DataError("bubble analysis: frame time " + detail::to_text(time_s) +
                     " s is not finite or not after the previous frame (" + detail::to_text(last_time_) + " s)");
   std::vector<Bubble> now = detect_bubbles(grid_, gas_fraction, options_, nullptr, bed_height_m);
+  if (particles) emulsion_velocities(grid_, now, *particles);
   for (const Bubble& b : now) rows_.push_back({frames_, time_s, b.centroid_m, b.radius_m, b.cells});
   per_frame_.push_back(static_cast<long>(now.size()));
   if (frames_ > 0) {
@@ -287,6 +347,12 @@ void BubbleAnalysis::add_frame(double time_s, std::span<const double> gas_fracti
         v.velocity_m_s[static_cast<std::size_t>(a)] =
             (q.centroid_m[static_cast<std::size_t>(a)] - p.centroid_m[static_cast<std::size_t>(a)]) / dt;
       v.davidson_harrison_m_s = davidson_harrison_velocity(v.radius_m, options_.gravity_m_s2);
+      const Bubble* e = p.emulsion_particles > 0 ? &p : q.emulsion_particles > 0 ? &q : nullptr;
+      if (e) {
+        v.has_slip = true;
+        v.emulsion_velocity_m_s = e->emulsion_velocity_m_s;
+        for (std::size_t a = 0; a < 3; ++a) v.slip_velocity_m_s[a] = v.velocity_m_s[a] - e->emulsion_velocity_m_s[a];
+      }
       velocities_.push_back(v);
       if (std::isfinite(options_.passage_height_m)) {
         const double za = p.centroid_m[2] - z0, zb = q.centroid_m[2] - z0;
@@ -319,6 +385,10 @@ BubbleSummary BubbleAnalysis::summary() const {
                                     vrmax = std::max(vrmax, v.radius_m);
   s.mean_rise_velocity_m_s = velocities_.empty() ? kNaN : vsum / static_cast<double>(velocities_.size());
   s.mean_davidson_harrison_m_s = velocities_.empty() ? kNaN : dhsum / static_cast<double>(velocities_.size());
+  double slipsum = 0.0;
+  for (const auto& v : velocities_)
+    if (v.has_slip) slipsum += v.slip_velocity_m_s[2], ++s.slip_pairs;
+  s.mean_slip_velocity_m_s = s.slip_pairs > 0 ? slipsum / static_cast<double>(s.slip_pairs) : kNaN;
   s.passage_height_m = options_.passage_height_m;
   s.passages = std::isfinite(options_.passage_height_m) ? passages_ : 0;
   s.passage_frequency_hz =
@@ -361,6 +431,22 @@ BubbleSummary BubbleAnalysis::summary() const {
       b.value2 = davidson_harrison_velocity(0.5 * (b.lo + b.hi), options_.gravity_m_s2);
     }
   }
+  // Mean slip velocity per radius bin.
+  s.slip_vs_radius = empty_bins(wr, vrmax);
+  std::vector<double> ss(s.slip_vs_radius.size(), 0.0);
+  for (const auto& v : velocities_) {
+    if (!v.has_slip) continue;
+    const auto k = static_cast<std::size_t>(std::min<long>(bin_of(v.radius_m, wr), static_cast<long>(ss.size()) - 1));
+    ++s.slip_vs_radius[k].count;
+    ss[k] += v.slip_velocity_m_s[2];
+  }
+  for (std::size_t k = 0; k < ss.size(); ++k) {
+    auto& b = s.slip_vs_radius[k];
+    if (b.count > 0) {
+      b.value = ss[k] / static_cast<double>(b.count);
+      b.value2 = davidson_harrison_velocity(0.5 * (b.lo + b.hi), options_.gravity_m_s2);
+    }
+  }
   return s;
 }
 
@@ -373,12 +459,15 @@ nlohmann::json to_json(const BubbleSummary& s) {
           {"matched_pairs", s.matched_pairs},
           {"mean_rise_velocity_m_s", json_number(s.mean_rise_velocity_m_s)},
           {"mean_davidson_harrison_m_s", json_number(s.mean_davidson_harrison_m_s)},
+          {"slip_pairs", s.slip_pairs},
+          {"mean_slip_velocity_m_s", json_number(s.mean_slip_velocity_m_s)},
           {"passage_height_m", json_number(s.passage_height_m)},
           {"passages", s.passages},
           {"passage_frequency_hz", json_number(s.passage_frequency_hz)},
           {"size_pdf", bins_json(s.size_pdf)},
           {"radius_vs_height", bins_json(s.radius_vs_height)},
-          {"velocity_vs_radius", bins_json(s.velocity_vs_radius)}};
+          {"velocity_vs_radius", bins_json(s.velocity_vs_radius)},
+          {"slip_vs_radius", bins_json(s.slip_vs_radius)}};
 }
 
 }  // namespace ect::analysis

@@ -134,7 +134,7 @@ std::vector<std::vector<long>> nearest_neighbours(const Positions& p, int k) {
     // The k best so far, ascending by (distance^2, index).
     std::vector<std::pair<double, long>> best;
     best.reserve(static_cast<std::size_t>(k) + 1);
-#pragma omp for schedule(dynamic, 256)
+#pragma omp for schedule(static)
     for (long i = 0; i < n; ++i) {
       const auto u = static_cast<std::size_t>(i);
       const double pi[3] = {p.x[u], p.y[u], p.z[u]};

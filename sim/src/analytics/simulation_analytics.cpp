@@ -94,6 +94,11 @@ nlohmann::json window_json(const Window& w) {
   return {{"begin_s", num(w.begin)}, {"end_s", num(w.end)}, {"rule", w.rule}};
 }
 
+// Eq. 4.9 at a radius bin's centre.
+double davidson_harrison_velocity_at(const analysis::HistogramBin& b, const SimulationAnalysisOptions& o) {
+  return analysis::davidson_harrison_velocity(0.5 * (b.lo + b.hi), o.bubbles.gravity_m_s2);
+}
+
 SimulationAnalysis bubbles(const std::string& path, const SimulationAnalysisOptions& o, const Window& w,
                            const SceneFacts& facts) {
   const io::SimulationFile head = io::read_simulation_header(path);
@@ -130,18 +135,30 @@ SimulationAnalysis bubbles(const std::string& path, const SimulationAnalysisOpti
   };
   analysis::BubbleAnalysis an(fg, bo);
   const long chunk = 32;  // frames read at a time (memory: chunk x cells)
+  const long snapshots = static_cast<long>(head.snapshot_time_s.size());
+  long next_snapshot = 0, frames_with_particles = 0;
   for (long f0 = begin; f0 < end; f0 += chunk) {
     const long f1 = std::min(end, f0 + chunk);
     const Eigen::MatrixXd frames = io::read_porosity_frames(path, f0, f1);
-    for (long f = f0; f < f1; ++f)
-      an.add_frame(head.frame_time_s[f],
-                   std::span<const double>(frames.col(f - f0).data(), static_cast<std::size_t>(frames.rows())),
-                   bed_height(head.frame_time_s[f]));
+    for (long f = f0; f < f1; ++f) {
+      const double t = head.frame_time_s[f];
+      // Particles for the slip velocity (eq. 4.8) when a snapshot was taken at this frame's time.
+      std::optional<io::ParticleSnapshot> snap;
+      while (next_snapshot < snapshots && head.snapshot_time_s[next_snapshot] < t - 1e-6) ++next_snapshot;
+      if (next_snapshot < snapshots && std::abs(head.snapshot_time_s[next_snapshot] - t) <= 1e-6)
+        snap = io::read_particle_snapshot(path, next_snapshot);
+      analysis::FrameParticles fp;
+      if (snap) fp = {snap->x, snap->y, snap->z, snap->vx, snap->vy, snap->vz};
+      an.add_frame(t, std::span<const double>(frames.col(f - f0).data(), static_cast<std::size_t>(frames.rows())),
+                   bed_height(t), snap ? &fp : nullptr);
+      frames_with_particles += snap ? 1 : 0;
+    }
   }
   const analysis::BubbleSummary s = an.summary();
   SimulationAnalysis out;
   out.summary = analysis::to_json(s);
   out.summary["passage_relative_height"] = o.passage_relative_height;
+  out.summary["frames_with_particles"] = frames_with_particles;
   out.summary["bed_cut"] = ht.size() > 0 ? "file bed-height series" : "none (no bed-height series)";
   std::ostringstream rows, vel, pdf, rh, vr;
   rows << "frame,time_s,x_m,y_m,z_m,radius_m,cells\n";
@@ -149,21 +166,25 @@ SimulationAnalysis bubbles(const std::string& path, const SimulationAnalysisOpti
     rows << r.frame << ',' << csv_number(r.time_s) << ',' << csv_number(r.centroid_m[0]) << ','
          << csv_number(r.centroid_m[1]) << ',' << csv_number(r.centroid_m[2]) << ',' << csv_number(r.radius_m) << ','
          << r.cells << '\n';
-  vel << "time_s,height_m,radius_m,vx_m_s,vy_m_s,vz_m_s,davidson_harrison_m_s\n";
+  vel << "time_s,height_m,radius_m,vx_m_s,vy_m_s,vz_m_s,davidson_harrison_m_s,slip_vz_m_s\n";
   for (const auto& v : s.velocities)
     vel << csv_number(v.time_s) << ',' << csv_number(v.height_m) << ',' << csv_number(v.radius_m) << ','
         << csv_number(v.velocity_m_s[0]) << ',' << csv_number(v.velocity_m_s[1]) << ','
-        << csv_number(v.velocity_m_s[2]) << ',' << csv_number(v.davidson_harrison_m_s) << '\n';
+        << csv_number(v.velocity_m_s[2]) << ',' << csv_number(v.davidson_harrison_m_s) << ','
+        << (v.has_slip ? csv_number(v.slip_velocity_m_s[2]) : "") << '\n';
   pdf << "radius_lo_m,radius_hi_m,count,density_per_m\n";
   for (const auto& b : s.size_pdf)
     pdf << csv_number(b.lo) << ',' << csv_number(b.hi) << ',' << b.count << ',' << csv_number(b.value) << '\n';
   rh << "height_lo_m,height_hi_m,count,mean_radius_m\n";
   for (const auto& b : s.radius_vs_height)
     rh << csv_number(b.lo) << ',' << csv_number(b.hi) << ',' << b.count << ',' << csv_number(b.value) << '\n';
-  vr << "radius_lo_m,radius_hi_m,count,mean_vz_m_s,davidson_harrison_m_s\n";
-  for (const auto& b : s.velocity_vs_radius)
+  vr << "radius_lo_m,radius_hi_m,count,mean_vz_m_s,davidson_harrison_m_s,slip_count,mean_slip_vz_m_s\n";
+  for (std::size_t k = 0; k < s.velocity_vs_radius.size(); ++k) {
+    const auto& b = s.velocity_vs_radius[k];
+    const auto& sl = s.slip_vs_radius[k];
     vr << csv_number(b.lo) << ',' << csv_number(b.hi) << ',' << b.count << ',' << csv_number(b.value) << ','
-       << csv_number(b.value2) << '\n';
+       << csv_number(davidson_harrison_velocity_at(b, o)) << ',' << sl.count << ',' << csv_number(sl.value) << '\n';
+  }
   out.tables = {{"bubbles.csv", rows.str()},
                 {"bubble_velocities.csv", vel.str()},
                 {"bubble_size_pdf.csv", pdf.str()},

@@ -33,6 +33,12 @@
 // the thesis. A matched pair gives the velocity v = (c_b - c_a) / (t_{f+1} - t_f) at the
 // mean height and mean radius of the pair.
 //
+// Slip velocity (eq. 4.8): v_inf = v_b - v_e, with v_e the mean velocity of the particles
+// whose centre lies in the one-cell layer around the bubble (the cells within one cell,
+// faces, edges and corners, of a bubble cell that belong to no bubble), from the
+// particles given with the frame. A pair gets a slip velocity when particles came with one
+// of its two frames (the earlier one preferred) and its layer held at least one particle.
+//
 // Davidson and Harrison (1963), eq. 4.9: v_b = 0.711 sqrt(g d_b), d_b = 2 r, g = 9.81 m/s^2.
 //
 // Passage frequency (thesis Table 4.3): the number of matched pairs whose centroid height
@@ -102,7 +108,19 @@ struct Bubble {
   double radius_m = 0.0;                   // equivalent radius
   std::array<double, 3> centroid_m{0.0, 0.0, 0.0};  // mean cell centre
   std::vector<long> cell_indices;          // flat indices, ascending
+  // Eq. 4.8's v_e: mean velocity of the particles in the one-cell layer (emulsion_velocities).
+  long emulsion_particles = 0;             // 0 = no particles given or none in the layer
+  std::array<double, 3> emulsion_velocity_m_s{0.0, 0.0, 0.0};
 };
+
+// Particles at a frame's time, plain arrays of equal length (centres [m], velocities [m/s]).
+struct FrameParticles {
+  std::span<const double> x, y, z, vx, vy, vz;
+};
+
+// Fills emulsion_particles and emulsion_velocity_m_s of each bubble (DataError for arrays
+// of different lengths or non-finite values); particles outside the grid are ignored.
+void emulsion_velocities(const FieldGrid& grid, std::vector<Bubble>& bubbles, const FrameParticles& particles);
 
 // Intermediate fields of one frame (for tests and pictures), each in cell order.
 struct BubbleFields {
@@ -129,6 +147,9 @@ struct BubbleVelocity {
   double radius_m = 0.0;         // mean equivalent radius of the pair
   std::array<double, 3> velocity_m_s{0.0, 0.0, 0.0};
   double davidson_harrison_m_s = 0.0;  // eq. 4.9 at d_b = 2 radius
+  bool has_slip = false;               // eq. 4.8 available for this pair
+  std::array<double, 3> emulsion_velocity_m_s{0.0, 0.0, 0.0};
+  std::array<double, 3> slip_velocity_m_s{0.0, 0.0, 0.0};  // velocity - emulsion velocity
 };
 
 // Mutual-nearest matches between two frames closer than the earlier bubble's radius:
@@ -151,12 +172,15 @@ struct BubbleSummary {
   long matched_pairs = 0;
   double mean_rise_velocity_m_s = 0.0;         // mean vz of the pairs (NaN without pairs)
   double mean_davidson_harrison_m_s = 0.0;     // mean eq. 4.9 of the pairs
+  long slip_pairs = 0;                         // pairs with a slip velocity (eq. 4.8)
+  double mean_slip_velocity_m_s = 0.0;         // mean slip vz of those (NaN without)
   double passage_height_m = 0.0;      // NaN when not counted
   long passages = 0;
   double passage_frequency_hz = 0.0;  // passages / duration (NaN when not counted)
   std::vector<HistogramBin> size_pdf;            // radius bins: density of the radius [1/m]
   std::vector<HistogramBin> radius_vs_height;    // height bins: mean radius [m]
   std::vector<HistogramBin> velocity_vs_radius;  // radius bins: mean vz [m/s], value2 = eq. 4.9
+  std::vector<HistogramBin> slip_vs_radius;      // radius bins: mean slip vz [m/s], value2 = eq. 4.9
   std::vector<BubbleVelocity> velocities;        // every matched pair
   // Per frame: bubble count (for the frame series).
   std::vector<long> bubbles_per_frame;
@@ -177,8 +201,10 @@ class BubbleAnalysis {
   BubbleAnalysis(FieldGrid grid, BubbleOptions options);
   // Adds the next frame (times strictly increasing, else DataError), bed height h above
   // the grid bottom (step 7).
+  // `particles` (optional): the particles at this frame's time, for eq. 4.8.
   void add_frame(double time_s, std::span<const double> gas_fraction,
-                 double bed_height_m = std::numeric_limits<double>::infinity());
+                 double bed_height_m = std::numeric_limits<double>::infinity(),
+                 const FrameParticles* particles = nullptr);
   BubbleSummary summary() const;
 
  private:

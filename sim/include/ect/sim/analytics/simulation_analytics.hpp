@@ -10,7 +10,8 @@
 // Frames, pressure samples and snapshots with begin <= t < end (end open = +inf) enter.
 //
 // File facts used: the grid and mask, and the bed-height series (bubbles: cells above the
-// bed height, linearly interpolated to the frame time, are not bubble cells), the pressure series (pressure), the particle
+// bed height, linearly interpolated to the frame time, are not bubble cells; the particle
+// snapshot taken at a frame's time, within 1e-6 s, gives the slip velocity of eq. 4.8), the pressure series (pressure), the particle
 // snapshots aligned by id (granular, mixing: every snapshot of a mixing window must hold the
 // same ids), particle_diameter_m (mixing), [particles] packed_height_m of the scene (the
 // passage plane at passage_relative_height x H0 when bubbles.passage_height_m is NaN: the
