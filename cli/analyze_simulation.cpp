@@ -15,6 +15,7 @@
 #include "ect/comparison/simulation_pdf.hpp"
 #include "ect/core/error.hpp"
 #include "ect/io/formats.hpp"
+#include "ect/plot/chart.hpp"
 #include "ect/sim/analytics/simulation_analytics.hpp"
 #include "options.hpp"
 
@@ -35,14 +36,59 @@ struct SimArgs {
   an::SimulationAnalysisOptions opt;
 };
 
+// A chart of the library as an ect::plot line chart (PNG + SVG beside the CSV tables).
+plot::LineChart line_chart(const an::ChartSpec& c) {
+  plot::LineChart chart;
+  chart.title = c.title;
+  chart.x.label = c.x_label;
+  chart.y.label = c.y_label;
+  chart.x.log = c.log_x;
+  chart.y.log = c.log_y;
+  for (const auto& s : c.series) {
+    plot::Series p;
+    p.label = s.label;
+    p.x = s.x;
+    p.y = s.y;
+    p.style = s.markers ? plot::SeriesStyle::kMarkers : plot::SeriesStyle::kLine;
+    p.marker_size = 4.0;
+    if (s.colour >= 0) p.colour = plot::palette(s.colour);
+    chart.series.push_back(std::move(p));
+  }
+  return chart;
+}
+
 void write_outputs(const fs::path& dir, const nlohmann::json& summary,
-                   const std::vector<std::pair<std::string, std::string>>& tables, bool json) {
+                   const std::vector<std::pair<std::string, std::string>>& tables, bool json,
+                   const std::vector<an::ChartSpec>& charts = {}) {
+  // Charts are checked before anything is written (a chart without finite points is left out).
+  std::vector<std::pair<std::string, plot::LineChart>> drawable;
+  for (const auto& c : charts) {
+    plot::LineChart chart = line_chart(c);
+    try {
+      chart.validate();
+    } catch (const OptionError&) {
+      continue;
+    }
+    drawable.emplace_back(c.name, std::move(chart));
+  }
   fs::create_directories(dir);
   nlohmann::json j = summary;
   std::vector<std::string> files;
   for (const auto& [name, text] : tables) {
     write_text_file_atomic((dir / name).string(), text);
     files.push_back((dir / name).string());
+  }
+  for (const auto& [name, chart] : drawable) {
+    for (const char* ext : {".png", ".svg"}) {
+      const fs::path target = dir / (name + ext);
+      const fs::path tmp = dir / (name + ".tmp" + ext);
+      if (std::string(ext) == ".png")
+        plot::write_png(chart, tmp.string());
+      else
+        plot::write_svg(chart, tmp.string());
+      fs::rename(tmp, target);
+      files.push_back(target.string());
+    }
   }
   j["files"] = files;
   write_text_file_atomic((dir / "analysis.json").string(), j.dump(2) + "\n");
@@ -59,7 +105,7 @@ int run(SK kind, const SimArgs& a) {
                       " file; " + an::to_string(kind) + " analyses simulation files (tomograms: ect analyze " +
                       kTomogramCommands + ")");
   const an::SimulationAnalysis r = an::analyse_simulation(kind, a.file, a.opt);
-  write_outputs(a.out_dir, r.summary, r.tables, a.json);
+  write_outputs(a.out_dir, r.summary, r.tables, a.json, r.charts);
   return kExitOk;
 }
 

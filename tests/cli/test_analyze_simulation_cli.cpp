@@ -88,6 +88,9 @@ TEST(CliAnalyzeSimulation, EachAnalysisEqualsTheLibrary) {
     EXPECT_TRUE(fs::exists(f.dir / "bubbles" / name)) << name;
   EXPECT_TRUE(fs::exists(f.dir / "mixing" / "mixing_indices.csv"));
   EXPECT_TRUE(fs::exists(f.dir / "pressure" / "pressure_welch.csv"));
+  for (const char* name : {"pressure_spectrum.png", "pressure_spectrum.svg"})
+    EXPECT_TRUE(fs::exists(f.dir / "pressure" / name)) << name;
+  EXPECT_TRUE(fs::exists(f.dir / "granular" / "granular_theta_distribution.png"));
 }
 
 TEST(CliAnalyzeSimulation, PdfOfASimulationFileIsTheBedCellPdf) {

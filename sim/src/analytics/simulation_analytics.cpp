@@ -185,6 +185,37 @@ SimulationAnalysis bubbles(const std::string& path, const SimulationAnalysisOpti
     vr << csv_number(b.lo) << ',' << csv_number(b.hi) << ',' << b.count << ',' << csv_number(b.value) << ','
        << csv_number(davidson_harrison_velocity_at(b, o)) << ',' << sl.count << ',' << csv_number(sl.value) << '\n';
   }
+  {
+    ChartSpec pdfc{"bubble_size_pdf", "Bubble size PDF (thesis Fig. 4.6)", "equivalent radius [mm]", "density [1/mm]"};
+    ChartSeries ps{"bubbles", {}, {}, false};
+    for (const auto& b : s.size_pdf) ps.x.push_back(0.5e3 * (b.lo + b.hi)), ps.y.push_back(b.value * 1e-3);
+    pdfc.series.push_back(ps);
+    out.charts.push_back(pdfc);
+    ChartSpec vc{"bubble_velocity", "Bubble rise and slip velocity (thesis Figs. 4.7, 4.8)", "equivalent radius [mm]",
+                 "velocity [m/s]"};
+    ChartSeries rise{"rise velocity", {}, {}, true}, slip{"slip velocity (eq. 4.8)", {}, {}, true},
+        dh{"Davidson-Harrison (eq. 4.9)", {}, {}, false};
+    double rmax = 0.0;
+    for (const auto& v : s.velocities) {
+      rise.x.push_back(v.radius_m * 1e3), rise.y.push_back(v.velocity_m_s[2]);
+      if (v.has_slip) slip.x.push_back(v.radius_m * 1e3), slip.y.push_back(v.slip_velocity_m_s[2]);
+      rmax = std::max(rmax, v.radius_m);
+    }
+    for (int k = 0; k <= 50; ++k) {
+      const double r = rmax * k / 50.0;
+      dh.x.push_back(r * 1e3), dh.y.push_back(analysis::davidson_harrison_velocity(r, o.bubbles.gravity_m_s2));
+    }
+    for (auto* c : {&rise, &slip, &dh})
+      if (!c->x.empty() && rmax > 0.0) vc.series.push_back(*c);
+    if (!vc.series.empty()) out.charts.push_back(vc);
+    ChartSpec hc{"bubble_radius_vs_height", "Equivalent bubble radius against height (thesis Fig. 4.4)",
+                 "height above the distributor [mm]", "mean equivalent radius [mm]"};
+    ChartSeries hs{"bubbles", {}, {}, false};
+    for (const auto& b : s.radius_vs_height) hs.x.push_back(0.5e3 * (b.lo + b.hi)), hs.y.push_back(b.value * 1e3);
+    hc.series.push_back(hs);
+    if (!s.rows.empty()) out.charts.push_back(hc);
+    if (s.rows.empty()) out.charts.clear();
+  }
   out.tables = {{"bubbles.csv", rows.str()},
                 {"bubble_velocities.csv", vel.str()},
                 {"bubble_size_pdf.csv", pdf.str()},
@@ -212,6 +243,15 @@ SimulationAnalysis pressure(const std::string& path, const SimulationAnalysisOpt
     return os.str();
   };
   out.tables = {{"pressure_welch.csv", table(s.welch)}, {"pressure_periodogram.csv", table(s.periodogram)}};
+  ChartSpec c{"pressure_spectrum", "Spectrum of the bed pressure drop (thesis Fig. 4.10)", "frequency [Hz]",
+              "PSD [Pa^2/Hz]"};
+  c.log_y = true;
+  for (const auto* ps : {&s.periodogram, &s.welch}) {
+    ChartSeries cs{ps == &s.welch ? "Welch" : "periodogram", {}, {}, false};
+    for (Eigen::Index k = 1; k < ps->psd.size(); ++k) cs.x.push_back(ps->frequency_hz[k]), cs.y.push_back(ps->psd[k]);
+    c.series.push_back(cs);
+  }
+  out.charts.push_back(c);
   return out;
 }
 
@@ -254,6 +294,27 @@ SimulationAnalysis granular(const std::string& path, const SimulationAnalysisOpt
     for (int c = 0; c < 4; ++c)
       for (int b = 0; b < 25; ++b)
         vd << k << ',' << kComp[c] << ',' << b << ',' << g.velocity_distribution[k][static_cast<std::size_t>(c)][static_cast<std::size_t>(b)] << '\n';
+  if (g.cell_samples > 0) {
+    ChartSpec d{"granular_theta_distribution", "Granular temperature distribution (thesis Fig. 4.13)",
+                "granular temperature [m^2/s^2]", "fraction of cell samples [-]"};
+    d.log_x = true;
+    ChartSeries ds{"cells", {}, {}, false};
+    for (std::size_t k = 0; k < g.theta_class_counts.size(); ++k) {
+      ds.x.push_back(std::sqrt(g.theta_class_edges[k] * g.theta_class_edges[k + 1]));
+      ds.y.push_back(static_cast<double>(g.theta_class_counts[k]) / static_cast<double>(g.cell_samples));
+    }
+    d.series.push_back(ds);
+    out.charts.push_back(d);
+    ChartSpec pcs{"granular_porosity_classes", "Granular temperature per porosity class (thesis Fig. 4.15)",
+                  "porosity [-]", "mean granular temperature [m^2/s^2]"};
+    ChartSeries ps{"cells", {}, {}, true};
+    for (std::size_t k = 0; k < g.porosity_class_counts.size(); ++k)
+      if (g.porosity_class_counts[k] > 0)
+        ps.x.push_back(0.5 * (g.porosity_class_edges[k] + g.porosity_class_edges[k + 1])),
+            ps.y.push_back(g.porosity_class_mean_theta[k]);
+    pcs.series.push_back(ps);
+    out.charts.push_back(pcs);
+  }
   out.tables = {{"granular_theta_classes.csv", tc.str()},
                 {"granular_porosity_classes.csv", pc.str()},
                 {"granular_velocity_distribution.csv", vd.str()}};
@@ -314,6 +375,29 @@ SimulationAnalysis mixing(const std::string& path, const SimulationAnalysisOptio
           << (win.fitted[i] ? csv_number(win.fits[i].rms) : "") << '\n';
     }
   out.tables = {{"mixing_indices.csv", mi.str()}, {"mixing_t95.csv", t95.str()}};
+  // The first window with snapshots: the five indices and their Table 5.1 fits.
+  for (const auto& win : m.windows) {
+    if (win.values.size() < 2) continue;
+    ChartSpec c{"mixing_indices", "Mixing indices of the first window (thesis 5.3) and their fits (Table 5.1)",
+                "time from the window start [s]", "mixing index [-]"};
+    for (std::size_t i = 0; i < 5; ++i) {
+      const auto index = static_cast<MixingIndex>(i);
+      ChartSeries d{to_string(index), {}, {}, true, static_cast<int>(i)};
+      for (std::size_t k = 0; k < win.values.size(); ++k)
+        d.x.push_back(win.time_s[k]), d.y.push_back(win.values[k].value(index));
+      c.series.push_back(d);
+      if (win.fitted[i]) {
+        ChartSeries f{to_string(index) + " fit", {}, {}, false, static_cast<int>(i)};
+        for (int k = 0; k <= 100; ++k) {
+          const double t = win.time_s.back() * k / 100.0;
+          f.x.push_back(t), f.y.push_back(evaluate(win.fits[i], t));
+        }
+        c.series.push_back(f);
+      }
+    }
+    out.charts.push_back(c);
+    break;
+  }
   return out;
 }
 }  // namespace

@@ -53,9 +53,24 @@ struct SimulationAnalysisOptions {
   void validate() const;                   // OptionError naming the field
 };
 
+// A chart of an analysis as plain data (the caller draws it, e.g. with ect::plot).
+struct ChartSeries {
+  std::string label;
+  std::vector<double> x, y;
+  bool markers = false;  // markers instead of a line
+  int colour = -1;       // palette index; -1 = by series order
+};
+struct ChartSpec {
+  std::string name;  // file stem, e.g. "bubble_size_pdf"
+  std::string title, x_label, y_label;  // labels with units
+  bool log_x = false, log_y = false;
+  std::vector<ChartSeries> series;
+};
+
 struct SimulationAnalysis {
   nlohmann::json summary;  // an object: file, analysis, window_s, and the analysis' results
   std::vector<std::pair<std::string, std::string>> tables;  // CSV file name -> content
+  std::vector<ChartSpec> charts;  // bubble size PDF, velocities against eq. 4.9, spectra, ...
 };
 
 // Throws OptionError (bad options, a window without data) and DataError (unreadable file,
