@@ -134,6 +134,8 @@ void add_options(CLI::App* sub, SK kind, SimArgs& a) {
   if (kind == SK::kMixing) {
     b.value("--windows", o.mixing_windows, "mixing_windows", "Overlapping windows for the t95 error margins");
     b.value("--neighbours", o.mixing.neighbours, "mixing.neighbours", "Nearest neighbours of eq. 5.26");
+    b.choice("--axis", o.mixing.axis, an::mixing_axis_from_string, "mixing.axis",
+             "Direction of the colouring and the average height: x | y | z");
   }
   sub->add_flag("--json", a.json, "Print the JSON summary on stdout");
 }

@@ -284,6 +284,7 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "pressure.welch.segment_length"] = num(o.pressure.welch.segment_length);
     t[p + "mixing_windows"] = num(o.mixing_windows);
     t[p + "mixing.neighbours"] = num(o.mixing.neighbours);
+    t[p + "mixing.axis"] = txt(sim::analytics::to_string(o.mixing.axis));
   }
   {
     const analysis::AnalyzeOptions o;

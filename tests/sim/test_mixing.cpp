@@ -194,3 +194,22 @@ TEST(BadInputMixing, OptionsAndSizesAreChecked) {
   const std::vector<double> t{0.0, 1.0};
   EXPECT_THROW(an::fit_mixing(t, t, an::FitModel::kGompertz), ect::DataError);
 }
+
+TEST(KnownAnswerMixing, HorizontalColouringAlongX) {
+  // Fig. 5.14's horizontal direction: the left half white; the lattice's 20 columns give
+  // zw = 0.5 exactly, and a vertical translation keeps it.
+  const auto p0 = lattice();
+  auto o = options();
+  o.axis = an::MixingAxis::kX;
+  const an::MixingReference ref(bed_box(), p0.view(), o);
+  long black = 0;
+  for (long i = 0; i < ref.particles(); ++i) {
+    black += ref.black()[static_cast<std::size_t>(i)];
+    EXPECT_EQ(ref.black()[static_cast<std::size_t>(i)], p0.x[static_cast<std::size_t>(i)] > 10 * kD ? 1 : 0);
+  }
+  EXPECT_EQ(black, ref.particles() / 2);
+  EXPECT_NEAR(ref.indices(p0.view()).average_height, 0.0, 1e-12);
+  EXPECT_NEAR(ref.indices(translated(p0, 0.0, 0.0, 3e-3).view()).average_height, 0.0, 1e-12);
+  EXPECT_EQ(an::mixing_axis_from_string("y"), an::MixingAxis::kY);
+  EXPECT_THROW(an::mixing_axis_from_string("w"), ect::OptionError);
+}

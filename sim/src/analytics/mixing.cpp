@@ -62,7 +62,6 @@ double MixingValues::value(MixingIndex index) const {
 
 void MixingOptions::validate() const {
   const std::string at = "mixing options";
-  require(axis >= 0 && axis <= 2, at, "axis", axis, "0 (x), 1 (y) or 2 (z)");
   require(neighbours >= 1, at, "neighbours", neighbours, ">= 1");
   for (int a = 0; a < 3; ++a)
     require(lacey_cell_size_m[static_cast<std::size_t>(a)] > 0.0 &&
@@ -196,7 +195,8 @@ MixingReference::MixingReference(Box box, const Positions& p, MixingOptions opti
   std::vector<long> idx(un);
   std::iota(idx.begin(), idx.end(), 0L);
   std::stable_sort(idx.begin(), idx.end(), [&](long a, long b) {
-    return coord(p, options_.axis, static_cast<std::size_t>(a)) < coord(p, options_.axis, static_cast<std::size_t>(b));
+    const int ax = static_cast<int>(options_.axis);
+    return coord(p, ax, static_cast<std::size_t>(a)) < coord(p, ax, static_cast<std::size_t>(b));
   });
   black_.assign(un, 1);
   for (long q = 0; q < n_ / 2; ++q) black_[static_cast<std::size_t>(idx[static_cast<std::size_t>(q)])] = 0;
@@ -246,7 +246,7 @@ MixingValues MixingReference::indices(const Positions& p) const {
                     std::to_string(n_));
   const auto un = static_cast<std::size_t>(n_);
   MixingValues v;
-  const int ax = options_.axis;
+  const int ax = static_cast<int>(options_.axis);
   const double lo = box_.lo_m[static_cast<std::size_t>(ax)];
   // Average height (eq. 5.20-5.21).
   {

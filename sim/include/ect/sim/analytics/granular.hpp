@@ -38,7 +38,7 @@ namespace ect::sim::analytics {
 struct ParticleView {
   std::span<const double> x, y, z;     // centres [m]
   std::span<const double> vx, vy, vz;  // velocities [m/s]
-  std::span<const double> diameter;    // [m], > 0 (may be empty for the granular analysis' porosity: then d_default)
+  std::span<const double> diameter;    // [m], > 0; empty = GranularOptions::default_diameter_m for all
   long size() const { return static_cast<long>(x.size()); }
   void validate(const std::string& where, bool need_velocity) const;  // DataError naming the array
 };

@@ -7,7 +7,7 @@
 // particle i at t0 (align snapshots by id first).
 //
 // Colouring (average height, Lacey, nearest neighbours): the particles are sorted by their
-// coordinate along `axis` at t0 (ties by index); the lower floor(N/2) are white, the rest
+// coordinate along `axis` (z by default; x or y for the horizontal mixing of Fig. 5.14) at t0 (ties by index); the lower floor(N/2) are white, the rest
 // black.
 //   average height (eq. 5.20-5.21): zw = mean_white(z - lo) / mean_all(z - lo) with z the
 //     coordinate along `axis` measured from the box's lower face; M = 2 (zw - 0.5);
@@ -61,11 +61,21 @@ inline std::string to_string(MixingIndex m) { return enum_to_string(kMixingIndex
 inline MixingIndex mixing_index_from_string(std::string_view s) {
   return enum_from_string(kMixingIndexNames, s, "index");
 }
+// Direction of the colouring and the average height (thesis Fig. 5.14: z vertical, x, y).
+enum class MixingAxis { kX, kY, kZ };
+inline constexpr std::array<std::pair<MixingAxis, std::string_view>, 3> kMixingAxisNames{{
+    {MixingAxis::kX, "x"},
+    {MixingAxis::kY, "y"},
+    {MixingAxis::kZ, "z"},
+}};
+inline std::string to_string(MixingAxis a) { return enum_to_string(kMixingAxisNames, a); }
+inline MixingAxis mixing_axis_from_string(std::string_view s) { return enum_from_string(kMixingAxisNames, s, "axis"); }
+
 // Fit of each index, Table 5.1.
 FitModel table_5_1_fit(MixingIndex index);
 
 struct MixingOptions {
-  int axis = 2;                  // colouring / average-height direction: 0 x, 1 y, 2 z
+  MixingAxis axis = MixingAxis::kZ;  // colouring / average-height direction
   int neighbours = 12;           // n_nb of eq. 5.26, >= 1
   std::array<double, 3> lacey_cell_size_m{1e-3, 1e-3, 1e-3};  // > 0
   double particle_diameter_m = 0.0;    // d_p, > 0
