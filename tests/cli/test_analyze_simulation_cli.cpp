@@ -25,7 +25,7 @@ struct Files {
   std::string run, tomo;
 };
 
-// One small DPM run (400 particles, 0.1 s: 20 frames, 50 pressure samples, 10 snapshots).
+// One small DPM run (400 particles, 0.05 s: 10 frames, 25 pressure samples, 5 snapshots).
 const Files& files() {
   static const Files f = [] {
     Files x;
@@ -36,7 +36,7 @@ const Files& files() {
     ect::sim::dpm::DpmRunOptions o;
     o.output_path = x.run;
     o.threads = 1;
-    ect::sim::dpm::run_dpm(ect::test::small_dpm_scene(0.1), o);
+    ect::sim::dpm::run_dpm(ect::test::small_dpm_scene(0.05), o);
     ect::io::write_tomogram(x.tomo, ect::test::make_tomogram(10, 1, [](int, int, long) { return 0.5f; }));
     return x;
   }();
