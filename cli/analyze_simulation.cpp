@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 namespace an = ect::sim::analytics;
 using SK = an::SimulationAnalysisKind;
 
-constexpr const char* kSimulationCommands = "pdf, bubbles, pressure, granular, mixing";
+constexpr const char* kSimulationCommands = "pdf, bubbles, pressure, granular, mixing, all";
 constexpr const char* kTomogramCommands = "pdf, radial, fluctuation, velocity, spectrum, all";
 
 struct SimArgs {
@@ -57,9 +57,9 @@ plot::LineChart line_chart(const an::ChartSpec& c) {
   return chart;
 }
 
-void write_outputs(const fs::path& dir, const nlohmann::json& summary,
-                   const std::vector<std::pair<std::string, std::string>>& tables, bool json,
-                   const std::vector<an::ChartSpec>& charts = {}) {
+// Tables and charts (PNG + SVG) into `dir`; the files written.
+std::vector<std::string> write_files(const fs::path& dir, const std::vector<std::pair<std::string, std::string>>& tables,
+                                     const std::vector<an::ChartSpec>& charts) {
   // Charts are checked before anything is written (a chart without finite points is left out).
   std::vector<std::pair<std::string, plot::LineChart>> drawable;
   for (const auto& c : charts) {
@@ -72,7 +72,6 @@ void write_outputs(const fs::path& dir, const nlohmann::json& summary,
     drawable.emplace_back(c.name, std::move(chart));
   }
   fs::create_directories(dir);
-  nlohmann::json j = summary;
   std::vector<std::string> files;
   for (const auto& [name, text] : tables) {
     write_text_file_atomic((dir / name).string(), text);
@@ -90,6 +89,17 @@ void write_outputs(const fs::path& dir, const nlohmann::json& summary,
       files.push_back(target.string());
     }
   }
+  return files;
+}
+
+// The files, then analysis.json (summary + the list of files) in `dir`, and the summary or a
+// one-line note on stdout.
+void write_outputs(const fs::path& dir, const nlohmann::json& summary,
+                   const std::vector<std::pair<std::string, std::string>>& tables, bool json,
+                   const std::vector<an::ChartSpec>& charts = {}, std::vector<std::string> earlier_files = {}) {
+  std::vector<std::string> files = write_files(dir, tables, charts);
+  files.insert(files.begin(), earlier_files.begin(), earlier_files.end());
+  nlohmann::json j = summary;
   j["files"] = files;
   write_text_file_atomic((dir / "analysis.json").string(), j.dump(2) + "\n");
   if (json)
@@ -173,7 +183,7 @@ bool simulation_inputs(const std::string& command, const std::vector<std::string
   for (const auto& f : files) {
     const io::FileKind k = io::detect_file_kind(f);
     if (k == io::FileKind::kSimulation) {
-      if (command != "pdf")
+      if (command != "pdf" && command != "all")
         throw OptionError("ect analyze " + command + ": " + f + " is a simulation file; " + command +
                           " analyses tomograms (simulation files: ect analyze " + kSimulationCommands + ")");
       ++sims;
@@ -183,7 +193,8 @@ bool simulation_inputs(const std::string& command, const std::vector<std::string
     }
   }
   if (sims > 0 && sims != static_cast<long>(files.size()))
-    throw OptionError("ect analyze pdf: the inputs mix tomogram and simulation files; analyse each kind on its own "
+    throw OptionError("ect analyze " + command +
+                      ": the inputs mix tomogram and simulation files; analyse each kind on its own "
                       "(ect compare overlays them)");
   return sims > 0;
 }
@@ -224,6 +235,28 @@ int analyze_simulation_pdf(const std::vector<std::string>& files, const std::vec
     tables.emplace_back("pdf_" + label + ".csv", csv.str());
   }
   write_outputs(out_dir, {{"command", "pdf"}, {"kind", "simulation"}, {"runs", runs}}, tables, json);
+  return kExitOk;
+}
+
+int analyze_simulation_all(const std::vector<std::string>& files, const std::vector<std::string>& labels,
+                           const std::string& window, const std::string& out_dir, bool json) {
+  an::SimulationAnalysisOptions o;
+  o.window = window;
+  const an::SimulationSeries s = an::analyse_simulation_series(files, labels, o);
+  const fs::path dir = out_dir;
+  // Each run's outputs in its own folder (its summary in the top analysis.json), then the series.
+  std::vector<std::string> written;
+  for (std::size_t r = 0; r < s.runs.size(); ++r)
+    for (const auto& [kind, result] : s.runs[r]) {
+      const auto f = write_files(dir / s.labels[r] / an::to_string(kind), result.tables, result.charts);
+      written.insert(written.end(), f.begin(), f.end());
+    }
+  const auto f = write_files(dir / "series", s.series.tables, s.series.charts);
+  written.insert(written.end(), f.begin(), f.end());
+  nlohmann::json summary = s.series.summary;
+  summary["command"] = "all";
+  summary["kind"] = "simulation";
+  write_outputs(dir, summary, {}, json, {}, written);
   return kExitOk;
 }
 

@@ -46,7 +46,9 @@ int run(K kind, const AnalyzeArgs& a) {
   a.fig.validate();
   // Simulation files go to the simulation PDF (pdf) or are refused with the subcommands that take them.
   if (simulation_inputs(ea::to_string(kind), a.tomograms))
-    return analyze_simulation_pdf(a.tomograms, a.opt.labels, a.opt.window, a.opt.bin_width, a.out_dir, a.json);
+    return kind == K::kAll ? analyze_simulation_all(a.tomograms, a.opt.labels, a.opt.window, a.out_dir, a.json)
+                           : analyze_simulation_pdf(a.tomograms, a.opt.labels, a.opt.window, a.opt.bin_width,
+                                                    a.out_dir, a.json);
   std::optional<geometry::Sensor> sensor;
   if (!a.sensor.empty()) sensor = geometry::load_sensor(a.sensor);
   const ea::AnalysisReport report = ea::analyse(
@@ -83,8 +85,10 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
   ea::AnalyzeOptions& o = a.opt;
   Binder b(sub, "analysis::AnalyzeOptions");
   sub->add_option("tomograms", a.tomograms,
-                  pdf && !pictures ? "Tomogram files (HDF5), one run each, or simulation files (bed-cell PDF)"
-                                   : "Tomogram files (HDF5), one run each")
+                  pictures ? "Tomogram files (HDF5), one run each, or simulation files (every simulation analysis "
+                             "and the series against pressure)"
+                  : pdf    ? "Tomogram files (HDF5), one run each, or simulation files (bed-cell PDF)"
+                           : "Tomogram files (HDF5), one run each")
       ->required()
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--output-dir", a.out_dir, "Output directory (JSON, CSV, PNG, SVG)")->required();

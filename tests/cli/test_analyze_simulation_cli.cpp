@@ -129,3 +129,24 @@ TEST(CliAnalyzeSimulation, FileKindsAreKeptApartInOneLine) {
   }
   for (const char* d : {"x1", "x2", "x3", "x4"}) EXPECT_FALSE(fs::exists(f.dir / d)) << d;
 }
+
+TEST(CliAnalyzeSimulation, AllOnSimulationFilesWritesEachRunAndTheSeries) {
+  const Files& f = files();
+  const fs::path out = f.dir / "all";
+  const json cli = run_json("analyze all " + q(f.run) + " " + q(f.run) + " --label p1 --label p2 -o " + q(out.string()));
+  ASSERT_EQ(cli["runs"].size(), 2u);
+  EXPECT_EQ(cli["kind"], "simulation");
+  EXPECT_EQ(cli["runs"][1]["label"], "p2");
+  EXPECT_EQ(cli["runs"][0]["pressure_bar"], 1.0);
+  // Each run's analysis is the library's single analysis with the same (default) options.
+  const json lib = an::analyse_simulation(an::SimulationAnalysisKind::kPressure, f.run, {}).summary;
+  EXPECT_EQ(cli["runs"][0]["pressure"], lib);
+  const std::string table = ect::test::read_text(out / "series" / "series.csv");
+  EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 3) << table;  // header + 2 runs
+  EXPECT_TRUE(fs::exists(out / "series" / "series_dp_std.png"));
+  EXPECT_TRUE(fs::exists(out / "p2" / "granular" / "granular_theta_classes.csv"));
+  const auto r = ect::test::run_ect("analyze all " + q(f.run) + " " + q(f.tomo) + " -o " + q((f.dir / "x5").string()));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("mix tomogram and simulation files"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(f.dir / "x5"));
+}

@@ -1,6 +1,7 @@
 #include "ect/sim/analytics/simulation_analytics.hpp"
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -441,6 +442,112 @@ SimulationAnalysis analyse_simulation(SimulationAnalysisKind kind, const std::st
   out.summary["analysis"] = to_string(kind);
   out.summary["model"] = io::to_string(head.header.model);
   out.summary["window_s"] = window_json(w);
+  return out;
+}
+
+SimulationSeries analyse_simulation_series(const std::vector<std::string>& paths,
+                                           const std::vector<std::string>& labels,
+                                           const SimulationAnalysisOptions& options) {
+  options.validate();
+  if (paths.empty()) throw OptionError("simulation series: no simulation files given");
+  if (!labels.empty() && labels.size() != paths.size())
+    throw OptionError("simulation series: " + std::to_string(labels.size()) + " labels for " +
+                      std::to_string(paths.size()) + " files");
+  SimulationSeries out;
+  nlohmann::json runs = nlohmann::json::array(), notes = nlohmann::json::array();
+  // Per run: pressure [bar] and the figures of the series (NaN when not available).
+  struct Row {
+    double p_bar = 0.0;
+    std::vector<double> v;
+  };
+  static const std::vector<std::string> kColumns = {
+      "mean_radius_m", "mean_rise_velocity_m_s", "mean_slip_velocity_m_s", "mean_davidson_harrison_m_s",
+      "passage_frequency_hz", "dp_std_pa", "dominant_frequency_hz", "mean_frequency_hz", "mean_theta_m2_s2",
+      "anisotropy_x", "anisotropy_y", "anisotropy_z"};
+  std::vector<Row> rows;
+  auto get = [](const nlohmann::json& j, const char* key) {
+    return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::numeric_limits<double>::quiet_NaN();
+  };
+  for (std::size_t r = 0; r < paths.size(); ++r) {
+    const std::string label =
+        labels.empty() ? std::filesystem::path(paths[r]).stem().string() : labels[r];
+    out.labels.push_back(label);
+    const io::SimulationFile head = io::read_simulation_header(paths[r]);
+    nlohmann::json run = {{"file", paths[r]}, {"label", label}, {"pressure_bar", head.header.pressure_pa / 1e5}};
+    std::vector<std::pair<SimulationAnalysisKind, SimulationAnalysis>> results;
+    for (const auto& [kind, name] : kSimulationAnalysisKindNames) {
+      try {
+        results.emplace_back(kind, analyse_simulation(kind, paths[r], options));
+        run[std::string(name)] = results.back().second.summary;
+      } catch (const Error& e) {
+        notes.push_back(label + ": " + std::string(name) + " left out: " + e.what());
+      }
+    }
+    Row row{head.header.pressure_pa / 1e5, std::vector<double>(kColumns.size() + 10,
+                                                                 std::numeric_limits<double>::quiet_NaN())};
+    const nlohmann::json b = run.value("bubbles", nlohmann::json::object());
+    const nlohmann::json p = run.value("pressure", nlohmann::json::object());
+    const nlohmann::json g = run.value("granular", nlohmann::json::object());
+    const nlohmann::json m = run.value("mixing", nlohmann::json::object());
+    row.v[0] = get(b, "mean_radius_m"), row.v[1] = get(b, "mean_rise_velocity_m_s");
+    row.v[2] = get(b, "mean_slip_velocity_m_s"), row.v[3] = get(b, "mean_davidson_harrison_m_s");
+    row.v[4] = get(b, "passage_frequency_hz"), row.v[5] = get(p, "std_pa");
+    row.v[6] = get(p, "dominant_frequency_hz"), row.v[7] = get(p, "mean_frequency_hz");
+    row.v[8] = get(g, "mean_theta_m2_s2"), row.v[9] = get(g, "anisotropy_x");
+    row.v[10] = get(g, "anisotropy_y"), row.v[11] = get(g, "anisotropy_z");
+    for (std::size_t i = 0; i < 5; ++i) {
+      const std::string name = to_string(static_cast<MixingIndex>(i));
+      if (m.contains("indices") && m["indices"].contains(name)) {
+        row.v[12 + 2 * i] = get(m["indices"][name], "mean_t95_s");
+        row.v[13 + 2 * i] = get(m["indices"][name], "t95_margin_2sigma_s");
+      }
+    }
+    rows.push_back(row);
+    runs.push_back(run);
+    out.runs.push_back(std::move(results));
+  }
+  out.series.summary = {{"runs", runs}, {"notes", notes}};
+  std::ostringstream csv;
+  csv << "label,pressure_bar";
+  for (const auto& c : kColumns) csv << ',' << c;
+  for (std::size_t i = 0; i < 5; ++i) {
+    const std::string name = to_string(static_cast<MixingIndex>(i));
+    csv << ",t95_" << name << "_s,t95_" << name << "_margin_2sigma_s";
+  }
+  csv << '\n';
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    csv << out.labels[r] << ',' << csv_number(rows[r].p_bar);
+    for (double v : rows[r].v) csv << ',' << csv_number(v);
+    csv << '\n';
+  }
+  out.series.tables = {{"series.csv", csv.str()}};
+  // Charts against the operating pressure (the thesis's figures of chapters 4 and 5).
+  auto chart = [&](const std::string& name, const std::string& title, const std::string& y_label,
+                   const std::vector<std::pair<std::string, std::size_t>>& columns, double scale) {
+    ChartSpec c{name, title, "operating pressure [bar]", y_label};
+    c.log_x = true;
+    for (const auto& [label, col] : columns) {
+      ChartSeries sr{label, {}, {}, true};
+      for (const auto& row : rows) sr.x.push_back(row.p_bar), sr.y.push_back(row.v[col] * scale);
+      c.series.push_back(sr);
+    }
+    out.series.charts.push_back(c);
+  };
+  chart("series_bubbles", "Mean bubble radius against pressure", "mean equivalent radius [mm]",
+        {{"bubbles", 0}}, 1e3);
+  chart("series_bubble_velocity", "Bubble velocities against pressure", "velocity [m/s]",
+        {{"rise", 1}, {"slip (eq. 4.8)", 2}, {"Davidson-Harrison (eq. 4.9)", 3}}, 1.0);
+  chart("series_frequency", "Bubble passage and spectral frequencies (thesis Table 4.3)", "frequency [Hz]",
+        {{"passage", 4}, {"dominant (Welch)", 6}, {"mean (Welch)", 7}}, 1.0);
+  chart("series_dp_std", "Std of the bed pressure drop against pressure (thesis Fig. 7.4)", "std of dp [Pa]",
+        {{"dp", 5}}, 1.0);
+  chart("series_granular", "Mean granular temperature against pressure (thesis Fig. 4.14)",
+        "granular temperature [m^2/s^2]", {{"theta", 8}}, 1.0);
+  chart("series_anisotropy", "Anisotropy of the granular temperature (thesis Table 4.4)", "theta_a / theta [-]",
+        {{"x", 9}, {"y", 10}, {"z", 11}}, 1.0);
+  std::vector<std::pair<std::string, std::size_t>> t95;
+  for (std::size_t i = 0; i < 5; ++i) t95.emplace_back(to_string(static_cast<MixingIndex>(i)), 12 + 2 * i);
+  chart("series_t95", "95 % mixing time against pressure (thesis Fig. 5.13)", "t95 [s]", t95, 1.0);
   return out;
 }
 

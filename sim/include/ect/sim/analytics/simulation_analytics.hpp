@@ -78,4 +78,20 @@ struct SimulationAnalysis {
 SimulationAnalysis analyse_simulation(SimulationAnalysisKind kind, const std::string& path,
                                       const SimulationAnalysisOptions& options);
 
+// Several runs (e.g. one per pressure, thesis chapters 4-5): the four analyses of each run
+// (`runs`, in the order given; an analysis the run cannot give, e.g. mixing without
+// snapshots, is left out with a note naming the error) and the series of their main
+// figures against the operating pressure: the table series.csv and charts of the bubble
+// radius and velocities, the passage and spectral frequencies, the std of dp, the mean
+// granular temperature, its anisotropy and the t95 of each mixing index (with the 2 sigma
+// margins in the table). `labels` empty = the file stems; else one per path (OptionError).
+struct SimulationSeries {
+  std::vector<std::string> labels;
+  std::vector<std::vector<std::pair<SimulationAnalysisKind, SimulationAnalysis>>> runs;
+  SimulationAnalysis series;  // summary {"runs": [...], "notes": [...]}, series.csv, charts
+};
+SimulationSeries analyse_simulation_series(const std::vector<std::string>& paths,
+                                           const std::vector<std::string>& labels,
+                                           const SimulationAnalysisOptions& options);
+
 }  // namespace ect::sim::analytics
