@@ -1,6 +1,8 @@
 // ect synth: a synthetic twin-plane rig recording (plus empty/full calibration
 // recordings) from the finite-difference solver on moving bubble shapes, or, with
 // --from-sim, from the porosity frames of a simulation file (sim/from_simulation.hpp).
+#include <unistd.h>
+
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -16,6 +18,42 @@
 
 namespace ect::cli {
 namespace {
+
+// The output files of one run, all or none: each is written under a temporary name
+// and the set is renamed into place only once every file was written, so that a full
+// disk never leaves run.h5 and empty.h5 without full.h5. Temporaries of a failed run
+// are removed.
+class OutputSet {
+ public:
+  // Temporary name to write `path` under.
+  std::string add(const std::string& path) {
+    const std::filesystem::path p(path);
+    const std::string tmp = (p.parent_path() / ("." + p.filename().string() + ".synth-" + std::to_string(::getpid())))
+                                .string();
+    files_.push_back({path, tmp});
+    return tmp;
+  }
+  void commit() {
+    for (const auto& f : files_) {
+      std::error_code ec;
+      std::filesystem::rename(f.tmp, f.path, ec);
+      if (ec) throw Error("file " + f.path + ": cannot rename temporary " + f.tmp + " into place: " + ec.message());
+    }
+    files_.clear();
+  }
+  ~OutputSet() {
+    for (const auto& f : files_) {
+      std::error_code ec;
+      std::filesystem::remove(f.tmp, ec);
+    }
+  }
+
+ private:
+  struct File {
+    std::string path, tmp;
+  };
+  std::vector<File> files_;
+};
 
 struct SynthArgs {
   std::string sensor;
@@ -35,10 +73,12 @@ int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
   const std::string run_path = (dir / "run.h5").string(), empty_path = (dir / "empty.h5").string(),
                     full_path = (dir / "full.h5").string(), truth_path = (dir / "truth.h5").string(),
                     json_path = (dir / "synth.json").string();
-  io::write_recording(run_path, r.run);
-  io::write_recording(empty_path, r.empty);
-  io::write_recording(full_path, r.full);
-  io::write_tomogram(truth_path, r.truth);
+  OutputSet out;
+  io::write_recording(out.add(run_path), r.run);
+  io::write_recording(out.add(empty_path), r.empty);
+  io::write_recording(out.add(full_path), r.full);
+  io::write_tomogram(out.add(truth_path), r.truth);
+  out.commit();
   const auto& s = r.summary;
   nlohmann::json j;
   j["sensor"] = sensor.name;
@@ -92,9 +132,11 @@ int run(SynthArgs a) {
   const std::string run_path = (fs::path(a.out_dir) / "run.h5").string();
   const std::string empty_path = (fs::path(a.out_dir) / "empty.h5").string();
   const std::string full_path = (fs::path(a.out_dir) / "full.h5").string();
-  io::write_recording(run_path, r.run);
-  io::write_recording(empty_path, r.empty);
-  io::write_recording(full_path, r.full);
+  OutputSet out;
+  io::write_recording(out.add(run_path), r.run);
+  io::write_recording(out.add(empty_path), r.empty);
+  io::write_recording(out.add(full_path), r.full);
+  out.commit();
   nlohmann::json truth;
   truth["sensor"] = sensor.name;
   truth["bubble_velocity_m_s"] = a.opt.bubble_velocity_m_s;

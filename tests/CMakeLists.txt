@@ -79,3 +79,9 @@ endforeach()
 add_test(NAME MetaEveryTestHasAKind COMMAND ${CMAKE_CTEST_COMMAND} -N -L no-kind)
 set_tests_properties(MetaEveryTestHasAKind PROPERTIES
   PASS_REGULAR_EXPRESSION "Total Tests: 0" LABELS "unit;meta")
+
+# Reads one possibly damaged file in a process of its own, so that the damaged-file
+# corpus test (tests/io/test_damaged_files.cpp) survives a crash or hang of the reader.
+add_executable(ect_damage_probe io/probe/damage_probe.cpp)
+target_link_libraries(ect_damage_probe PRIVATE ect::ect)
+add_dependencies(test_io ect_damage_probe)

@@ -133,11 +133,17 @@ TEST(UnitRecordingFile, AttributesAndTimeDimensionScale) {
   EXPECT_EQ(pairs[23], 3);
   EXPECT_EQ(pairs[130], 11);
   EXPECT_EQ(pairs[131], 12);
-  // Strings are variable-length UTF-8 (MATLAB h5readatt and h5py read them).
+  // Strings are fixed-length, NUL-terminated UTF-8 (no global heap to walk; MATLAB
+  // h5readatt and h5py read them), sized to the value.
   h5::Id attr(H5Aopen(root.id(), "format", H5P_DEFAULT));
   h5::Id type(H5Aget_type(attr.get()));
-  EXPECT_GT(H5Tis_variable_str(type.get()), 0);
+  EXPECT_EQ(H5Tis_variable_str(type.get()), 0);
+  EXPECT_EQ(H5Tget_strpad(type.get()), H5T_STR_NULLTERM);
+  EXPECT_EQ(H5Tget_size(type.get()), std::string("libect-recording").size() + 1);
   EXPECT_EQ(H5Tget_cset(type.get()), H5T_CSET_UTF8);
+  EXPECT_EQ(root.attr_string("format"), "libect-recording");
+  // Every dataset carries the Fletcher32 checksum, also the small fixed-size ones.
+  for (const char* d : {"pairs", "time", "planes/P1/capacitance"}) EXPECT_TRUE(root.open_dataset(d).has_checksum()) << d;
   // Segments are int64[2] attributes.
   EXPECT_EQ(root.open_group("segments").attr_ints("analysis"), (std::vector<long long>{5, 15}));
 }

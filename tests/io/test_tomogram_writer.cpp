@@ -140,7 +140,9 @@ TEST(UnitTomogramWriter, EveryCompressionRoundTripsExactly) {
     EXPECT_TRUE(same_images(back.planes[0].porosity, masked(t.planes[0].porosity, t.mask))) << to_string(c);
     const h5::Node root = h5::open_file(path);
     h5::Id dcpl(H5Dget_create_plist(root.open_dataset("planes/P1/porosity").id()));
-    EXPECT_EQ(H5Pget_nfilters(dcpl.get()), c == Compression::kNone ? 0 : 2) << to_string(c);
+    // shuffle + deflate when compressed, and always the Fletcher32 checksum last.
+    EXPECT_EQ(H5Pget_nfilters(dcpl.get()), c == Compression::kNone ? 1 : 3) << to_string(c);
+    EXPECT_TRUE(root.open_dataset("planes/P1/porosity").has_checksum()) << to_string(c);
     sizes.push_back(std::filesystem::file_size(path));
   }
   EXPECT_LT(sizes[1], sizes[0]) << "fast compresses";

@@ -93,6 +93,13 @@ void check_compatible(const data::Recording& recording, const data::Calibration&
     throw DataError(where + ": recording belongs to sensor '" + recording.sensor_name + "' (sha256 " +
                     recording.sensor_sha256 + ") but the calibration to sensor '" + calibration.sensor_name +
                     "' (sha256 " + calibration.sensor_sha256 + ")");
+  // Without a hash on one side, the names must at least agree.
+  if ((recording.sensor_sha256.empty() || calibration.sensor_sha256.empty()) &&
+      recording.sensor_name != calibration.sensor_name)
+    throw DataError(where + ": recording belongs to sensor '" + recording.sensor_name + "' but the calibration to '" +
+                    calibration.sensor_name + "', and " +
+                    (recording.sensor_sha256.empty() ? "the recording" : "the calibration") +
+                    " has no sensor sha256 to tell them apart");
   for (const auto& p : recording.planes) {
     try {
       calibration.plane(p.name);

@@ -68,6 +68,11 @@ void Calibration::validate(const std::string& where) const {
     for (int i = 0; i < m; ++i) {
       if (!std::isfinite(p.c_low[i]) || !std::isfinite(p.c_high[i]))
         throw DataError(where + ": plane " + p.name + " pair " + std::to_string(i) + " has a non-finite C_L or C_H");
+      // Inter-electrode capacitances are positive; C_L <= 0 is a sign convention or a
+      // dead channel, which the normalisation (C - C_L) / (C_H - C_L) would not notice.
+      if (!(p.c_low[i] > 0.0))
+        throw DataError(where + ": plane " + p.name + " pair index " + std::to_string(i) + ": C_L = " +
+                        detail::to_text(p.c_low[i]) + " F violates C_L > 0 (capacitances are positive)");
       if (!(p.c_high[i] > p.c_low[i]))
         throw DataError(where + ": plane " + p.name + " pair index " + std::to_string(i) +
                         ": C_H = " + detail::to_text(p.c_high[i]) + " F violates C_H > C_L = " +

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <set>
 #include <sstream>
@@ -33,7 +34,12 @@ class TableReader {
       if (def) return *def;
       throw OptionError(source_ + ": missing required key '" + key_name(k) + "'");
     }
-    if (auto v = n->value<double>()) return *v;
+    if (auto v = n->value<double>()) {
+      // TOML allows inf and nan; no sensor dimension or permittivity can be either.
+      if (!std::isfinite(*v))
+        throw OptionError(source_ + ": " + key_name(k) + " = " + detail::to_text(*v) + " violates finite (no inf/nan)");
+      return *v;
+    }
     throw OptionError(source_ + ": " + key_name(k) + " must be a number");
   }
   int integer(const std::string& k, std::optional<int> def = std::nullopt) {
@@ -43,7 +49,15 @@ class TableReader {
       if (def) return *def;
       throw OptionError(source_ + ": missing required key '" + key_name(k) + "'");
     }
-    if (n->is_integer()) return static_cast<int>(*n->value<int64_t>());
+    if (n->is_integer()) {
+      // TOML integers are 64-bit: narrowing 4294967308 to int would give 12.
+      const int64_t v = *n->value<int64_t>();
+      if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+        throw OptionError(source_ + ": " + key_name(k) + " = " + std::to_string(v) + " violates " +
+                          std::to_string(std::numeric_limits<int>::min()) + " <= " + key_name(k) +
+                          " <= " + std::to_string(std::numeric_limits<int>::max()));
+      return static_cast<int>(v);
+    }
     throw OptionError(source_ + ": " + key_name(k) + " must be an integer");
   }
   std::string string(const std::string& k, std::optional<std::string> def = std::nullopt) {

@@ -19,6 +19,40 @@
 namespace ect::io {
 namespace {
 
+// Is `scale` attached to dimension `dim` of `ds`? Read from the scale's REFERENCE_LIST
+// (fixed-size records in its object header, which the 1.8 format checksums), not with
+// H5DSis_attached, which also reads the dataset's DIMENSION_LIST: variable-length
+// references in the global heap, which has no checksum and which HDF5 walks on trust.
+bool is_attached(const h5::Node& ds, const h5::Node& scale, unsigned dim) {
+  struct Entry {
+    hobj_ref_t ref;
+    int dim;
+  };
+  if (!scale.has_attr("REFERENCE_LIST")) return false;
+  h5::Id attr(H5Aopen(scale.id(), "REFERENCE_LIST", H5P_DEFAULT));
+  h5::Id space(H5Aget_space(attr.get()));
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (!attr.valid() || n < 0 || n > (1 << 20))
+    h5::throw_damaged(scale.file(), scale.path() + ": cannot read attribute 'REFERENCE_LIST'");
+  h5::Id type(H5Tcreate(H5T_COMPOUND, sizeof(Entry)));
+  H5Tinsert(type.get(), "dataset", HOFFSET(Entry, ref), H5T_STD_REF_OBJ);
+  H5Tinsert(type.get(), "dimension", HOFFSET(Entry, dim), H5T_NATIVE_INT);
+  std::vector<Entry> entries(static_cast<std::size_t>(n));
+  if (n > 0 && H5Aread(attr.get(), type.get(), entries.data()) < 0) return false;  // not the HDF5 HL layout
+  H5O_info_t target;
+  if (H5Oget_info2(ds.id(), &target, H5O_INFO_BASIC) < 0)
+    h5::throw_damaged(ds.file(), ds.path() + ": cannot read its object header");
+  for (const auto& e : entries) {
+    if (e.dim != static_cast<int>(dim)) continue;
+    h5::Id obj(H5Rdereference2(scale.id(), H5P_DEFAULT, H5R_OBJECT, &e.ref));
+    H5O_info_t info;
+    if (obj.valid() && H5Oget_info2(obj.get(), &info, H5O_INFO_BASIC) >= 0 && info.fileno == target.fileno &&
+        info.addr == target.addr)
+      return true;
+  }
+  return false;
+}
+
 enum class AttrType { kString, kNumber, kInteger, kStrings, kNumbers };
 
 struct AttrSpec {
@@ -30,6 +64,11 @@ struct Checker {
   CheckReport& report;
 
   void problem(std::string msg) { report.problems.push_back(std::move(msg)); }
+  // A reader's error as a problem; a damaged file also marks the report.
+  void failed(const DataError& e) {
+    if (dynamic_cast<const DamagedFileError*>(&e)) report.damaged = true;
+    problem(strip_file(e.what()));
+  }
   void warning(std::string msg) { report.warnings.push_back(std::move(msg)); }
 
   // Checks presence and type class of attributes of `node`.
@@ -48,7 +87,7 @@ struct Checker {
           case AttrType::kNumbers: (void)node.attr_doubles(s.name); break;
         }
       } catch (const DataError& e) {
-        problem(strip_file(e.what()));
+        failed(e);
       }
     }
   }
@@ -82,7 +121,7 @@ struct Checker {
         continue;
       }
       const h5::Node ds = root.open_dataset(rel);
-      if (H5DSis_attached(ds.id(), time.id(), 0) <= 0)
+      if (!is_attached(ds, time, 0))
         problem(ds.path() + ": /time is not attached to dimension 0 (H5DSattach_scale)");
     }
   }
@@ -232,7 +271,7 @@ void check_simulation(const h5::Node& root, Checker& c) {
     for (const char* rel : series) {
       if (!root.has_dataset(rel)) continue;
       const h5::Node ds = root.open_dataset(rel);
-      if (H5DSis_attached(ds.id(), t.id(), 0) <= 0)
+      if (!is_attached(ds, t, 0))
         c.problem(ds.path() + ": " + t.path() + " is not attached to dimension 0 (H5DSattach_scale)");
     }
   }
@@ -376,6 +415,37 @@ void summarise_simulation(const std::string& path, CheckReport& r) {
   if (s.summary.empty()) r.warnings.push_back("/summary: empty JSON object (no speed or accuracy figures)");
 }
 
+// Datasets with at least one element, outside the object header, but without the
+// Fletcher32 filter (files written before libect added checksums, or by other tools).
+herr_t count_unchecked(hid_t obj, const char* name, const H5O_info_t* info, void* data) {
+  if (info->type != H5O_TYPE_DATASET) return 0;
+  h5::Id ds(H5Dopen2(obj, name, H5P_DEFAULT));
+  if (!ds.valid()) return -1;
+  h5::Id space(H5Dget_space(ds.get()));
+  if (H5Sget_simple_extent_npoints(space.get()) <= 0) return 0;
+  h5::Id dcpl(H5Dget_create_plist(ds.get()));
+  if (H5Pget_layout(dcpl.get()) == H5D_COMPACT) return 0;  // stored in the (checksummed) object header
+  unsigned flags = 0;
+  std::size_t ncd = 0;
+  if (H5Pget_filter_by_id2(dcpl.get(), H5Z_FILTER_FLETCHER32, &flags, &ncd, nullptr, 0, nullptr, nullptr) < 0)
+    ++*static_cast<long*>(data);
+  return 0;
+}
+
+void check_checksums(const h5::Node& root, Checker& c) {
+  H5F_info2_t info;
+  if (H5Fget_info2(root.id(), &info) >= 0 && info.super.version < 3)
+    c.warning("superblock version " + std::to_string(info.super.version) +
+              " (file format before HDF5 1.10): not all of its metadata has checksums, damage can go unnoticed");
+  long unchecked = 0;
+  if (H5Ovisit2(root.id(), H5_INDEX_NAME, H5_ITER_INC, count_unchecked, &unchecked, H5O_INFO_BASIC) < 0)
+    h5::throw_damaged(root.file(), "cannot list the objects of the file");
+  if (unchecked > 0)
+    c.warning(std::to_string(unchecked) +
+              " datasets have no Fletcher32 checksum (written before libect stored checksums?): damage to their "
+              "data can go unnoticed; rewrite the file to protect it");
+}
+
 std::string join(const std::vector<std::string>& v, const char* sep) {
   std::string s;
   for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
@@ -388,7 +458,7 @@ CheckReport check_file(const std::string& path) {
   CheckReport report;
   report.path = path;
   Checker c{report};
-  {
+  try {
     const h5::Node root = h5::open_file(path);  // throws if unreadable
     auto& m = report.summary;
     if (!root.has_attr("format")) {
@@ -397,6 +467,8 @@ CheckReport check_file(const std::string& path) {
     }
     try {
       m.format = root.attr_string("format");
+    } catch (const DamagedFileError&) {
+      throw;
     } catch (const DataError& e) {
       c.problem(c.strip_file(e.what()));
       return report;
@@ -443,6 +515,11 @@ CheckReport check_file(const std::string& path) {
       case FileKind::kSimulation: check_simulation(root, c); break;
       default: break;
     }
+    check_checksums(root, c);
+  } catch (const DamagedFileError& e) {
+    c.failed(e);
+    report.ok = false;
+    return report;  // nothing more of the file can be trusted
   }
   // Structure is sound: the reader does the semantic checks (shapes, values).
   if (report.problems.empty()) {
@@ -455,6 +532,8 @@ CheckReport check_file(const std::string& path) {
         case FileKind::kSimulation: summarise_simulation(path, report); break;
         default: break;
       }
+    } catch (const DataError& e) {
+      c.failed(e);
     } catch (const Error& e) {
       c.problem(c.strip_file(e.what()));
     } catch (const std::exception& e) {
@@ -472,6 +551,7 @@ nlohmann::json to_json(const CheckReport& r) {
   return {{"path", r.path},
           {"kind", to_string(r.kind)},
           {"ok", r.ok},
+          {"damaged", r.damaged},
           {"problems", r.problems},
           {"warnings", r.warnings},
           {"summary",
@@ -504,7 +584,7 @@ nlohmann::json to_json(const CheckReport& r) {
 std::string to_text(const CheckReport& r) {
   const auto& m = r.summary;
   std::ostringstream os;
-  os << r.path << ": " << to_string(r.kind) << ", " << (r.ok ? "valid" : "INVALID") << "\n";
+  os << r.path << ": " << to_string(r.kind) << ", " << (r.ok ? "valid" : r.damaged ? "DAMAGED" : "INVALID") << "\n";
   if (!m.format.empty())
     os << "  format " << m.format << " v" << m.format_version << ", written by libect " << m.toolkit_version
        << (m.created.empty() ? "" : " at " + m.created) << "\n";

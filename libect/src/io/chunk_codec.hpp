@@ -4,11 +4,15 @@
 // The bytes are exactly what HDF5's own filters would store, so every HDF5
 // reader (h5py, MATLAB, h5dump) decodes them with its built-in filters:
 //   shuffle (H5Z_FILTER_SHUFFLE): byte j of element i moves to j * count + i;
-//   deflate (H5Z_FILTER_DEFLATE): one zlib stream (RFC 1950) of the shuffled bytes.
+//   deflate (H5Z_FILTER_DEFLATE): one zlib stream (RFC 1950) of the shuffled bytes;
+//   fletcher32 (H5Z_FILTER_FLETCHER32): the Fletcher-32 checksum of the bytes so far
+//   (16-bit big-endian words, sums reduced mod 65535 as in HDF5's H5_checksum_fletcher32),
+//   appended as 4 little-endian bytes.
 // The zlib strategy only changes how the encoder searches for matches, never the
 // stream format: "fast" uses Z_RLE (matches at distance 1 only), which on shuffled
 // float32 noise keeps the ratio of level 1 (0.63 here) at about twice its speed.
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 namespace ect::io::detail {
@@ -17,17 +21,22 @@ struct ChunkCodec {
   bool compress = true;  // false: bytes stored as given (dataset without filters)
   int level = 1;         // zlib level 1..9
   bool rle = true;       // zlib strategy Z_RLE instead of Z_DEFAULT_STRATEGY
+  bool checksum = true;  // append the Fletcher32 checksum (dataset with H5Z_FILTER_FLETCHER32 last)
 };
+
+// HDF5's Fletcher-32 of `size` bytes.
+std::uint32_t fletcher32(const unsigned char* data, std::size_t size);
 
 // Encodes `bytes` bytes of elements of `element_size` bytes into `out` (resized to
 // the encoded size; `scratch` is reused between calls). Throws ect::Error if zlib fails.
 void encode_chunk(const ChunkCodec& codec, const void* data, std::size_t bytes, std::size_t element_size,
                   std::vector<unsigned char>& scratch, std::vector<unsigned char>& out);
 
-// Inverse of encode_chunk for a shuffle + deflate chunk: inflates `size` bytes into
-// exactly `bytes` bytes (DataError otherwise: corrupt or truncated chunk) and unshuffles
-// them into `out` (at least `bytes` bytes). `scratch` is reused between calls.
-void decode_chunk(const void* data, std::size_t size, std::size_t bytes, std::size_t element_size,
+// Inverse of encode_chunk for a shuffle + deflate (+ fletcher32 if `checksum`) chunk:
+// checks the checksum, inflates `size` bytes into exactly `bytes` bytes (DataError
+// otherwise: corrupt or truncated chunk) and unshuffles them into `out` (at least
+// `bytes` bytes). `scratch` is reused between calls.
+void decode_chunk(const void* data, std::size_t size, std::size_t bytes, std::size_t element_size, bool checksum,
                   std::vector<unsigned char>& scratch, void* out);
 
 }  // namespace ect::io::detail

@@ -4,14 +4,23 @@
 // so that h5py and MATLAB read the files directly:
 //   f64 -> H5T_IEEE_F64LE, f32 -> H5T_IEEE_F32LE, uint8 -> H5T_STD_U8LE,
 //   int32 -> H5T_STD_I32LE, int64 -> H5T_STD_I64LE,
-//   strings -> variable-length UTF-8 (H5T_C_S1, H5T_VARIABLE, H5T_CSET_UTF8).
+//   strings -> fixed-length, NUL-terminated UTF-8 (H5T_C_S1, H5T_STR_NULLTERM, H5T_CSET_UTF8).
 // Datasets are row-major (C order), as HDF5 always is. Readers accept both
-// variable- and fixed-length strings (MATLAB writes fixed-length ones).
+// variable- and fixed-length strings (files written before checksums, and MATLAB).
+//
+// Damage detection (docs/reliability.md): files are created with the 1.8 file format
+// as lowest bound (H5Pset_libver_bounds), whose superblock, object headers (and so
+// every attribute value), B-tree v2 nodes and heaps carry checksums; every dataset
+// with at least one element is chunked with the Fletcher32 filter, so a changed byte
+// of data or metadata fails the read instead of changing a result. Strings are
+// fixed-length: a variable-length string lives in the global heap, which has no
+// checksum and which HDF5 walks on trust (a flipped byte there crashed or hung it).
 //
 // Error policy: readers throw ect::DataError and writers ect::Error, both
-// starting with "file <path>: <object path>". The automatic printing of the
-// HDF5 error stack is switched off (H5Eset_auto) on first use, because every
-// failure is reported by the exception instead.
+// starting with "file <path>: <object path>"; a read that HDF5 refuses on an opened
+// file (checksum, structure) throws ect::io::DamagedFileError "file <path> is damaged:
+// ...". The automatic printing of the HDF5 error stack is switched off (H5Eset_auto)
+// on first use, because every failure is reported by the exception instead.
 //
 // The HDF5 library of Debian is built without thread safety: do not call ect::io
 // functions from several threads at once.
@@ -28,6 +37,20 @@ namespace ect::io::h5 {
 
 // Switches off HDF5's own error printing (idempotent; called by every opener).
 void silence_error_stack();
+
+// Lowest and highest file-format versions libect writes (H5Pset_libver_bounds):
+// 1.8 is the first format with metadata checksums.
+inline constexpr H5F_libver_t kLibverLow = H5F_LIBVER_V110;
+inline constexpr H5F_libver_t kLibverHigh = H5F_LIBVER_V110;
+
+// `text` with control characters (< 0x20, 0x7f) written as \xHH, so that a message
+// quoting file content cannot send terminal escape sequences.
+std::string escape_controls(const std::string& text);
+
+// Throws DamagedFileError "file <file> is damaged: <what> (HDF5: <innermost message
+// of the current HDF5 error stack>)".
+[[noreturn]] void throw_damaged(const std::string& file, const std::string& what);
+
 
 // Owns one HDF5 identifier (file, group, dataset, attribute, dataspace,
 // datatype or property list) and closes it with the matching H5?close.
@@ -133,7 +156,7 @@ class Node {
   bool has_attr(const std::string& name) const;
   // Attribute names, in creation order if tracked, else by name.
   std::vector<std::string> attr_names() const;
-  void set_attr(const std::string& name, const std::string& value) const;  // vlen UTF-8
+  void set_attr(const std::string& name, const std::string& value) const;  // fixed-length UTF-8
   void set_attr(const std::string& name, const char* value) const { set_attr(name, std::string(value)); }
   void set_attr(const std::string& name, double value) const;              // f64
   void set_attr_int32(const std::string& name, long long value) const;     // range-checked
@@ -172,6 +195,8 @@ class Node {
   // Dimensions of this dataset.
   std::vector<hsize_t> shape() const;
   H5T_class_t type_class() const;
+  // Does the dataset's filter pipeline include Fletcher32?
+  bool has_checksum() const;
   // Reads the whole dataset, converting to T; requires the class of T
   // (floating point or integer).
   template <class T>
@@ -193,6 +218,12 @@ class Node {
     rows_io(begin, count, TypeOf<T>::memory(), out, false);
   }
   hsize_t element_count() const;
+  // For a chunked dataset: every chunk of its extent is stored exactly once, with
+  // its Fletcher32 checksum (filter mask bit clear). The chunk index of the 1.8 format (a v1
+  // B-tree) has no checksum: a damaged key could otherwise make HDF5 return fill
+  // values for a "missing" chunk, or skip the Fletcher32 filter. Throws
+  // DamagedFileError; checked once per Node, before the first read.
+  void check_chunk_index() const;
 
  private:
   Node write_raw(const std::string& name, hid_t storage, hid_t memory, const void* data,
@@ -201,17 +232,36 @@ class Node {
   void read_into(hid_t memory, void* out) const;
   void check_class(H5T_class_t wanted) const;
   Id open_attr(const std::string& name) const;
+  struct AttrInfo {
+    Id type;
+    Id space;
+    H5T_class_t cls;
+    hssize_t count;
+  };
+  // Type and element count of an open attribute; damaged or implausible ones throw.
+  AttrInfo attr_info(const Id& attr, const std::string& name) const;
   void write_attr(const std::string& name, hid_t storage, hid_t memory, const void* data,
                   const std::vector<hsize_t>& dims) const;
 
   Id id_;
   std::string file_;
   std::string path_;
+  mutable bool chunks_checked_ = false;
 };
 
 // Opens an existing file read-only. Throws DataError
-//   "file X: does not exist" / "file X: cannot open as HDF5 (truncated or corrupt?)".
+//   "file X: does not exist" / "file X: cannot open as HDF5 (truncated or corrupt?)"
+// (no HDF5 signature), DamagedFileError "file X is damaged: ..." (a signature, but
+// HDF5 refuses the superblock or root group).
 Node open_file(const std::string& path);
+
+// Creates (truncating) the HDF5 file `tmp` for writing `path`, with strong close and
+// the libver bounds above. Throws Error naming `path`, `tmp` and the system's reason
+// (e.g. "No space left on device").
+Id create_file(const std::string& tmp, const std::string& path);
+
+// " (<strerror(errno)>)" if errno is set, else "" (for messages after a failed write).
+std::string errno_reason();
 
 // Finishes a file written in steps under the temporary name `tmp` (a streaming writer): flushes,
 // closes `root` (a failure to write the last metadata is an Error, not a renamed file) and

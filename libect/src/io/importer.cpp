@@ -114,6 +114,20 @@ data::Recording import_recording(const std::vector<std::string>& files, const st
   std::string sources;
   for (std::size_t i = 0; i < files.size(); ++i) {
     ImportedPlane plane = importer->read(files[i], opts);
+    if (plane.capacitance.cols() == 0) throw DataError("import: file " + files[i] + " has no frames");
+    // Inter-electrode capacitances are positive; a negative one is an export with the
+    // opposite sign convention or a broken channel, never a reading to image.
+    for (Eigen::Index k = 0; k < plane.capacitance.cols(); ++k)
+      for (Eigen::Index m = 0; m < plane.capacitance.rows(); ++m)
+        if (plane.capacitance(m, k) < 0.0) {
+          int a = 1, b = 2;
+          for (Eigen::Index j = 0; j < m; ++j)
+            if (++b > sensor.electrode_count) b = ++a + 1;
+          throw DataError("import: file " + files[i] + " frame " + std::to_string(k) + " pair (" + std::to_string(a) +
+                          "," + std::to_string(b) + ") = " + ect::detail::to_text(plane.capacitance(m, k)) +
+                          " F violates >= 0 (inter-electrode capacitances are positive: an export with the "
+                          "opposite sign convention? negate it before importing)");
+        }
     if (i > 0 && plane.capacitance.cols() != rec.planes.front().capacitance.cols())
       throw DataError("import: file " + files[i] + " has " + std::to_string(plane.capacitance.cols()) +
                       " frames but " + files[0] + " has " + std::to_string(rec.planes.front().capacitance.cols()) +

@@ -29,14 +29,20 @@ constexpr hsize_t kFrameChunkBytes = 256 * 1024;
 
 // ---- strings as scalar datasets (scene text and summary can exceed the 64 kB of an attribute)
 
+// A fixed-length string (a variable-length one lives in the global heap, which has no
+// checksum); up to kCompactBytes it is stored in the object header (compact layout),
+// which the 1.8 file format checksums.
 void write_string_dataset(const h5::Node& parent, const std::string& name, const std::string& text) {
+  constexpr std::size_t kCompactBytes = 48 * 1024;
   h5::Id type(H5Tcopy(H5T_C_S1));
-  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_size(type.get(), text.size() + 1);
+  H5Tset_strpad(type.get(), H5T_STR_NULLTERM);
   H5Tset_cset(type.get(), H5T_CSET_UTF8);
   h5::Id space(H5Screate(H5S_SCALAR));
-  h5::Id ds(H5Dcreate2(parent.id(), name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-  const char* p = text.c_str();
-  if (!ds.valid() || H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p) < 0)
+  h5::Id dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  if (text.size() + 1 <= kCompactBytes) H5Pset_layout(dcpl.get(), H5D_COMPACT);
+  h5::Id ds(H5Dcreate2(parent.id(), name.c_str(), type.get(), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT));
+  if (!ds.valid() || H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, text.c_str()) < 0)
     throw Error("file " + parent.file() + ": cannot write dataset " + parent.child_path(name));
 }
 
@@ -51,15 +57,19 @@ std::string read_string_dataset(const h5::Node& parent, const std::string& name)
   if (H5Tis_variable_str(type.get()) > 0) {
     char* p = nullptr;
     if (H5Dread(ds.id(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p) < 0)
-      throw DataError(ds.where() + ": cannot read dataset (corrupt?)");
+      h5::throw_damaged(ds.file(), ds.path() + ": cannot read dataset");
     std::string s = p ? p : "";
     H5Dvlen_reclaim(type.get(), space.get(), H5P_DEFAULT, &p);
     return s;
   }
   const std::size_t size = H5Tget_size(type.get());
+  constexpr std::size_t kMaxBytes = std::size_t{256} << 20;
+  if (size > kMaxBytes)
+    throw DataError(ds.where() + ": string of " + std::to_string(size) + " bytes violates <= " +
+                    std::to_string(kMaxBytes) + " bytes");
   std::string buf(size, '\0');
   if (size > 0 && H5Dread(ds.id(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
-    throw DataError(ds.where() + ": cannot read dataset (corrupt?)");
+    h5::throw_damaged(ds.file(), ds.path() + ": cannot read dataset");
   const auto nul = buf.find('\0');
   if (nul != std::string::npos) buf.resize(nul);
   return buf;
@@ -309,15 +319,9 @@ SimulationWriter::SimulationWriter(std::string path, const SimulationHeader& hea
   m.header = header;
   m.header.validate("file " + m.path);
   if (m.header.scene_hash.empty()) m.header.scene_hash = scene_text_hash(m.header.scene_text);
-  h5::silence_error_stack();
   static std::atomic<int> serial{0};  // two writers of one process never share a temporary
   m.tmp = m.path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
-  h5::Id fapl(H5Pcreate(H5P_FILE_ACCESS));
-  H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
-  h5::Id f(H5Fcreate(m.tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()));
-  if (!f.valid())
-    throw Error("file " + m.path + ": cannot create temporary file " + m.tmp + " (directory missing or not writable?)");
-  m.root.emplace(std::move(f), m.path, "/");
+  m.root.emplace(h5::create_file(m.tmp, m.path), m.path, "/");
   try {
     m.write_header();
   } catch (...) {

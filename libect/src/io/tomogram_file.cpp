@@ -64,18 +64,22 @@ void validate_tomogram(const data::Tomogram& t, const std::string& where, bool i
 }
 
 // True if `ds` is float32 frames x n x n, chunked in whole frames, with exactly the
-// filters shuffle then deflate: the layout TomogramWriter (and HDF5 itself) writes.
-bool decodable_here(const h5::Node& ds, hsize_t& chunk_frames) {
+// filters shuffle, deflate and (files with checksums) fletcher32: the layout
+// TomogramWriter (and HDF5 itself) writes. `checksum` tells whether fletcher32 is there.
+bool decodable_here(const h5::Node& ds, hsize_t& chunk_frames, bool& checksum) {
   h5::Id type(H5Dget_type(ds.id()));
   if (H5Tequal(type.get(), H5T_IEEE_F32LE) <= 0) return false;
   h5::Id dcpl(H5Dget_create_plist(ds.id()));
   const auto dims = ds.shape();
   hsize_t chunk[3] = {0, 0, 0};
   if (dims.size() != 3 || H5Pget_layout(dcpl.get()) != H5D_CHUNKED || H5Pget_chunk(dcpl.get(), 3, chunk) != 3 ||
-      chunk[1] != dims[1] || chunk[2] != dims[2] || H5Pget_nfilters(dcpl.get()) != 2)
+      chunk[1] != dims[1] || chunk[2] != dims[2])
     return false;
-  const H5Z_filter_t wanted[2] = {H5Z_FILTER_SHUFFLE, H5Z_FILTER_DEFLATE};
-  for (unsigned i = 0; i < 2; ++i) {
+  const int nfilters = H5Pget_nfilters(dcpl.get());
+  if (nfilters != 2 && nfilters != 3) return false;
+  checksum = nfilters == 3;
+  const H5Z_filter_t wanted[3] = {H5Z_FILTER_SHUFFLE, H5Z_FILTER_DEFLATE, H5Z_FILTER_FLETCHER32};
+  for (unsigned i = 0; i < static_cast<unsigned>(nfilters); ++i) {
     unsigned flags = 0, cd[8];
     std::size_t ncd = 8;
     if (H5Pget_filter2(dcpl.get(), i, &flags, &ncd, cd, 0, nullptr, nullptr) != wanted[i]) return false;
@@ -90,8 +94,10 @@ bool decodable_here(const h5::Node& ds, hsize_t& chunk_frames) {
 // chunk HDF5 did not store whole, goes through H5Dread.
 void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
   hsize_t cf = 0;
+  bool checksum = false;
   if (count == 0) return;
-  if (!decodable_here(ds, cf)) return ds.read_rows(begin, count, out);
+  if (!decodable_here(ds, cf, checksum)) return ds.read_rows(begin, count, out);
+  ds.check_chunk_index();
   const auto dims = ds.shape();
   if (begin + count > dims[0]) return ds.read_rows(begin, count, out);  // reports the range error
   const std::size_t frame_floats = static_cast<std::size_t>(dims[1] * dims[2]);
@@ -121,8 +127,8 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
         const int t = omp_get_thread_num();
         auto& buf = decoded[static_cast<std::size_t>(t)];
         const auto& r = raw[static_cast<std::size_t>(j)];
-        detail::decode_chunk(r.data(), r.size(), chunk_bytes, sizeof(float), scratch[static_cast<std::size_t>(t)],
-                             buf.data());
+        detail::decode_chunk(r.data(), r.size(), chunk_bytes, sizeof(float), checksum,
+                             scratch[static_cast<std::size_t>(t)], buf.data());
         const hsize_t c0 = (b0 + static_cast<hsize_t>(j)) * cf;
         const hsize_t lo = std::max(begin, c0), hi = std::min({begin + count, c0 + cf, dims[0]});
         std::memcpy(out + (lo - begin) * frame_floats, buf.data() + (lo - c0) * frame_floats,
@@ -136,7 +142,7 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
       try {
         std::rethrow_exception(failure);
       } catch (const std::exception& e) {
-        throw DataError(ds.where() + ": " + e.what());
+        throw DamagedFileError("file " + ds.file() + " is damaged: " + ds.path() + ": " + e.what());
       }
     }
   }
@@ -283,15 +289,9 @@ TomogramWriter::TomogramWriter(std::string path, TomogramWriteOptions options)
   m.codec.compress = options.compression != Compression::kNone;
   m.codec.level = options.compression == Compression::kSmall ? 6 : 1;
   m.codec.rle = options.compression == Compression::kFast;
-  h5::silence_error_stack();
   static std::atomic<int> serial{0};  // two writers of one process never share a temporary
   m.tmp = m.path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
-  h5::Id fapl(H5Pcreate(H5P_FILE_ACCESS));
-  H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
-  h5::Id f(H5Fcreate(m.tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()));
-  if (!f.valid())
-    throw Error("file " + m.path + ": cannot create temporary file " + m.tmp + " (directory missing or not writable?)");
-  m.root.emplace(std::move(f), m.path, "/");
+  m.root.emplace(h5::create_file(m.tmp, m.path), m.path, "/");
 }
 
 TomogramWriter::~TomogramWriter() {
@@ -333,7 +333,7 @@ void TomogramWriter::begin(const data::Tomogram& t) {
   planes.set_attr("plane_names", names);
   const int level = m.codec.compress ? m.codec.level : 0;
   // The chunks are deflated here and stored as if HDF5 had done it: the datasets must
-  // declare exactly shuffle + deflate, or readers would take the bytes as raw floats.
+  // declare exactly shuffle + deflate + fletcher32, or readers would take the bytes as raw floats.
   if (m.codec.compress && (H5Zfilter_avail(H5Z_FILTER_DEFLATE) <= 0 || H5Zfilter_avail(H5Z_FILTER_SHUFFLE) <= 0))
     throw Error("file " + m.path + ": this HDF5 library has no deflate/shuffle filter; use compression = none");
   const h5::Layout layout{{detail::kTomogramChunkFrames, m.n, m.n}, level};
@@ -344,7 +344,8 @@ void TomogramWriter::begin(const data::Tomogram& t) {
     Impl::Plane pl(std::move(g), std::move(perm), std::move(por));
     for (const h5::Node* ds : {&pl.permittivity, &pl.porosity}) {
       h5::Id dcpl(H5Dget_create_plist(ds->id()));
-      if (H5Pget_nfilters(dcpl.get()) != (m.codec.compress ? 2 : 0))
+      // shuffle + deflate (if compressed), then fletcher32
+      if (H5Pget_nfilters(dcpl.get()) != (m.codec.compress ? 3 : 1))
         throw Error(ds->where() + ": the dataset's filter pipeline was not created as requested");
       ds->set_attr("units", std::string("1"));
       detail::attach_time(*ds, *m.time, {"time", "row", "col"});

@@ -115,6 +115,10 @@ void check_same_sensor(const data::Recording& rec, const data::Calibration& cal)
     throw DataError("sensor mismatch: the calibration was made with sensor '" + cal.sensor_name + "' (sha256 " +
                     short_hash(cal.sensor_sha256) + "), the recording with '" + rec.sensor_name + "' (sha256 " +
                     short_hash(rec.sensor_sha256) + ")");
+  if ((cal.sensor_sha256.empty() || rec.sensor_sha256.empty()) && cal.sensor_name != rec.sensor_name)
+    throw DataError("sensor mismatch: the calibration names sensor '" + cal.sensor_name + "', the recording '" +
+                    rec.sensor_name + "', and " + (cal.sensor_sha256.empty() ? "the calibration" : "the recording") +
+                    " has no sensor sha256 to tell them apart");
 }
 }  // namespace
 
@@ -128,6 +132,13 @@ void check_same_sensor(const data::Recording& rec, const data::Calibration& cal,
     throw DataError("sensor mismatch: the recording was made with sensor '" + rec.sensor_name + "' (file sha256 " +
                     short_hash(rec.sensor_sha256) + "), the sensitivity matrix with '" + s.sensor.name + "' (sha256 " +
                     short_hash(sh) + "); rebuild the sensitivity with `ect sensitivity` from the recording's sensor file");
+  // Without a hash on one side (a sensor built in code), the names must at least agree:
+  // an empty hash may not let another sensor with the same electrode count through.
+  if ((rec.sensor_sha256.empty() || sh.empty()) && rec.sensor_name != s.sensor.name)
+    throw DataError("sensor mismatch: the recording names sensor '" + rec.sensor_name +
+                    "', the sensitivity matrix '" + s.sensor.name + "', and " +
+                    (rec.sensor_sha256.empty() ? "the recording" : "the sensitivity matrix") +
+                    " has no sensor sha256 to tell them apart");
   check_same_sensor(rec, cal);
 }
 
@@ -157,6 +168,8 @@ PreparedRun prepare_run(const data::Recording& input, const data::Calibration& c
   else
     check_same_sensor(input, calibration_in);
   calibration::check_compatible(input, calibration_in, "recording and calibration");
+  // An empty result is an error, never a 0-frame tomogram with exit 0.
+  if (input.frame_count() == 0) throw DataError("recording: no frames to image");
   PreparedRun prep;
   prep.input = &input;
 
@@ -166,6 +179,10 @@ PreparedRun prepare_run(const data::Recording& input, const data::Calibration& c
     mo.window = options.median_window;
     mo.mode = options.median_mode;
     prep.filtered = calibration::median_filter(input, mo).recording;
+    if (prep.filtered->frame_count() == 0)
+      throw OptionError("median_window = " + std::to_string(mo.window) + " violates <= frames of the recording = " +
+                        std::to_string(input.frame_count()) + " (a " + calibration::to_string(mo.mode) +
+                        " median over more frames than the run leaves no frames)");
     prep.notes.push_back("median over " + std::to_string(mo.window) + " frames (" + calibration::to_string(mo.mode) +
                          ")");
   }

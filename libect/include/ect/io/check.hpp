@@ -50,13 +50,16 @@ struct CheckReport {
   std::string path;
   FileKind kind = FileKind::kUnknown;
   bool ok = false;                    // true iff problems is empty
+  bool damaged = false;               // a read failed HDF5's checksums or structure checks
   std::vector<std::string> problems;  // schema violations: consumers will reject the file
   std::vector<std::string> warnings;  // valid but suspicious (e.g. rate disagrees with /time)
   CheckSummary summary;
 };
 
 // Checks `path`. Throws ect::DataError only if the file cannot be read at all
-// (missing, not HDF5, truncated header); everything else is reported.
+// (missing, not HDF5); everything else is reported, a damaged file (even one whose
+// superblock HDF5 refuses) with damaged = true. Files written without checksums (before libect wrote them) get a
+// warning, since damage to them can go unnoticed.
 CheckReport check_file(const std::string& path);
 
 // {"path", "kind", "ok", "problems": [...], "warnings": [...], "summary": {...}}

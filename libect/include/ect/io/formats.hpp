@@ -8,8 +8,18 @@
 #include <utility>
 
 #include "ect/core/enum_names.hpp"
+#include "ect/core/error.hpp"
 
 namespace ect::io {
+
+// A file whose bytes fail HDF5's checksums (Fletcher32 on datasets, metadata
+// checksums of the 1.8+ format) or its structure checks: the message reads
+// "file <path> is damaged: <object>: <what failed>". Distinct from a DataError
+// about a sound file with unacceptable content, so that `ect check` can say which.
+class DamagedFileError : public DataError {
+ public:
+  using DataError::DataError;
+};
 
 enum class FileKind { kUnknown, kSensitivity, kRecording, kCalibration, kTomogram, kSimulation };
 inline constexpr std::array<std::pair<FileKind, std::string_view>, 6> kFileKindNames{{
