@@ -1,6 +1,6 @@
 // ect check FILE [--json]: validate any libect HDF5 file against its schema
-// (data-schema/*.md). Exit 0 if valid, 3 if the file has problems, 1 if it
-// cannot be read at all (missing, not HDF5, truncated).
+// (data-schema/*.md). Exit 0 if valid, 3 if the file has problems (or is damaged:
+// HDF5's checksums failed), 1 if it cannot be read at all (missing, not HDF5).
 #include <iostream>
 #include <memory>
 

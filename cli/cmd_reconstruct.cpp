@@ -131,7 +131,7 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
                " (air/nitrogen at 1 bar, 293.15 K) instead of eps_gas of the recording's gas at its pressure and "
                "temperature");
   bind_preparation(bind, "preparation.", o.preparation);
-  bind.flag("--force", o.force, "force", "Reconstruct even if the drift check fails");
+  bind.flag("--force", o.force, "force", "Reconstruct even if the drift check fails or a pair is dead (constant)");
   bind.flag_off("--no-drift-correction", o.drift_correction, "drift_correction",
                "Use the calibration as stored (eq. 3.3, not eq. 3.7)");
   bind.value("--segment", o.segment, "segment", "Reconstruct only this segment (e.g. analysis); default: all frames");

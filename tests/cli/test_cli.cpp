@@ -24,13 +24,21 @@ const std::string kSrc = ECT_SOURCE_DIR;
 using Result = ect::test::CommandResult;
 Result run(const std::string& args) { return ect::test::run_ect(args); }
 
+// Shared by the tests of this process; removed when the process exits.
 fs::path scratch() {
-  static const fs::path dir = [] {
+  struct RemovedAtExit {
+    fs::path dir;
+    ~RemovedAtExit() {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    }
+  };
+  static const RemovedAtExit scratch{[] {
     fs::path d = fs::temp_directory_path() / ("ect-cli-data-" + std::to_string(::getpid()));
     fs::create_directories(d);
     return d;
-  }();
-  return dir;
+  }()};
+  return scratch.dir;
 }
 }  // namespace
 

@@ -87,3 +87,44 @@ TEST(BadInputImplausibleValues, MedianLongerThanTheRunIsRefused) {
   const std::string msg = error_of([&] { (void)pipeline::prepare_run(rec, cal, &sens, o); });
   EXPECT_NE(msg.find("median_window = 9 violates <= frames of the recording = 8"), std::string::npos) << msg;
 }
+
+// A CSV cell quoted in an error message cannot send terminal escape sequences.
+TEST(BadInputImplausibleValues, ControlCharactersInQuotedCellsAreEscaped) {
+  ScratchDir dir;
+  const auto& s = thesis_sensor();
+  std::string row = "\x1b[2J\x1b]0;owned\x07";
+  for (int m = 1; m < s.pair_count(); ++m) row += ",1.0";
+  write_text(dir.path("p1.csv"), csv_row(s.pair_count(), 1.0) + row + "\n");
+  ImportOptions o;
+  o.unit = CapacitanceUnit::kPicofarad;
+  const std::string msg = error_of([&] { (void)import_recording({dir.path("p1.csv")}, {"P1"}, s, o); });
+  EXPECT_NE(msg.find("'\\x1b[2J\\x1b]0;owned\\x07' is not a number"), std::string::npos) << msg;
+  for (unsigned char c : msg) EXPECT_FALSE(c < 0x20 || c == 0x7f) << "raw control character " << int(c) << " in: " << msg;
+}
+
+// A dead channel (one pair at 0 F in every frame while the others vary) used to be imaged
+// with no flag: it is refused, and imaged only when forced, with the pairs recorded.
+TEST(BadInputImplausibleValues, DeadChannelIsRefusedUnlessForcedAndThenRecorded) {
+  const auto& sensor = thesis_sensor();
+  auto rec = make_recording(sensor, 40, 1);
+  rec.segments.clear();  // no drift check on random data
+  rec.planes[0].capacitance.row(5).setZero();  // pair index 5 = (1,7)
+  const auto cal = make_calibration(sensor, 1);
+  const auto sens = make_sensitivity(sensor);
+  pipeline::ReconstructRunOptions o;
+  const std::string msg = error_of([&] { (void)pipeline::reconstruct_run(rec, sens, cal, o); });
+  EXPECT_NE(msg.find("plane P1: 1 dead (constant) pair(s) (1,7)"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--force"), std::string::npos) << msg;
+  o.force = true;
+  const auto forced = pipeline::reconstruct_run(rec, sens, cal, o);
+  EXPECT_EQ(forced.tomogram.time_s.size(), 40);
+  EXPECT_NE(forced.tomogram.parameters_json.find(R"x("dead_pairs_forced":{"P1":["(1,7)"]})x"), std::string::npos)
+      << forced.tomogram.parameters_json;
+  // A pair stuck at a constant value only in the analysis segment counts as well.
+  auto stuck = make_recording(sensor, 40, 1);
+  stuck.segments = {{data::kSegmentAnalysis, 10, 30}};
+  stuck.planes[0].capacitance.row(0).segment(10, 20).setConstant(1e-9);
+  o.force = false;
+  const std::string msg2 = error_of([&] { (void)pipeline::reconstruct_run(stuck, sens, cal, o); });
+  EXPECT_NE(msg2.find("(1,2)"), std::string::npos) << msg2;
+}

@@ -70,11 +70,20 @@ std::string ect_program() { return binary_path("cli/ect"); }
 
 CommandResult run_ect(const std::string& args) {
   namespace fs = std::filesystem;
-  static const fs::path dir = [] {
+  // Removed when the process exits (no ect-test-run-<pid> folders left in the temporary directory).
+  struct RemovedAtExit {
+    fs::path path;
+    ~RemovedAtExit() {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  };
+  static const RemovedAtExit scratch{[] {
     const fs::path d = fs::temp_directory_path() / ("ect-test-run-" + std::to_string(::getpid()));
     fs::create_directories(d);
     return d;
-  }();
+  }()};
+  const fs::path& dir = scratch.path;
   const fs::path o = dir / "stdout", e = dir / "stderr";
   const int status = std::system((ect_program() + " " + args + " >" + o.string() + " 2>" + e.string()).c_str());
   CommandResult r;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "common.hpp"
@@ -458,8 +459,10 @@ CheckReport check_file(const std::string& path) {
   CheckReport report;
   report.path = path;
   Checker c{report};
+  // Throws if unreadable: missing, not HDF5, or damaged so that HDF5 cannot open it.
+  const std::optional<h5::Node> opened(h5::open_file(path));
   try {
-    const h5::Node root = h5::open_file(path);  // throws if unreadable
+    const h5::Node& root = *opened;
     auto& m = report.summary;
     if (!root.has_attr("format")) {
       c.problem("/: no 'format' attribute: not a libect file");
@@ -475,7 +478,7 @@ CheckReport check_file(const std::string& path) {
     }
     report.kind = kind_from_format(m.format);
     if (report.kind == FileKind::kUnknown) {
-      c.problem("/: format = '" + m.format +
+      c.problem("/: format = '" + h5::escape_controls(m.format) +
                 "' is not a libect format (libect-sensitivity|libect-recording|libect-calibration|libect-tomogram|"
                 "libect-simulation)");
       return report;

@@ -121,8 +121,8 @@ void check_plane_names(const std::vector<std::string>& names, const std::string&
   std::set<std::string> seen;
   for (const auto& n : names) {
     if (n.empty() || n == "." || n.find('/') != std::string::npos)
-      throw DataError(where + ": plane name '" + n + "' violates non-empty, not '.', no '/'");
-    if (!seen.insert(n).second) throw DataError(where + ": plane name '" + n + "' appears twice");
+      throw DataError(where + ": plane name '" + h5::escape_controls(n) + "' violates non-empty, not '.', no '/'");
+    if (!seen.insert(n).second) throw DataError(where + ": plane name '" + h5::escape_controls(n) + "' appears twice");
   }
 }
 

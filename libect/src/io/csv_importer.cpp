@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "ect/core/error.hpp"
+#include "hdf5.hpp"  // h5::escape_controls: a cell may not send terminal escape sequences
 
 namespace ect::io {
 namespace {
@@ -219,7 +220,7 @@ ImportedPlane CsvImporter::read(const std::string& path, const ImportOptions& op
             for (int b = a + 1; b <= e; ++b, ++k)
               if (named[k] != std::make_pair(a, b))
                 throw DataError(where + ": line " + std::to_string(lineno) + ", column " +
-                                std::to_string(k + tcols + 1) + ": header '" + fields[k + tcols] +
+                                std::to_string(k + tcols + 1) + ": header '" + h5::escape_controls(std::string(fields[k + tcols])) +
                                 "' names pair (" + std::to_string(named[k].first) + "," +
                                 std::to_string(named[k].second) + "), expected (" + std::to_string(a) + "," +
                                 std::to_string(b) + ") (columns must be in the order (1,2),(1,3)..(E-1,E))");
@@ -241,10 +242,10 @@ ImportedPlane CsvImporter::read(const std::string& path, const ImportOptions& op
                           ": empty field");
         case NumberStatus::kNotNumber:
           throw DataError(where + ": line " + std::to_string(lineno) + ", column " + std::to_string(c + 1) + ": '" +
-                          fields[c] + "' is not a number");
+                          h5::escape_controls(std::string(fields[c])) + "' is not a number");
         case NumberStatus::kNotFinite:
           throw DataError(where + ": line " + std::to_string(lineno) + ", column " + std::to_string(c + 1) +
-                          ": value '" + fields[c] + "' violates finite (NaN/inf are not allowed)");
+                          ": value '" + h5::escape_controls(std::string(fields[c])) + "' violates finite (NaN/inf are not allowed)");
       }
       if (has_time && c == 0) {
         if (!times.empty() && !(v > times.back()))

@@ -747,7 +747,8 @@ void check_format_header(const Node& root, const std::string& format, int versio
     throw DataError("file " + root.file() + ": not a libect " + kind + " ('format' attribute is not a string)");
   }
   if (found != format)
-    throw DataError("file " + root.file() + ": not a libect " + kind + " (format = '" + found + "', expected '" +
+    throw DataError("file " + root.file() + ": not a libect " + kind + " (format = '" + escape_controls(found) +
+                    "', expected '" +
                     format + "')");
   const long long v = root.attr_int("format_version");
   if (v != version)

@@ -283,6 +283,51 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
     f1 = seg.end;
   }
   const long nf = f1 - f0;
+  if (nf <= 0) throw DataError("reconstruct: no frames to image (frames [" + std::to_string(f0) + ", " +
+                               std::to_string(f1) + ") of the recording)");
+
+  // Dead channels: a pair constant over the imaged frames (or over the analysis
+  // segment) while other pairs of its plane vary is a broken or stuck channel (0 F, or
+  // stuck at a value), which would be imaged as a plausible but false pattern. Refused
+  // unless forced; a forced run records the pairs in the tomogram's parameters. (In
+  // noise-free synthetic data every pair is constant: nothing is flagged.)
+  nlohmann::json dead_json = nlohmann::json::object();
+  {
+    std::vector<std::pair<long, long>> ranges = {{f0, f1}};
+    if (rec->has_segment(data::kSegmentAnalysis)) {
+      const auto& a = rec->segment(data::kSegmentAnalysis);
+      const long b = std::max(a.begin, f0), e = std::min(a.end, f1);
+      if (e - b >= 2 && (b != f0 || e != f1)) ranges.push_back({b, e});
+    }
+    const auto pairs_ab = s.sensor.pairs();
+    std::string first;
+    for (const std::size_t pi : plane_index) {
+      const auto& plane = rec->planes[pi];
+      std::vector<int> dead;
+      for (const auto& [b, e] : ranges) {
+        const auto q = calibration::assess_quality(plane.capacitance.middleCols(b, e - b));
+        if (static_cast<long>(q.dead_pairs.size()) < plane.capacitance.rows())
+          for (int m : q.dead_pairs)
+            if (std::find(dead.begin(), dead.end(), m) == dead.end()) dead.push_back(m);
+      }
+      if (dead.empty()) continue;
+      std::sort(dead.begin(), dead.end());
+      std::string list;
+      for (int m : dead) {
+        const auto& [a, b] = pairs_ab[static_cast<std::size_t>(m)];
+        const std::string ab = "(" + std::to_string(a + 1) + "," + std::to_string(b + 1) + ")";
+        list += (list.empty() ? "" : ", ") + ab;
+        dead_json[plane.name].push_back(ab);
+      }
+      if (first.empty())
+        first = "plane " + plane.name + ": " + std::to_string(dead.size()) + " dead (constant) pair(s) " + list;
+      sum.notes.push_back("plane " + plane.name + ": dead (constant) pairs " + list +
+                          (options.force ? " imaged anyway (--force)" : ""));
+    }
+    if (!first.empty() && !options.force)
+      throw DataError("reconstruct: " + first + " while the other pairs vary: a broken or stuck channel; check the "
+                      "instrument, or use --force to image it anyway (the pairs are recorded in the tomogram)");
+  }
 
   // 6. Operator, built once for all planes.
   auto t0 = Clock::now();
@@ -331,6 +376,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
                            {"median_window", options.preparation.median_window},
                            {"drift_correction", options.drift_correction && have_segments},
                            {"segment", options.segment}};
+  if (!dead_json.empty()) params["dead_pairs_forced"] = dead_json;
   if (!std::isfinite(recon.tikhonov_t())) params["tikhonov_t"] = nullptr;
   header.parameters_json = params.dump();
   header.provenance = std::string("libect ") + kVersion + " pipeline::reconstruct_run";

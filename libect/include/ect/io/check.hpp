@@ -56,9 +56,9 @@ struct CheckReport {
   CheckSummary summary;
 };
 
-// Checks `path`. Throws ect::DataError only if the file cannot be read at all
-// (missing, not HDF5); everything else is reported, a damaged file (even one whose
-// superblock HDF5 refuses) with damaged = true. Files written without checksums (before libect wrote them) get a
+// Checks `path`. Throws ect::DataError only if the file cannot be opened at all
+// (missing, not HDF5; DamagedFileError if HDF5 refuses its superblock, e.g. truncated);
+// everything else is reported, damage found after opening with damaged = true. Files written without checksums (before libect wrote them) get a
 // warning, since damage to them can go unnoticed.
 CheckReport check_file(const std::string& path);
 

@@ -114,7 +114,7 @@ struct ReconstructRunOptions {
   //          with results that ignored the pressure dependence.
   bool constant_gas_permittivity = false;
   RunPreparationOptions preparation;  // median, pressure correction, drift check, alpha
-  bool force = false;                 // image a run that fails validation
+  bool force = false;                 // image a run that fails validation, or has dead (constant) pairs
   bool drift_correction = true;
   calibration::DriftReference drift_reference = calibration::DriftReference::kStart;
   std::string segment;    // "" = every frame; else only this segment
