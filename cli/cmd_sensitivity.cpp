@@ -1,5 +1,6 @@
 // ect sensitivity SENSOR.toml -o S.h5: standing capacitances and sensitivity matrix
 // from the finite-difference solver (libect sensitivity module).
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -35,13 +36,28 @@ int run(const SensitivityArgs& a) {
   auto progress = [tty](double f, const char* stage) {
     if (tty) std::fprintf(stderr, "\r[%3.0f%%] %-24s", 100 * f, stage), std::fflush(stderr);
   };
+  // --check pixels parsed before anything is computed or written.
+  geometry::PixelGrid grid(sensor);
+  std::vector<int> pixels;
+  for (const auto& rc : a.check) {
+    const auto colon = rc.find(':');
+    int row = -1, col = -1;
+    const auto parse = [](const std::string& t, int& v) {
+      const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+      return !t.empty() && r.ec == std::errc() && r.ptr == t.data() + t.size();
+    };
+    if (colon == std::string::npos || !parse(rc.substr(0, colon), row) || !parse(rc.substr(colon + 1), col))
+      throw OptionError("--check = '" + rc + "' violates ROW:COL with two integers (e.g. 16:16)");
+    require(row >= 0 && row < grid.n() && col >= 0 && col < grid.n(), "--check", "ROW:COL", rc,
+            "0 <= row, col < " + std::to_string(grid.n()));
+    pixels.push_back(grid.index(row, col));
+  }
   sensitivity::SensitivitySummary summary;
   forward::ForwardSolver solver(sensor, opt.mesh);
   const auto s = sensitivity::build_sensitivity(solver, &summary, progress);
   if (tty) std::fprintf(stderr, "\r%40s\r", "");
   if (!a.output.empty()) io::write_sensitivity(a.output, s);
 
-  geometry::PixelGrid grid(sensor);
   nlohmann::json j;
   j["sensor"] = sensor.name;
   j["sensor_sha256"] = sensor.source_sha256;
@@ -67,15 +83,6 @@ int run(const SensitivityArgs& a) {
   j["solver_residual"] = std::max(summary.empty_solve.max_residual, summary.full_solve.max_residual);
 
   if (!a.check.empty()) {
-    std::vector<int> pixels;
-    for (const auto& rc : a.check) {
-      const auto colon = rc.find(':');
-      if (colon == std::string::npos) throw OptionError("--check " + rc + ": expected ROW:COL");
-      const int row = std::stoi(rc.substr(0, colon)), col = std::stoi(rc.substr(colon + 1));
-      require(row >= 0 && row < grid.n() && col >= 0 && col < grid.n(), "--check", "ROW:COL", rc,
-              "0 <= row, col < " + std::to_string(grid.n()));
-      pixels.push_back(grid.index(row, col));
-    }
     const sensitivity::PerturbationOptions& po = a.check_opt;
     const auto res = sensitivity::check_perturbation(solver, s, pixels, po);
     for (std::size_t k = 0; k < res.size(); ++k)

@@ -290,7 +290,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   // segment) while other pairs of its plane vary is a broken or stuck channel (0 F, or
   // stuck at a value), which would be imaged as a plausible but false pattern. Refused
   // unless forced; a forced run records the pairs in the tomogram's parameters. (In
-  // noise-free synthetic data every pair is constant: nothing is flagged.)
+  // noise-free synthetic data the pairs do not vary: nothing is flagged.)
   nlohmann::json dead_json = nlohmann::json::object();
   {
     std::vector<std::pair<long, long>> ranges = {{f0, f1}};
@@ -306,9 +306,25 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
       std::vector<int> dead;
       for (const auto& [b, e] : ranges) {
         const auto q = calibration::assess_quality(plane.capacitance.middleCols(b, e - b));
-        if (static_cast<long>(q.dead_pairs.size()) < plane.capacitance.rows())
-          for (int m : q.dead_pairs)
-            if (std::find(dead.begin(), dead.end(), m) == dead.end()) dead.push_back(m);
+        if (q.dead_pairs.empty()) continue;
+        // "The others vary": the median pair varies by more than 1e-6 of the median level
+        // (noise-free synthetic frames differ only in the last bits: no channel is judged).
+        const auto block = plane.capacitance.middleCols(b, e - b);
+        std::vector<double> spread, level;
+        for (Eigen::Index m = 0; m < block.rows(); ++m) {
+          const auto row = block.row(m);
+          if (!row.allFinite()) continue;
+          spread.push_back(row.maxCoeff() - row.minCoeff());
+          level.push_back(std::abs(row.mean()));
+        }
+        if (spread.empty()) continue;
+        const auto median = [](std::vector<double>& v) {
+          std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+          return v[v.size() / 2];
+        };
+        if (!(median(spread) > 1e-6 * median(level))) continue;
+        for (int m : q.dead_pairs)
+          if (std::find(dead.begin(), dead.end(), m) == dead.end()) dead.push_back(m);
       }
       if (dead.empty()) continue;
       std::sort(dead.begin(), dead.end());
