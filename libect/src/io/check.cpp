@@ -21,7 +21,7 @@ namespace ect::io {
 namespace {
 
 // Is `scale` attached to dimension `dim` of `ds`? Read from the scale's REFERENCE_LIST
-// (fixed-size records in its object header, which the 1.8 format checksums), not with
+// (fixed-size records in its object header, which the 1.8+ formats checksum), not with
 // H5DSis_attached, which also reads the dataset's DIMENSION_LIST: variable-length
 // references in the global heap, which has no checksum and which HDF5 walks on trust.
 bool is_attached(const h5::Node& ds, const h5::Node& scale, unsigned dim) {

@@ -8,9 +8,9 @@
 // Datasets are row-major (C order), as HDF5 always is. Readers accept both
 // variable- and fixed-length strings (files written before checksums, and MATLAB).
 //
-// Damage detection (docs/reliability.md): files are created with the 1.8 file format
-// as lowest bound (H5Pset_libver_bounds), whose superblock, object headers (and so
-// every attribute value), B-tree v2 nodes and heaps carry checksums; every dataset
+// Damage detection (docs/reliability.md): files are created in the HDF5 1.10 file format
+// (H5Pset_libver_bounds), whose superblock, object headers (and so every attribute
+// value), B-tree v2 nodes, heaps and chunk indexes carry checksums; every dataset
 // with at least one element is chunked with the Fletcher32 filter, so a changed byte
 // of data or metadata fails the read instead of changing a result. Strings are
 // fixed-length: a variable-length string lives in the global heap, which has no
@@ -38,8 +38,10 @@ namespace ect::io::h5 {
 // Switches off HDF5's own error printing (idempotent; called by every opener).
 void silence_error_stack();
 
-// Lowest and highest file-format versions libect writes (H5Pset_libver_bounds):
-// 1.8 is the first format with metadata checksums.
+// Lowest and highest file-format versions libect writes (H5Pset_libver_bounds). 1.8
+// already checksums object headers, but indexes chunks with a v1 B-tree without
+// checksum (the damaged-file corpus found a key byte that made HDF5 return zeros);
+// the chunk indexes of 1.10 are checksummed. Readers need HDF5 >= 1.10 (MATLAB R2021b+).
 inline constexpr H5F_libver_t kLibverLow = H5F_LIBVER_V110;
 inline constexpr H5F_libver_t kLibverHigh = H5F_LIBVER_V110;
 

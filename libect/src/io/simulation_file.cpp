@@ -31,7 +31,7 @@ constexpr hsize_t kFrameChunkBytes = 256 * 1024;
 
 // A fixed-length string (a variable-length one lives in the global heap, which has no
 // checksum); up to kCompactBytes it is stored in the object header (compact layout),
-// which the 1.8 file format checksums.
+// which the 1.8+ file formats checksum.
 void write_string_dataset(const h5::Node& parent, const std::string& name, const std::string& text) {
   constexpr std::size_t kCompactBytes = 48 * 1024;
   h5::Id type(H5Tcopy(H5T_C_S1));
