@@ -115,6 +115,10 @@ void check_same_sensor(const data::Recording& rec, const data::Calibration& cal)
     throw DataError("sensor mismatch: the calibration was made with sensor '" + cal.sensor_name + "' (sha256 " +
                     short_hash(cal.sensor_sha256) + "), the recording with '" + rec.sensor_name + "' (sha256 " +
                     short_hash(rec.sensor_sha256) + ")");
+  if ((cal.sensor_sha256.empty() || rec.sensor_sha256.empty()) && cal.sensor_name != rec.sensor_name)
+    throw DataError("sensor mismatch: the calibration names sensor '" + cal.sensor_name + "', the recording '" +
+                    rec.sensor_name + "', and " + (cal.sensor_sha256.empty() ? "the calibration" : "the recording") +
+                    " has no sensor sha256 to tell them apart");
 }
 }  // namespace
 
@@ -128,6 +132,13 @@ void check_same_sensor(const data::Recording& rec, const data::Calibration& cal,
     throw DataError("sensor mismatch: the recording was made with sensor '" + rec.sensor_name + "' (file sha256 " +
                     short_hash(rec.sensor_sha256) + "), the sensitivity matrix with '" + s.sensor.name + "' (sha256 " +
                     short_hash(sh) + "); rebuild the sensitivity with `ect sensitivity` from the recording's sensor file");
+  // Without a hash on one side (a sensor built in code), the names must at least agree:
+  // an empty hash may not let another sensor with the same electrode count through.
+  if ((rec.sensor_sha256.empty() || sh.empty()) && rec.sensor_name != s.sensor.name)
+    throw DataError("sensor mismatch: the recording names sensor '" + rec.sensor_name +
+                    "', the sensitivity matrix '" + s.sensor.name + "', and " +
+                    (rec.sensor_sha256.empty() ? "the recording" : "the sensitivity matrix") +
+                    " has no sensor sha256 to tell them apart");
   check_same_sensor(rec, cal);
 }
 
@@ -157,6 +168,8 @@ PreparedRun prepare_run(const data::Recording& input, const data::Calibration& c
   else
     check_same_sensor(input, calibration_in);
   calibration::check_compatible(input, calibration_in, "recording and calibration");
+  // An empty result is an error, never a 0-frame tomogram with exit 0.
+  if (input.frame_count() == 0) throw DataError("recording: no frames to image");
   PreparedRun prep;
   prep.input = &input;
 
@@ -166,6 +179,10 @@ PreparedRun prepare_run(const data::Recording& input, const data::Calibration& c
     mo.window = options.median_window;
     mo.mode = options.median_mode;
     prep.filtered = calibration::median_filter(input, mo).recording;
+    if (prep.filtered->frame_count() == 0)
+      throw OptionError("median_window = " + std::to_string(mo.window) + " violates <= frames of the recording = " +
+                        std::to_string(input.frame_count()) + " (a " + calibration::to_string(mo.mode) +
+                        " median over more frames than the run leaves no frames)");
     prep.notes.push_back("median over " + std::to_string(mo.window) + " frames (" + calibration::to_string(mo.mode) +
                          ")");
   }
@@ -266,6 +283,67 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
     f1 = seg.end;
   }
   const long nf = f1 - f0;
+  if (nf <= 0) throw DataError("reconstruct: no frames to image (frames [" + std::to_string(f0) + ", " +
+                               std::to_string(f1) + ") of the recording)");
+
+  // Dead channels: a pair constant over the imaged frames (or over the analysis
+  // segment) while other pairs of its plane vary is a broken or stuck channel (0 F, or
+  // stuck at a value), which would be imaged as a plausible but false pattern. Refused
+  // unless forced; a forced run records the pairs in the tomogram's parameters. (In
+  // noise-free synthetic data the pairs do not vary: nothing is flagged.)
+  nlohmann::json dead_json = nlohmann::json::object();
+  {
+    std::vector<std::pair<long, long>> ranges = {{f0, f1}};
+    if (rec->has_segment(data::kSegmentAnalysis)) {
+      const auto& a = rec->segment(data::kSegmentAnalysis);
+      const long b = std::max(a.begin, f0), e = std::min(a.end, f1);
+      if (e - b >= 2 && (b != f0 || e != f1)) ranges.push_back({b, e});
+    }
+    const auto pairs_ab = s.sensor.pairs();
+    std::string first;
+    for (const std::size_t pi : plane_index) {
+      const auto& plane = rec->planes[pi];
+      std::vector<int> dead;
+      for (const auto& [b, e] : ranges) {
+        const auto q = calibration::assess_quality(plane.capacitance.middleCols(b, e - b));
+        if (q.dead_pairs.empty()) continue;
+        // "The others vary": the median pair varies by more than 1e-6 of the median level
+        // (noise-free synthetic frames differ only in the last bits: no channel is judged).
+        const auto block = plane.capacitance.middleCols(b, e - b);
+        std::vector<double> spread, level;
+        for (Eigen::Index m = 0; m < block.rows(); ++m) {
+          const auto row = block.row(m);
+          if (!row.allFinite()) continue;
+          spread.push_back(row.maxCoeff() - row.minCoeff());
+          level.push_back(std::abs(row.mean()));
+        }
+        if (spread.empty()) continue;
+        const auto median = [](std::vector<double>& v) {
+          std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+          return v[v.size() / 2];
+        };
+        if (!(median(spread) > 1e-6 * median(level))) continue;
+        for (int m : q.dead_pairs)
+          if (std::find(dead.begin(), dead.end(), m) == dead.end()) dead.push_back(m);
+      }
+      if (dead.empty()) continue;
+      std::sort(dead.begin(), dead.end());
+      std::string list;
+      for (int m : dead) {
+        const auto& [a, b] = pairs_ab[static_cast<std::size_t>(m)];
+        const std::string ab = "(" + std::to_string(a + 1) + "," + std::to_string(b + 1) + ")";
+        list += (list.empty() ? "" : ", ") + ab;
+        dead_json[plane.name].push_back(ab);
+      }
+      if (first.empty())
+        first = "plane " + plane.name + ": " + std::to_string(dead.size()) + " dead (constant) pair(s) " + list;
+      sum.notes.push_back("plane " + plane.name + ": dead (constant) pairs " + list +
+                          (options.force ? " imaged anyway (--force)" : ""));
+    }
+    if (!first.empty() && !options.force)
+      throw DataError("reconstruct: " + first + " while the other pairs vary: a broken or stuck channel; check the "
+                      "instrument, or use --force to image it anyway (the pairs are recorded in the tomogram)");
+  }
 
   // 6. Operator, built once for all planes.
   auto t0 = Clock::now();
@@ -314,6 +392,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
                            {"median_window", options.preparation.median_window},
                            {"drift_correction", options.drift_correction && have_segments},
                            {"segment", options.segment}};
+  if (!dead_json.empty()) params["dead_pairs_forced"] = dead_json;
   if (!std::isfinite(recon.tikhonov_t())) params["tikhonov_t"] = nullptr;
   header.parameters_json = params.dump();
   header.provenance = std::string("libect ") + kVersion + " pipeline::reconstruct_run";
