@@ -457,7 +457,9 @@ static std::string tfm_step_impl(TfmSolver::Impl& m, const TfmOptions& o, double
       m.psf[c] = o.closures.plastic.pressure(a_s);
       m.dps[c] += o.closures.plastic.derivative(a_s);
     }
-    dps_max = std::max(dps_max, m.dps[c]);
+    // The wave limit counts cells that hold solids (in a nearly empty cell the wave carries nothing;
+    // Sinclair-Jackson's dg0/deps is infinite at eps_s -> 0).
+    if (a_s > kMassFloor && std::isfinite(m.dps[c])) dps_max = std::max(dps_max, m.dps[c]);
     const double mass_s = rho_s * std::max(a_s, kMassFloor);
     if ((emu + std::max(elam, 0.0)) > nu_cap * mass_s) {
       const double f = nu_cap * mass_s / (emu + std::max(elam, 0.0));
