@@ -13,6 +13,7 @@
 #include "ect/core/error.hpp"
 #include "ect/sim/dpm/run.hpp"
 #include "options.hpp"
+#include "run_command.hpp"
 
 namespace ect::cli {
 namespace {
@@ -34,29 +35,21 @@ std::string clock_text(double s) {
 }
 
 int run_dpm_command(const DpmRunArgs& a) {
-  namespace fs = std::filesystem;
-  const InterruptScope interrupt_scope;  // Ctrl-C: stop after the flow step; the last checkpoint stays
-  std::error_code ec;
-  for (const auto& in : {a.scene, a.options.restart_path})
-    if (!in.empty() && fs::exists(a.options.output_path) && fs::equivalent(a.options.output_path, in, ec))
-      throw Error("output " + a.options.output_path + " is an input file; refusing to overwrite an input");
+  const InterruptScope interrupt_scope;  // Ctrl-C: stop after the step; the last checkpoint stays
+  refuse_overwriting_inputs(a.options.output_path, {a.scene, a.options.restart_path});
   a.options.validate();
   const sim::dpm::DpmScene scene = sim::dpm::read_scene(a.scene);
-  const bool draw = !a.quiet && stderr_is_terminal();
-  auto last = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  ProgressLine line(a.quiet);
   auto progress = [&](const sim::dpm::DpmProgress& p) {
     throw_if_interrupted();
-    if (!draw) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last < std::chrono::milliseconds(200) && p.time_s < p.end_time_s) return;
-    last = now;
+    if (!line.due(p.time_s, p.end_time_s)) return;
     std::fprintf(stderr, "\r[%5.1f%%] t = %.4f / %.4g s  %.3g particle-steps/s  %s left   ",
                  100 * p.time_s / p.end_time_s, p.time_s, p.end_time_s, p.particle_steps_per_s,
                  clock_text(p.remaining_wall_s).c_str());
     std::fflush(stderr);
   };
   const sim::dpm::DpmRunSummary r = sim::dpm::run_dpm(scene, a.options, progress);
-  if (draw) std::fprintf(stderr, "\r%90s\r", "");
+  line.clear();
   const nlohmann::json j = sim::dpm::run_summary_json(scene, r);
   if (a.json) {
     nlohmann::json out = j;
@@ -88,17 +81,7 @@ const DpmCommandRegistrar kRegistrar("run", [](CLI::App& dpm) {
   cmd->add_option("scene", a->scene, "Scene file (TOML; `ect dpm scene` writes one)")->required()->check(CLI::ExistingFile);
   Binder bind(cmd, "sim::dpm::DpmRunOptions");
   auto& o = a->options;
-  bind.value("-o,--output", o.output_path, "output_path", "Simulation file to write (HDF5, written when complete)")
-      ->required();
-  bind.value("--threads", o.threads, "threads", "OpenMP threads, 0 = the OpenMP default (results do not depend on it)");
-  bind.value("--end-time", o.end_time_s, "end_time_s", "Simulated end time [s] (< 0: the scene's)");
-  bind.value("--checkpoint-every", o.checkpoint_every_s, "checkpoint_every_s",
-             "Simulated seconds between checkpoints (0: none)");
-  bind.value("--checkpoint", o.checkpoint_path, "checkpoint_path", "Checkpoint file (default: <output>.checkpoint)");
-  bind.value("--restart", o.restart_path, "restart_path",
-             "Continue from this checkpoint (same scene); the file equals the uninterrupted run's")
-      ->check(CLI::ExistingFile);
-  bind.flag("--float64", o.float64, "float64", "Store fields and snapshots as float64 (default float32)");
+  bind_run_options(bind, o);
   cmd->add_flag("--quiet", a->quiet, "No progress line (a pipe gets none either)");
   cmd->add_flag("--json", a->json, "Print the run summary as JSON (speed, accuracy, run, simplifications, output)");
   return [a] { return run_dpm_command(*a); };

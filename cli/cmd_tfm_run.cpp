@@ -12,6 +12,7 @@
 #include "ect/core/error.hpp"
 #include "ect/sim/tfm/run.hpp"
 #include "options.hpp"
+#include "run_command.hpp"
 #include "tfm_command.hpp"
 
 namespace ect::cli {
@@ -25,28 +26,20 @@ struct TfmRunArgs {
 };
 
 int run_tfm_command(const TfmRunArgs& a) {
-  namespace fs = std::filesystem;
   const InterruptScope interrupt_scope;  // Ctrl-C: stop after the step; the last checkpoint stays
-  std::error_code ec;
-  for (const auto& in : {a.scene, a.options.restart_path})
-    if (!in.empty() && fs::exists(a.options.output_path) && fs::equivalent(a.options.output_path, in, ec))
-      throw Error("output " + a.options.output_path + " is an input file; refusing to overwrite an input");
+  refuse_overwriting_inputs(a.options.output_path, {a.scene, a.options.restart_path});
   a.options.validate();
   const sim::tfm::TfmScene scene = sim::tfm::read_tfm_scene(a.scene);
-  const bool draw = !a.quiet && stderr_is_terminal();
-  auto last = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  ProgressLine line(a.quiet);
   auto progress = [&](const sim::tfm::TfmProgress& p) {
     throw_if_interrupted();
-    if (!draw) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last < std::chrono::milliseconds(200) && p.time_s < p.end_time_s) return;
-    last = now;
+    if (!line.due(p.time_s, p.end_time_s)) return;
     std::fprintf(stderr, "\r[%5.1f%%] t = %.4f / %.4g s  %.3g cell-steps/s  %.0f s left   ",
                  100 * p.time_s / p.end_time_s, p.time_s, p.end_time_s, p.cell_steps_per_s, p.remaining_wall_s);
     std::fflush(stderr);
   };
   const sim::tfm::TfmRunSummary r = sim::tfm::run_tfm(scene, a.options, progress);
-  if (draw) std::fprintf(stderr, "\r%90s\r", "");
+  line.clear();
   nlohmann::json j = sim::tfm::tfm_run_summary_json(scene, r);
   if (a.json) {
     j["output"] = a.options.output_path;
@@ -78,17 +71,7 @@ const TfmCommandRegistrar kRegistrar("run", [](CLI::App& tfm) {
   cmd->add_option("scene", a->scene, "Scene file (TOML; `ect tfm scene` writes one)")->required()->check(CLI::ExistingFile);
   Binder bind(cmd, "sim::tfm::TfmRunOptions");
   auto& o = a->options;
-  bind.value("-o,--output", o.output_path, "output_path", "Simulation file to write (HDF5, written when complete)")
-      ->required();
-  bind.value("--threads", o.threads, "threads", "OpenMP threads, 0 = the OpenMP default (results do not depend on it)");
-  bind.value("--end-time", o.end_time_s, "end_time_s", "Simulated end time [s] (< 0: the scene's)");
-  bind.value("--checkpoint-every", o.checkpoint_every_s, "checkpoint_every_s",
-             "Simulated seconds between checkpoints (0: none)");
-  bind.value("--checkpoint", o.checkpoint_path, "checkpoint_path", "Checkpoint file (default: <output>.checkpoint)");
-  bind.value("--restart", o.restart_path, "restart_path",
-             "Continue from this checkpoint (same scene); the file equals the uninterrupted run's")
-      ->check(CLI::ExistingFile);
-  bind.flag("--float64", o.float64, "float64", "Store fields and snapshots as float64 (default float32)");
+  bind_run_options(bind, o);
   cmd->add_flag("--quiet", a->quiet, "No progress line (a pipe gets none either)");
   cmd->add_flag("--json", a->json, "Print the run summary as JSON (speed, accuracy, run, answer, simplifications)");
   return [a] { return run_tfm_command(*a); };

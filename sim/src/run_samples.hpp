@@ -1,6 +1,7 @@
 #pragma once
 // What a simulation run (DPM or TFM) keeps of its samples until it writes the simulation file, how
 // they go into a checkpoint, and the checkpoint file itself (private to the sim library).
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -90,6 +91,42 @@ inline void fill_series(io::SimulationFile& f, const Samples& smp, long cells) {
     id_off += m;
     f.snapshots.push_back(std::move(ps));
   }
+}
+
+// The checks every run-options struct shares (`where` names it: "dpm run options").
+inline void validate_run_paths(const std::string& where, const std::string& output_path, int threads,
+                               double end_time_s, double checkpoint_every_s, const std::string& checkpoint_path,
+                               const std::string& restart_path) {
+  require(!output_path.empty(), where, "output_path", std::string("(empty)"), "a file path");
+  require(threads >= 0, where, "threads", threads, ">= 0");
+  require(std::isfinite(end_time_s), where, "end_time_s", end_time_s, "finite");
+  require(std::isfinite(checkpoint_every_s) && checkpoint_every_s >= 0, where, "checkpoint_every_s",
+          checkpoint_every_s, "finite and >= 0");
+  require(restart_path.empty() || restart_path != output_path, where, "restart_path", restart_path,
+          "different from output_path");
+  const std::string ck = checkpoint_path.empty() ? output_path + ".checkpoint" : checkpoint_path;
+  require(ck != output_path, where, "checkpoint_path", ck, "different from output_path");
+}
+
+// Checkpoint header: magic, version, scene hash.
+inline void put_checkpoint_header(state::ByteWriter& w, const char* magic, std::uint32_t version,
+                                  const std::string& hash) {
+  w.put_string(magic);
+  w.put(version);
+  w.put_string(hash);
+}
+// Reads and checks it; `model` names the kind in messages ("DPM", "TFM").
+inline void check_checkpoint_header(state::ByteReader& rd, const std::string& path, const char* magic,
+                                    std::uint32_t version, const std::string& hash, const char* model) {
+  if (rd.get_string() != magic) throw DataError("checkpoint '" + path + "': not a " + model + " checkpoint");
+  const auto v = rd.get<std::uint32_t>();
+  if (v != version)
+    throw DataError("checkpoint '" + path + "': version " + std::to_string(v) + ", this library reads " +
+                    std::to_string(version));
+  const std::string saved = rd.get_string();
+  if (saved != hash)
+    throw DataError("checkpoint '" + path + "': scene hash " + saved + " differs from this scene's " + hash +
+                    " (restart needs the same scene)");
 }
 
 }  // namespace ect::sim::run_io

@@ -23,30 +23,6 @@
 
 using namespace ect::sim::tfm;
 
-namespace {
-
-// A column of nx x 1 x nz cells of the Table 5.4 particles, filled to h0_m with eps_s0.
-TfmOptions column(int nx, int nz, double width_m, double height_m) {
-  TfmOptions o;
-  o.cells = {nx, 1, nz};
-  o.size_m = {width_m, 0.003, height_m};
-  o.closures.friction = FrictionModel::kPlastic;
-  return o;
-}
-
-void fill_bed(TfmSolver& s, double h0_m, double eps_s0) {
-  for (long c = 0; c < s.cell_count(); ++c) s.eps_s()[c] = s.cell_centre(c)[2] < h0_m ? eps_s0 : 0.0;
-  // Gas flux U everywhere (a divergence-free start).
-  const auto& o = s.options();
-  const long nxy = static_cast<long>(o.cells[0]) * o.cells[1];
-  auto& w = s.gas_velocity(2);
-  for (long f = 0; f < static_cast<long>(w.size()); ++f) {
-    const long c = f < s.cell_count() ? f : f - nxy;
-    w[f] = o.superficial_velocity_m_s / (1.0 - s.eps_s()[c]);
-  }
-}
-
-}  // namespace
 
 // The verification cases live in the library (ect tfm verify prints the same table).
 static void expect_row(const TfmVerificationRow& r) {
@@ -64,7 +40,7 @@ TEST(VerificationTfmSolver, PackedBedPressureDropMatchesDragClosure) {
 TEST(VerificationTfmSolver, HomogeneousCoolingFollowsHaff) {
   expect_row(verify_haff());
   // The solver's uniform state follows the point kernel step for step (it adds nothing there).
-  TfmOptions o = column(4, 4, 0.01, 0.01);
+  TfmOptions o = verification_column(4, 4, 0.01, 0.01);
   o.solve_gas = false;
   o.gravity_m_s2 = 0.0;
   o.closures.friction = FrictionModel::kNone;
@@ -97,14 +73,14 @@ TEST(VerificationTfmTracers, SolidBodyRotationReturnsWithinHeunError) {
 }
 
 TEST(InvariantTfmSolver, ThreadsAndRestartAreBitIdentical) {
-  TfmOptions o = column(10, 40, 0.025, 0.1);
+  TfmOptions o = verification_column(10, 40, 0.025, 0.1);
   o.superficial_velocity_m_s = 0.15;
   auto run = [&](int threads, bool restart) {
     TfmOptions q = o;
     q.threads = threads;
     q.parallel_min_cells = 0;  // threads even on this small grid
     TfmSolver s(q);
-    fill_bed(s, 0.05, 0.6);
+    fill_verification_bed(s, 0.05, 0.6);
     s.advance_to(0.01);
     if (restart) {
       const auto bytes = s.save_state();
@@ -122,12 +98,12 @@ TEST(InvariantTfmSolver, ThreadsAndRestartAreBitIdentical) {
 }
 
 TEST(BadInputTfmSolver, DivergingRunStopsWithTimeCellAndVariable) {
-  TfmOptions o = column(10, 40, 0.025, 0.1);
+  TfmOptions o = verification_column(10, 40, 0.025, 0.1);
   o.superficial_velocity_m_s = 3.0;
   o.dt_s = o.dt_max_s = 5e-3;
   o.adaptive_dt = false;
   TfmSolver s(o);
-  fill_bed(s, 0.05, 0.6);
+  fill_verification_bed(s, 0.05, 0.6);
   try {
     s.advance_to(0.5);
     FAIL() << "no divergence";

@@ -42,16 +42,8 @@ DpmOptions dpm_options(const DpmScene& scene, int threads) {
 }
 
 void DpmRunOptions::validate() const {
-  const std::string w = "dpm run options";
-  require(!output_path.empty(), w, "output_path", std::string("(empty)"), "a file path");
-  require(threads >= 0, w, "threads", threads, ">= 0");
-  require(std::isfinite(end_time_s), w, "end_time_s", end_time_s, "finite");
-  require(std::isfinite(checkpoint_every_s) && checkpoint_every_s >= 0, w, "checkpoint_every_s", checkpoint_every_s,
-          "finite and >= 0");
-  require(restart_path.empty() || restart_path != output_path, w, "restart_path", restart_path,
-          "different from output_path");
-  const std::string ck = checkpoint_path.empty() ? output_path + ".checkpoint" : checkpoint_path;
-  require(ck != output_path, w, "checkpoint_path", ck, "different from output_path");
+  run_io::validate_run_paths("dpm run options", output_path, threads, end_time_s, checkpoint_every_s, checkpoint_path,
+                             restart_path);
 }
 
 nlohmann::json run_summary_json(const DpmScene& scene, const DpmRunSummary& r) {
@@ -129,15 +121,7 @@ DpmRunSummary run_dpm(const DpmScene& scene, const DpmRunOptions& options, const
   if (!options.restart_path.empty()) {
     const auto bytes = read_bytes(options.restart_path);
     state::ByteReader rd(bytes, "checkpoint '" + options.restart_path + "'");
-    if (rd.get_string() != kCheckpointMagic) throw DataError("checkpoint '" + options.restart_path + "': not a DPM checkpoint");
-    const auto version = rd.get<std::uint32_t>();
-    if (version != kCheckpointVersion)
-      throw DataError("checkpoint '" + options.restart_path + "': version " + std::to_string(version) +
-                      ", this library reads " + std::to_string(kCheckpointVersion));
-    const std::string saved_hash = rd.get_string();
-    if (saved_hash != hash)
-      throw DataError("checkpoint '" + options.restart_path + "': scene hash " + saved_hash +
-                      " differs from this scene's " + hash + " (restart needs the same scene)");
+    run_io::check_checkpoint_header(rd, options.restart_path, kCheckpointMagic, kCheckpointVersion, hash, "DPM");
     sim.restore_state(rd.get_array<std::uint8_t>());
     smp.get(rd);
     r.checkpoints = rd.get<std::int64_t>();
@@ -176,9 +160,7 @@ DpmRunSummary run_dpm(const DpmScene& scene, const DpmRunOptions& options, const
     }
     if (t >= next_checkpoint - 0.5 * dt) {
       state::ByteWriter w;
-      w.put_string(kCheckpointMagic);
-      w.put(kCheckpointVersion);
-      w.put_string(hash);
+      run_io::put_checkpoint_header(w, kCheckpointMagic, kCheckpointVersion, hash);
       w.put_array(s.save_state());
       smp.put(w);
       w.put<std::int64_t>(r.checkpoints + 1);

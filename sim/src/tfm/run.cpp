@@ -37,16 +37,8 @@ FaceVelocityField solids_field(const TfmSolver& s) {
 }  // namespace
 
 void TfmRunOptions::validate() const {
-  const std::string w = "tfm run options";
-  require(!output_path.empty(), w, "output_path", std::string("(empty)"), "a file path");
-  require(threads >= 0, w, "threads", threads, ">= 0");
-  require(std::isfinite(end_time_s), w, "end_time_s", end_time_s, "finite");
-  require(std::isfinite(checkpoint_every_s) && checkpoint_every_s >= 0, w, "checkpoint_every_s", checkpoint_every_s,
-          "finite and >= 0");
-  require(restart_path.empty() || restart_path != output_path, w, "restart_path", restart_path,
-          "different from output_path");
-  const std::string ck = checkpoint_path.empty() ? output_path + ".checkpoint" : checkpoint_path;
-  require(ck != output_path, w, "checkpoint_path", ck, "different from output_path");
+  run_io::validate_run_paths("tfm run options", output_path, threads, end_time_s, checkpoint_every_s, checkpoint_path,
+                             restart_path);
 }
 
 nlohmann::json tfm_run_summary_json(const TfmScene& scene, const TfmRunSummary& r) {
@@ -139,16 +131,7 @@ TfmRunSummary run_tfm(const TfmScene& scene, const TfmRunOptions& options, const
   if (!options.restart_path.empty()) {
     const auto bytes = run_io::read_bytes(options.restart_path);
     state::ByteReader rd(bytes, "checkpoint '" + options.restart_path + "'");
-    if (rd.get_string() != kCheckpointMagic)
-      throw DataError("checkpoint '" + options.restart_path + "': not a TFM checkpoint");
-    const auto version = rd.get<std::uint32_t>();
-    if (version != kCheckpointVersion)
-      throw DataError("checkpoint '" + options.restart_path + "': version " + std::to_string(version) +
-                      ", this library reads " + std::to_string(kCheckpointVersion));
-    const std::string saved_hash = rd.get_string();
-    if (saved_hash != hash)
-      throw DataError("checkpoint '" + options.restart_path + "': scene hash " + saved_hash +
-                      " differs from this scene's " + hash + " (restart needs the same scene)");
+    run_io::check_checkpoint_header(rd, options.restart_path, kCheckpointMagic, kCheckpointVersion, hash, "TFM");
     solver.restore_state(rd.get_array<std::uint8_t>());
     auto tx = rd.get_array<double>(), ty = rd.get_array<double>(), tz = rd.get_array<double>();
     tracers.set_positions(std::move(tx), std::move(ty), std::move(tz));
@@ -217,9 +200,7 @@ TfmRunSummary run_tfm(const TfmScene& scene, const TfmRunOptions& options, const
     }
     if (t >= next_checkpoint - 0.5 * dt) {
       state::ByteWriter w;
-      w.put_string(kCheckpointMagic);
-      w.put(kCheckpointVersion);
-      w.put_string(hash);
+      run_io::put_checkpoint_header(w, kCheckpointMagic, kCheckpointVersion, hash);
       w.put_array(solver.save_state());
       w.put_array(tracers.x());
       w.put_array(tracers.y());

@@ -16,27 +16,6 @@ namespace {
 
 constexpr double kG = 9.81;
 
-// A column of nx x 1 x nz cells of the Table 5.4 particles with the packing limiter.
-TfmOptions column(int nx, int nz, double width_m, double height_m) {
-  TfmOptions o;
-  o.cells = {nx, 1, nz};
-  o.size_m = {width_m, 0.003, height_m};
-  o.closures.friction = FrictionModel::kPlastic;
-  return o;
-}
-
-// eps_s0 below h0_m, gas flux U on every z face.
-void fill_bed(TfmSolver& s, double h0_m, double eps_s0) {
-  for (long c = 0; c < s.cell_count(); ++c) s.eps_s()[c] = s.cell_centre(c)[2] < h0_m ? eps_s0 : 0.0;
-  const auto& o = s.options();
-  const long nxy = static_cast<long>(o.cells[0]) * o.cells[1];
-  auto& w = s.gas_velocity(2);
-  for (long f = 0; f < static_cast<long>(w.size()); ++f) {
-    const long c = f < s.cell_count() ? f : f - nxy;
-    w[f] = o.superficial_velocity_m_s / (1.0 - s.eps_s()[c]);
-  }
-}
-
 TfmVerificationRow row(std::string name, std::string quantity, double expected, double measured, double tol,
                        bool relative = true) {
   TfmVerificationRow r;
@@ -62,14 +41,33 @@ std::string conservation_note(const TfmSolver& s) {
 
 }  // namespace
 
+TfmOptions verification_column(int nx, int nz, double width_m, double height_m) {
+  TfmOptions o;
+  o.cells = {nx, 1, nz};
+  o.size_m = {width_m, 0.003, height_m};
+  o.closures.friction = FrictionModel::kPlastic;
+  return o;
+}
+
+void fill_verification_bed(TfmSolver& s, double h0_m, double eps_s0) {
+  for (long c = 0; c < s.cell_count(); ++c) s.eps_s()[c] = s.cell_centre(c)[2] < h0_m ? eps_s0 : 0.0;
+  const auto& o = s.options();
+  const long nxy = static_cast<long>(o.cells[0]) * o.cells[1];
+  auto& w = s.gas_velocity(2);
+  for (long f = 0; f < static_cast<long>(w.size()); ++f) {
+    const long c = f < s.cell_count() ? f : f - nxy;
+    w[f] = o.superficial_velocity_m_s / (1.0 - s.eps_s()[c]);
+  }
+}
+
 TfmVerificationRow verify_packed_bed(double pressure_bar) {
-  TfmOptions o = column(1, 40, 0.025, 0.1);
+  TfmOptions o = verification_column(1, 40, 0.025, 0.1);
   o.wall = TfmWall::kSlip;
   o.frozen_solids = true;
   o.gas_density_kg_m3 = 1.149 * pressure_bar;
   o.superficial_velocity_m_s = pressure_bar < 8.0 ? 0.04 : 0.02;
   TfmSolver s(o);
-  fill_bed(s, 1.0, 0.6);
+  fill_verification_bed(s, 1.0, 0.6);
   s.advance_to(0.02);
   const double ug = o.superficial_velocity_m_s / 0.4;
   const double re = 0.4 * o.gas_density_kg_m3 * ug * o.closures.ktgf.d_m / o.gas_viscosity_pa_s;
@@ -83,7 +81,7 @@ TfmVerificationRow verify_packed_bed(double pressure_bar) {
 }
 
 TfmVerificationRow verify_haff() {
-  TfmOptions o = column(4, 4, 0.01, 0.01);
+  TfmOptions o = verification_column(4, 4, 0.01, 0.01);
   o.solve_gas = false;
   o.gravity_m_s2 = 0.0;
   o.closures.friction = FrictionModel::kNone;
@@ -104,7 +102,7 @@ TfmVerificationRow verify_haff() {
 }
 
 TfmVerificationRow verify_drag_relaxation() {
-  TfmOptions o = column(1, 40, 0.025, 0.1);
+  TfmOptions o = verification_column(1, 40, 0.025, 0.1);
   o.wall = TfmWall::kSlip;
   o.gravity_m_s2 = 0.0;
   o.gas_density_kg_m3 = 925.0;
@@ -137,11 +135,11 @@ TfmVerificationRow verify_drag_relaxation() {
 }
 
 TfmVerificationRow verify_fluidised(bool quick, int threads) {
-  TfmOptions o = column(10, 40, 0.025, 0.1);
+  TfmOptions o = verification_column(10, 40, 0.025, 0.1);
   o.superficial_velocity_m_s = 0.15;  // 2 u_mf at 1 bar
   o.threads = threads;
   TfmSolver s(o);
-  fill_bed(s, 0.05, 0.6);
+  fill_verification_bed(s, 0.05, 0.6);
   s.advance_to(0.2);
   const int samples = quick ? 150 : 500;
   double sum = 0.0;
@@ -162,10 +160,10 @@ TfmVerificationRow verify_bed_at_rest() {
   // The gas pressure gradient inside the bed (rows 2 to 15 of 40, the bed fills 20) equals the gas head:
   // the solids carry their own weight. The surface row is excluded: its half-filled face transmits part
   // of its weight to the gas through the drag (docs/tfm.md section 7.4); the whole dP is in the note.
-  TfmOptions o = column(4, 40, 0.025, 0.1);
+  TfmOptions o = verification_column(4, 40, 0.025, 0.1);
   o.superficial_velocity_m_s = 0.0;
   TfmSolver s(o);
-  fill_bed(s, 0.05, 0.6);
+  fill_verification_bed(s, 0.05, 0.6);
   s.advance_to(0.3);
   const double h = o.spacing(2);
   double grad = 0.0;
@@ -192,11 +190,11 @@ TfmVerificationRow verify_bed_at_rest() {
 }
 
 TfmVerificationRow verify_umf_ramp(double ramp_s) {
-  TfmOptions o = column(1, 40, 0.025, 0.1);
+  TfmOptions o = verification_column(1, 40, 0.025, 0.1);
   o.wall = TfmWall::kSlip;
   o.closures.plastic.eps_s_star = 0.6;
   TfmSolver s(o);
-  fill_bed(s, 0.05, 0.6);
+  fill_verification_bed(s, 0.05, 0.6);
   const double weight = 0.6 * 0.05 * (925.0 - 1.149) * kG + 1.149 * kG * 0.1;
   const double u_end = 0.12;
   double u_hit = -1.0, eps_hit = 0.0;

@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "ect/sim/tfm/solver.hpp"
+
 namespace ect::sim::tfm {
 
 struct TfmVerificationRow {
@@ -33,6 +35,11 @@ struct TfmVerificationOptions {
   bool quick = false;  // shorter fluidised run (0.3 s of statistics instead of 1 s)
   int threads = 1;
 };
+
+// The cases' scene: nx x 1 x nz cells of the Table 5.4 particles with the plastic packing limiter, and
+// its initial bed (eps_s0 below h0_m, gas flux U on every z face).
+TfmOptions verification_column(int nx, int nz, double width_m, double height_m);
+void fill_verification_bed(TfmSolver& s, double h0_m, double eps_s0);
 
 TfmVerificationRow verify_packed_bed(double pressure_bar);
 TfmVerificationRow verify_haff();
