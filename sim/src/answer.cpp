@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "ect/core/error.hpp"
@@ -70,6 +71,21 @@ SceneAnswer scene_answer(const io::SimulationFile& f, double from_s) {
     a.fraction_above_0_9 = above / values;
   }
   return a;
+}
+
+nlohmann::json answer_json(const SceneAnswer& a) {
+  return {{"from_s", a.from_s},
+          {"frames", a.frames},
+          {"pressure_samples", a.pressure_samples},
+          {"pressure_drop_mean_pa", a.pressure_drop_mean_pa},
+          {"pressure_drop_std_pa", a.pressure_drop_std_pa},
+          {"bed_height_mean_m", a.bed_height_mean_m},
+          {"bed_height_std_m", a.bed_height_std_m},
+          {"bed_gas_fraction_mean", a.bed_gas_fraction_mean},
+          {"emulsion_peak", a.emulsion_peak},
+          {"fraction_above_0_9", a.fraction_above_0_9},
+          {"pdf_bin", 0.01},
+          {"pdf", a.pdf}};
 }
 
 }  // namespace ect::sim

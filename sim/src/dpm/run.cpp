@@ -76,18 +76,7 @@ nlohmann::json run_summary_json(const DpmScene& scene, const DpmRunSummary& r) {
               {"checkpoints", r.checkpoints},
               {"restarted_from_s", r.restarted_from_s}};
   const DpmAnswer& a = r.answer;
-  j["answer"] = {{"from_s", a.from_s},
-                 {"frames", a.frames},
-                 {"pressure_samples", a.pressure_samples},
-                 {"pressure_drop_mean_pa", a.pressure_drop_mean_pa},
-                 {"pressure_drop_std_pa", a.pressure_drop_std_pa},
-                 {"bed_height_mean_m", a.bed_height_mean_m},
-                 {"bed_height_std_m", a.bed_height_std_m},
-                 {"bed_gas_fraction_mean", a.bed_gas_fraction_mean},
-                 {"emulsion_peak", a.emulsion_peak},
-                 {"fraction_above_0_9", a.fraction_above_0_9},
-                 {"pdf_bin", 0.01},
-                 {"pdf", a.pdf}};
+  j["answer"] = answer_json(a);
   // Simplifications of the model for this scene; their measured effects are in docs/dpm.md.
   j["simplifications"] = nlohmann::json::array(
       {"constant gas density at the operating pressure (ideal-gas N2)",

@@ -76,19 +76,8 @@ nlohmann::json tfm_run_summary_json(const TfmScene& scene, const TfmRunSummary& 
               {"checkpoints", r.checkpoints},
               {"restarted_from_s", r.restarted_from_s}};
   const SceneAnswer& a = r.answer;
-  j["answer"] = {{"from_s", a.from_s},
-                 {"frames", a.frames},
-                 {"pressure_samples", a.pressure_samples},
-                 {"pressure_drop_mean_pa", a.pressure_drop_mean_pa},
-                 {"pressure_drop_std_pa", a.pressure_drop_std_pa},
-                 {"bed_height_mean_m", a.bed_height_mean_m},
-                 {"bed_height_std_m", a.bed_height_std_m},
-                 {"bed_gas_fraction_mean", a.bed_gas_fraction_mean},
-                 {"emulsion_peak", a.emulsion_peak},
-                 {"fraction_above_0_9", a.fraction_above_0_9},
-                 {"theta_mean_m2_s2", r.theta_mean_m2_s2},
-                 {"pdf_bin", 0.01},
-                 {"pdf", a.pdf}};
+  j["answer"] = answer_json(a);
+  j["answer"]["theta_mean_m2_s2"] = r.theta_mean_m2_s2;
   nlohmann::json simp = nlohmann::json::array(
       {"constant gas density at the operating pressure", "laminar gas, stress mu (grad u + grad u^T - 2/3 div u I)",
        "time step control: dt_max " + scene_toml::short_num(scene.dt_max_s) + " s, Courant " +

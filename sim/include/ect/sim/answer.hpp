@@ -1,6 +1,7 @@
 #pragma once
 // The answer of a fluidised-bed simulation (DPM or TFM) after its start-up time: what a
 // simplification of a scene must be measured against, and what `ect compare` overlays with ECT.
+#include <nlohmann/json_fwd.hpp>
 #include <vector>
 
 #include "ect/io/simulation_file.hpp"
@@ -22,5 +23,8 @@ struct SceneAnswer {
 
 // The answer of a simulation file's data from `from_s` on (the run stores it in its summary).
 SceneAnswer scene_answer(const io::SimulationFile& file, double from_s);
+
+// The answer as the run summaries store it ("answer": from_s, frames, ..., pdf_bin, pdf).
+nlohmann::json answer_json(const SceneAnswer& answer);
 
 }  // namespace ect::sim
