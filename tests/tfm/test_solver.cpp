@@ -139,3 +139,11 @@ TEST(BadInputTfmSolver, OptionsNameFieldValueAndConstraint) {
   s.eps_s()[3] = 0.7;
   EXPECT_THROW(s.step(), ect::OptionError);
 }
+
+TEST(VerificationTfmSolver, PoiseuilleIsSecondOrder) {
+  const auto r8 = verify_poiseuille(8), r16 = verify_poiseuille(16), r32 = verify_poiseuille(32);
+  expect_row(r16);
+  // Measured errors 1.45e-2, 3.67e-3, 8.36e-4 of the peak velocity: order 1.98 and 2.13.
+  EXPECT_GT(std::log2(r8.measured / r16.measured), 1.8);
+  EXPECT_GT(std::log2(r16.measured / r32.measured), 1.8);
+}

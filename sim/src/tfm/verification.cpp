@@ -271,6 +271,44 @@ TfmVerificationRow verify_tracer_rotation(int steps_per_revolution) {
   return r;
 }
 
+TfmVerificationRow verify_poiseuille(int nx) {
+  // Single phase (eps_s = 0, solids frozen): plane Poiseuille flow between the x walls (gas no-slip),
+  // mean velocity U = 0.01 m/s from the distributor, W = 0.01 m, mu = 1e-3 Pa s (Re = 0.115 with the
+  // gas density, fully developed within a fraction of W), steady state after 1 s (W^2/nu = 0.115 s).
+  // Exact: u(x) = 1.5 U (1 - (2x/W - 1)^2), -dp/dz = 12 mu U / W^2 + rho_g g.
+  TfmOptions o;
+  o.cells = {nx, 1, 40};
+  o.size_m = {0.01, 0.003, 0.04};
+  o.frozen_solids = true;
+  o.solve_theta = false;
+  o.gas_viscosity_pa_s = 1e-3;
+  o.superficial_velocity_m_s = 0.01;
+  o.dt_s = 1e-4;
+  o.dt_max_s = 2e-3;
+  TfmSolver s(o);
+  for (auto& u : s.gas_velocity(2)) u = 0.01;
+  s.advance_to(1.0);
+  const double w = o.size_m[0], u_mean = 0.01;
+  double err = 0.0;
+  const int k = 30;  // 3 W from the distributor: the entrance disturbance has decayed by exp(-3 pi)
+  for (int i = 0; i < nx; ++i) {
+    const double x = (i + 0.5) * w / nx;
+    const double exact = 1.5 * u_mean * (1.0 - std::pow(2.0 * x / w - 1.0, 2));
+    err = std::max(err, std::fabs(s.gas_velocity(2)[static_cast<std::size_t>(k * nx + i)] - exact));
+  }
+  const double h = o.spacing(2);
+  double grad = 0.0;
+  for (int i = 0; i < nx; ++i) grad += -(s.pressure()[static_cast<std::size_t>(26 * nx + i)] - s.pressure()[static_cast<std::size_t>(25 * nx + i)]) / h;
+  grad /= nx;
+  std::ostringstream q;
+  q << "max |u_z - u_exact| / (1.5 U), " << nx << " cells across";
+  auto r = row("poiseuille", q.str(), 0.0, err / (1.5 * u_mean), 0.02, false);
+  std::ostringstream os;
+  os << "-dp/dz " << grad << " Pa/m vs 12 mu U/W^2 + rho_g g = " << 12.0 * 1e-3 * u_mean / (w * w) + o.gas_density_kg_m3 * kG;
+  r.note = os.str();
+  return r;
+}
+
 std::vector<TfmVerificationRow> run_tfm_verification(const TfmVerificationOptions& o) {
   require(o.threads >= 1, "tfm verification", "threads", o.threads, ">= 1");
   std::vector<TfmVerificationRow> rows;
@@ -281,6 +319,7 @@ std::vector<TfmVerificationRow> run_tfm_verification(const TfmVerificationOption
   rows.push_back(verify_bed_at_rest());
   rows.push_back(verify_fluidised(o.quick, o.threads));
   rows.push_back(verify_umf_ramp());
+  rows.push_back(verify_poiseuille(16));
   rows.push_back(verify_tracer_rotation());
   return rows;
 }

@@ -12,6 +12,8 @@
 //  u_mf ramp     1-D column, U ramped 0 -> 0.12 m/s in 4 s: U where dP reaches the bed weight vs the
 //                closure's u_mf (tfm_closure_u_mf) at the bed's mean eps_s at that moment (the lag of the
 //                bed behind the ramp: +5.3 % at 2 s, +1.5 % at 8 s)
+//  poiseuille    single phase between the x walls: the parabolic profile (error relative to the peak) and
+//                -dp/dz = 12 mu U/W^2 + rho_g g; second order in the cells across (tested)
 //  tracers       solid-body rotation, one revolution with Heun at 200 steps: return error vs the
 //                second-order bound r (2 pi / N)^2 2 pi / 6 (the phase error of Heun on a rotation)
 #include <string>
@@ -47,6 +49,7 @@ TfmVerificationRow verify_drag_relaxation();
 TfmVerificationRow verify_fluidised(bool quick, int threads);
 TfmVerificationRow verify_bed_at_rest();
 TfmVerificationRow verify_umf_ramp(double ramp_s = 4.0);
+TfmVerificationRow verify_poiseuille(int cells_across = 16);
 TfmVerificationRow verify_tracer_rotation(int steps_per_revolution = 200);
 
 std::vector<TfmVerificationRow> run_tfm_verification(const TfmVerificationOptions& options = {});
