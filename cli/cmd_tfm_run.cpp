@@ -10,6 +10,7 @@
 #include <string>
 
 #include "ect/core/error.hpp"
+#include "ect/io/simulation_file.hpp"
 #include "ect/sim/tfm/run.hpp"
 #include "options.hpp"
 #include "run_command.hpp"
@@ -72,6 +73,10 @@ const TfmCommandRegistrar kRegistrar("run", [](CLI::App& tfm) {
   Binder bind(cmd, "sim::tfm::TfmRunOptions");
   auto& o = a->options;
   bind_run_options(bind, o);
+  bind.custom<std::vector<io::CellField>>(
+          "--cell-fields", o.cell_fields, io::cell_fields_from_string, io::cell_fields_to_string, "cell_fields",
+          "Cell fields stored with each frame: comma list of solids_velocity, gas_velocity, granular_temperature, "
+          "or all, none");
   cmd->add_flag("--quiet", a->quiet, "No progress line (a pipe gets none either)");
   cmd->add_flag("--json", a->json, "Print the run summary as JSON (speed, accuracy, run, answer, simplifications)");
   return [a] { return run_tfm_command(*a); };

@@ -33,6 +33,7 @@
 #include "ect/sim/dpm/run.hpp"
 #include "ect/sim/dpm/scene.hpp"
 #include "ect/sim/dpm/verification.hpp"
+#include "ect/sim/tfm/openfoam_case.hpp"
 #include "ect/sim/tfm/run.hpp"
 #include "ect/sim/tfm/scene.hpp"
 #include "ect/sim/tfm/verification.hpp"
@@ -93,6 +94,7 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"tfm scene", {"--output", "--json"}},
     {"tfm run", {"scene", "--quiet", "--json"}},
     {"tfm verify", {"--json"}},
+    {"tfm bench", {"--case", "--scene", "--json"}},
 #ifdef ECT_TEST_HAS_STUDIES
     // --quick selects studies::quick_study_options() instead of the full form.
     {"bench", {"--quick", "--output-dir", "--report", "--no-report", "--sensor-dir"}},
@@ -226,6 +228,16 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "checkpoint_path"] = txt(o.checkpoint_path);
     t[p + "restart_path"] = txt(o.restart_path);
     t[p + "float64"] = flag(o.float64);
+    t[p + "cell_fields"] = txt(io::cell_fields_to_string(o.cell_fields));
+  }
+  {
+    const sim::tfm::TfmBenchOptions o;
+    const std::string p = "sim::tfm::TfmBenchOptions.";
+    t[p + "steps"] = num(o.steps);
+    t[p + "threads"] = num(o.threads);
+    t[p + "openfoam"] = flag(o.openfoam);
+    t[p + "work_dir"] = txt(o.work_dir);
+    t[p + "bands"] = num(o.bands);
   }
   {
     const sim::tfm::TfmVerificationOptions o;

@@ -635,3 +635,140 @@ TEST(BadInputCheckSimulationFile, ListsStructuralProblems) {
   EXPECT_TRUE(any_contains(r.problems, "/bed_height/height_m: missing dataset")) << joined(r.problems);
   EXPECT_TRUE(any_contains(r.problems, "/pressure/top_pa: /pressure/time is not attached")) << joined(r.problems);
 }
+
+// ---- cell fields (velocities, granular temperature) ---------------------------------
+
+namespace {
+
+// Random values of `field` for every frame of `s`: velocities in (-0.5, 0.5) m/s, theta in
+// (0, 1e-3) m^2/s^2, 0 outside the mask.
+Eigen::MatrixXd random_cell_field(const SimulationFile& s, CellField field, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  const int nc = cell_field_components(field);
+  const bool theta = field == CellField::kGranularTemperature;
+  std::uniform_real_distribution<double> u(theta ? 0.0 : -0.5, theta ? 1e-3 : 0.5);
+  const long cells = s.header.grid.cell_count();
+  Eigen::MatrixXd m(cells * nc, s.frame_count());
+  for (long f = 0; f < s.frame_count(); ++f)
+    for (long c = 0; c < cells; ++c)
+      for (int k = 0; k < nc; ++k) m(c * nc + k, f) = s.header.grid.mask[static_cast<std::size_t>(c)] ? u(rng) : 0.0;
+  return m;
+}
+
+SimulationFile simulation_with_fields(long frames) {
+  SimulationFile s = make_simulation(frames);
+  unsigned seed = 11;
+  for (const auto& [f, name] : kCellFieldNames) s.cell_fields[f] = random_cell_field(s, f, seed++);
+  return s;
+}
+
+}  // namespace
+
+TEST(InvariantSimulationFile, CellFieldsRoundTripStreamedAndAtOnce) {
+  ScratchDir dir;
+  const SimulationFile s = simulation_with_fields(6);
+  SimulationWriteOptions o;
+  o.precision = FieldPrecision::kFloat64;
+  write_simulation_file(dir.path("once.h5"), s, o);
+  // Streamed: each frame's fields right after its porosity frame.
+  o.cell_fields = {CellField::kGranularTemperature, CellField::kSolidsVelocity, CellField::kGasVelocity};
+  {
+    SimulationWriter w(dir.path("streamed.h5"), s.header, o);
+    for (long f = 0; f < s.frame_count(); ++f) {
+      w.append_porosity_frame(s.frame_time_s[f], std::span<const double>(s.porosity.col(f).data(), s.porosity.rows()));
+      for (const CellField field : o.cell_fields) {
+        const Eigen::MatrixXd& v = s.cell_fields.at(field);
+        w.append_cell_field(field, std::span<const double>(v.col(f).data(), v.rows()));
+      }
+    }
+    w.finish(make_summary());
+  }
+  for (const char* name : {"once.h5", "streamed.h5"}) {
+    const SimulationFile r = read_simulation_file(dir.path(name));
+    ASSERT_EQ(r.cell_fields.size(), 3u) << name;
+    for (const auto& [field, values] : s.cell_fields) {
+      EXPECT_TRUE(bit_equal(r.cell_fields.at(field), values)) << name << " " << to_string(field);
+      // Partial reads: frames [2, 5).
+      const Eigen::MatrixXd part = read_cell_field_frames(dir.path(name), field, 2, 5);
+      EXPECT_TRUE(bit_equal(part, values.middleCols(2, 3))) << name << " " << to_string(field);
+    }
+    const SimulationFile h = read_simulation_header(dir.path(name));
+    ASSERT_EQ(h.cell_fields.size(), 3u);
+    EXPECT_EQ(h.cell_fields.at(CellField::kSolidsVelocity).rows(), 3 * 105);
+    EXPECT_EQ(h.cell_fields.at(CellField::kSolidsVelocity).cols(), 0);
+    const CheckReport rep = check_file(dir.path(name));
+    EXPECT_TRUE(rep.ok) << joined(rep.problems);
+  }
+  // Component order: the dataset is frames x nz x ny x nx x 3, so element (f, c, k) is the value of cell c,
+  // component k (x fastest in cell order). Read it back raw with HDF5.
+  {
+    h5::Node root = h5::open_file(dir.path("once.h5"));
+    const h5::Node ds = root.open_dataset("fields/solids_velocity");
+    EXPECT_EQ(ds.shape(), (std::vector<hsize_t>{6, 7, 3, 5, 3}));
+    std::vector<double> raw(6 * 105 * 3);
+    ds.read_all_into(raw.data());
+    const Eigen::MatrixXd& v = s.cell_fields.at(CellField::kSolidsVelocity);
+    EXPECT_EQ(raw[((4 * 105) + 52) * 3 + 2], v(52 * 3 + 2, 4));
+  }
+  // A file without cell fields reads with none, and a partial read of one is refused by name.
+  write_simulation_file(dir.path("plain.h5"), make_simulation(3));
+  EXPECT_TRUE(read_simulation_file(dir.path("plain.h5")).cell_fields.empty());
+  expect_error([&] { (void)read_cell_field_frames(dir.path("plain.h5"), CellField::kGasVelocity, 0, 1); },
+               {"/fields/gas_velocity", "not stored"});
+}
+
+TEST(BadInputSimulationWriter, CellFieldsAreCheckedAndMustKeepPaceWithTheFrames) {
+  ScratchDir dir;
+  const SimulationFile s = simulation_with_fields(2);
+  SimulationWriteOptions o;
+  o.cell_fields = {CellField::kSolidsVelocity, CellField::kGranularTemperature};
+  SimulationWriter w(dir.path("run.h5"), s.header, o);
+  const Eigen::MatrixXd& u = s.cell_fields.at(CellField::kSolidsVelocity);
+  const Eigen::MatrixXd& th = s.cell_fields.at(CellField::kGranularTemperature);
+  const auto col = [](const Eigen::MatrixXd& m, long f) { return std::span<const double>(m.col(f).data(), m.rows()); };
+  // Before its porosity frame, undeclared, wrong size.
+  expect_error([&] { w.append_cell_field(CellField::kSolidsVelocity, col(u, 0)); },
+               {"/fields/solids_velocity", "before porosity frame 0"});
+  w.append_porosity_frame(0.0, col(s.porosity, 0));
+  expect_error([&] { w.append_cell_field(CellField::kGasVelocity, col(u, 0)); },
+               {"/fields/gas_velocity", "not declared"});
+  expect_error([&] { w.append_cell_field(CellField::kGranularTemperature, col(u, 0)); },
+               {"/fields/granular_temperature", "has 315 values", "105"});
+  // Values: negative theta, NaN velocity, non-zero outside the mask (cell 0 is outside).
+  Eigen::VectorXd bad = th.col(0);
+  bad[7] = -1e-6;
+  expect_error([&] { w.append_cell_field(CellField::kGranularTemperature, std::span<const double>(bad.data(), 105)); },
+               {"/fields/granular_temperature", "frame 0 cell 7", ">= 0"});
+  Eigen::VectorXd nan_u = u.col(0);
+  nan_u[3 * 9 + 1] = kNan;
+  expect_error([&] { w.append_cell_field(CellField::kSolidsVelocity, std::span<const double>(nan_u.data(), 315)); },
+               {"/fields/solids_velocity", "cell 9", "component y = nan"});
+  Eigen::VectorXd outside = u.col(0);
+  outside[2] = 0.25;
+  expect_error([&] { w.append_cell_field(CellField::kSolidsVelocity, std::span<const double>(outside.data(), 315)); },
+               {"cell 0 (ix 0, iy 0, iz 0) component z = 0.25", "outside the domain"});
+  // The next frame waits for every declared field of this one.
+  w.append_cell_field(CellField::kSolidsVelocity, col(u, 0));
+  expect_error([&] { w.append_porosity_frame(0.01, col(s.porosity, 1)); },
+               {"/fields/granular_temperature", "0 frames before porosity frame 1", "expected 1"});
+  expect_error([&] { w.finish(make_summary()); }, {"/fields/granular_temperature", "before finish()"});
+  // A field listed twice is refused by the options.
+  SimulationWriteOptions twice;
+  twice.cell_fields = {CellField::kGasVelocity, CellField::kGasVelocity};
+  expect_error<OptionError>([&] { twice.validate(); }, {"cell_fields", "gas_velocity", "at most once"});
+  EXPECT_EQ(cell_fields_from_string("all").size(), 3u);
+  EXPECT_TRUE(cell_fields_from_string("none").empty());
+  EXPECT_EQ(cell_fields_to_string(cell_fields_from_string("gas_velocity,granular_temperature")),
+            "gas_velocity,granular_temperature");
+  expect_error<OptionError>([&] { (void)cell_fields_from_string("gas_velocity,pressure"); }, {"pressure"});
+}
+
+TEST_F(BadInputSimulationFile, DamagedCellFieldIsNamed) {
+  write_simulation_file(path(), simulation_with_fields(4), [] {
+    SimulationWriteOptions o;
+    o.precision = FieldPrecision::kFloat64;
+    return o;
+  }());
+  edit_doubles(path(), "fields/granular_temperature", [](std::vector<double>& v) { v[2 * 105 + 33] = -0.5; });
+  expect_read_error({"/fields/granular_temperature", "frame 2 cell 33", ">= 0"});
+}

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ect/core/error.hpp"
 #include "ect/io/simulation_file.hpp"
 #include "ect/sim/tfm/run.hpp"
 #include "ect/sim/tfm/scene.hpp"
@@ -70,5 +71,66 @@ TEST(InvariantTfmRun, FileHoldsTheRunAndRestartIsBitIdentical) {
   ASSERT_EQ(g.snapshots.size(), f.snapshots.size());
   EXPECT_EQ(g.snapshots.back().x, f.snapshots.back().x);
   EXPECT_EQ(g.snapshots.back().vz, f.snapshots.back().vz);
+  ASSERT_EQ(g.cell_fields.size(), 3u);
+  EXPECT_EQ(g.cell_fields, f.cell_fields);  // the cell fields survive the checkpoint too
+  fs::remove_all(d);
+}
+
+TEST(InvariantTfmRun, CellFieldsCarryTheGasFluxAndPositiveTemperature) {
+  const fs::path d = scratch("fields");
+  TfmScene s = small_scene();
+  s.end_s = 0.03;
+  TfmRunOptions o;
+  o.output_path = (d / "run.h5").string();
+  o.float64 = true;
+  o.checkpoint_every_s = 0.02;
+  run_tfm(s, o);
+  const auto f = ect::io::read_simulation_file(o.output_path);
+  using ect::io::CellField;
+  ASSERT_EQ(f.cell_fields.size(), 3u);
+  const auto& g = f.header.grid;
+  const long nx = g.cells[0], ny = g.cells[1], nz = g.cells[2], last = f.frame_count() - 1;
+  const Eigen::MatrixXd& ug = f.cell_fields.at(CellField::kGasVelocity);
+  const Eigen::MatrixXd& us = f.cell_fields.at(CellField::kSolidsVelocity);
+  const Eigen::MatrixXd& th = f.cell_fields.at(CellField::kGranularTemperature);
+  // Top layer: no solids, so the mixture flux through it is the gas's and its cross-section mean
+  // vertical gas velocity is the superficial velocity (the projection conserves the mixture flux).
+  double sum = 0, solids = 0;
+  long n = 0;
+  for (long iy = 0; iy < ny; ++iy)
+    for (long ix = 0; ix < nx; ++ix) {
+      const long c = g.cell_index(ix, iy, nz - 1);
+      if (!g.mask.empty() && !g.mask[static_cast<std::size_t>(c)]) continue;
+      sum += ug(3 * c + 2, last);
+      solids += 1.0 - f.porosity(c, last);
+      ++n;
+    }
+  ASSERT_GT(n, 0);
+  EXPECT_LT(solids / n, 1e-6);
+  EXPECT_NEAR(sum / n, f.header.superficial_velocity_m_s, 1e-6 * f.header.superficial_velocity_m_s);
+  // The bed moves (solids velocity not all zero) and theta is positive in every domain cell.
+  EXPECT_GT(us.col(last).cwiseAbs().maxCoeff(), 1e-4);
+  for (long c = 0; c < g.cell_count(); ++c)
+    if (g.mask.empty() || g.mask[static_cast<std::size_t>(c)]) EXPECT_GT(th(c, last), 0.0) << "cell " << c;
+  // A restart must store the same cell fields as the run it continues.
+  TfmRunOptions r = o;
+  r.output_path = (d / "restart.h5").string();
+  r.restart_path = o.output_path + ".checkpoint";
+  r.cell_fields = {CellField::kGasVelocity};
+  try {
+    run_tfm(s, r);
+    ADD_FAILURE() << "restart with other cell fields accepted";
+  } catch (const ect::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("cell fields"), std::string::npos) << e.what();
+  }
+  // --cell-fields none: the file has porosity only.
+  s.end_s = 0.01;
+  s.startup_s = 0.0;
+  s.tracer_interval_s = 0.01;
+  o.output_path = (d / "plain.h5").string();
+  o.checkpoint_every_s = 0;
+  o.cell_fields.clear();
+  run_tfm(s, o);
+  EXPECT_TRUE(ect::io::read_simulation_file(o.output_path).cell_fields.empty());
   fs::remove_all(d);
 }

@@ -260,6 +260,8 @@ void check_simulation(const h5::Node& root, Checker& c) {
     c.attrs(root.open_group("grid"), {{"cells", AttrType::kNumbers}, {"lo_m", AttrType::kNumbers},
                                       {"hi_m", AttrType::kNumbers}, {"cell_order", AttrType::kString}});
   c.time_scale(root, {"fields/porosity"});
+  for (const auto& [field, name] : kCellFieldNames)  // optional cell fields share the frames' time axis
+    if (const std::string rel = "fields/" + std::string(name); root.has_dataset(rel)) c.time_scale(root, {rel});
   // The other time axes are dimension scales of their own series.
   const std::pair<const char*, std::vector<const char*>> scales[] = {
       {"pressure/time", {"pressure/bottom_pa", "pressure/top_pa"}},

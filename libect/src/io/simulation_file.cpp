@@ -198,7 +198,75 @@ void SimulationHeader::validate(const std::string& where) const {
 void SimulationWriteOptions::validate() const {
   require(deflate_level >= 0 && deflate_level <= 9, "SimulationWriteOptions", "deflate_level", deflate_level,
           "0 <= deflate_level <= 9 (0 = no compression)");
+  for (std::size_t i = 0; i < cell_fields.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      require(cell_fields[i] != cell_fields[j], "SimulationWriteOptions", "cell_fields", to_string(cell_fields[i]),
+              "each field at most once");
 }
+
+int cell_field_components(CellField f) { return f == CellField::kGranularTemperature ? 1 : 3; }
+const char* cell_field_units(CellField f) { return f == CellField::kGranularTemperature ? "m^2/s^2" : "m/s"; }
+
+std::string cell_fields_to_string(const std::vector<CellField>& fields) {
+  if (fields.empty()) return "none";
+  std::string t;
+  for (const CellField f : fields) t += (t.empty() ? "" : ",") + to_string(f);
+  return t;
+}
+
+std::vector<CellField> cell_fields_from_string(std::string_view text) {
+  std::vector<CellField> out;
+  if (text == "none") return out;
+  if (text == "all") {
+    for (const auto& [f, name] : kCellFieldNames) out.push_back(f);
+    return out;
+  }
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const CellField f = cell_field_from_string(text.substr(start, comma - start));
+    require(std::find(out.begin(), out.end(), f) == out.end(), "cell fields", "list", std::string(text),
+            "each field at most once");
+    out.push_back(f);
+    start = comma + 1;
+  }
+  return out;
+}
+
+namespace {
+
+const char* cell_field_quantity(CellField f) {
+  switch (f) {
+    case CellField::kSolidsVelocity: return "cell-centred solids velocity (x, y, z)";
+    case CellField::kGasVelocity: return "cell-centred gas velocity (x, y, z)";
+    case CellField::kGranularTemperature: return "granular temperature theta";
+  }
+  return "";
+}
+
+// Values of `frames` frames of a cell field: finite, theta >= 0, 0 outside the domain.
+void check_cell_field(CellField field, const double* v, long frames, long first_frame, const SimulationGrid& g,
+                      const std::string& where) {
+  const int nc = cell_field_components(field);
+  const long cells = g.cell_count();
+  for (long f = 0; f < frames; ++f)
+    for (long c = 0; c < cells; ++c)
+      for (int k = 0; k < nc; ++k) {
+        const double x = v[(f * cells + c) * nc + k];
+        auto at = [&] {
+          std::string t = where + ": frame " + std::to_string(first_frame + f) + " " + cell_text(g, c);
+          if (nc > 1) t += std::string(" component ") + "xyz"[k];
+          return t;
+        };
+        if (!std::isfinite(x)) throw DataError(at() + " = " + to_text(x) + " violates finite (no NaN/inf)");
+        if (field == CellField::kGranularTemperature && x < 0.0)
+          throw DataError(at() + " = " + to_text(x) + " m^2/s^2 violates >= 0");
+        if (!g.mask.empty() && g.mask[static_cast<std::size_t>(c)] == 0 && x != 0.0)
+          throw DataError(at() + " = " + to_text(x) + " violates = 0 outside the domain (/grid/mask = 0)");
+      }
+}
+
+}  // namespace
 
 // ---- writer ------------------------------------------------------------------
 
@@ -210,15 +278,30 @@ struct SimulationWriter::Impl {
   std::optional<double> last_frame, last_pressure, last_height, last_snapshot;
   long frames = 0, snapshots = 0, particle_rows = 0;
   std::vector<double> pressure_t, p_bottom, p_top, height_t, height;
+  struct FieldSink {
+    CellField field;
+    std::optional<h5::Node> ds;
+    long frames = 0;
+  };
+  std::vector<FieldSink> cell_fields;
   bool done = false;
 
   std::string where(const std::string& object) const { return "file " + path + ": " + object; }
 
   // Frames t[0..n) with values of n frames in cell order, one after the other (size values).
   void append_frames(const double* t, long n, const double* values, std::size_t size);
+  // n frames of a declared cell field (size values), at most up to the porosity frames.
+  void append_field_frames(CellField field, long n, const double* values, std::size_t size);
+  // DataError unless every declared cell field has as many frames as the porosity.
+  void require_fields_complete(const std::string& before) const;
+
+  void close_datasets() noexcept {
+    for (auto* n : {&time, &porosity, &p_time, &p_count, &p_id, &p_pos, &p_vel, &p_diam}) n->reset();
+    for (auto& f : cell_fields) f.ds.reset();
+  }
 
   void discard() noexcept {
-    for (auto* n : {&time, &porosity, &p_time, &p_count, &p_id, &p_pos, &p_vel, &p_diam}) n->reset();
+    close_datasets();
     root.reset();  // strong close: closes whatever is still open in the file
     std::error_code ec;
     if (!tmp.empty()) std::filesystem::remove(tmp, ec);
@@ -284,6 +367,22 @@ struct SimulationWriter::Impl {
     porosity.emplace(create_real(fields, "porosity", {0, nz, ny, nx}, {chunk_frames, nz, ny, nx}, "1"));
     porosity->set_attr("quantity", std::string("gas fraction eps_f (void fraction)"));
     detail::attach_time(*porosity, *time, {"time", "z", "y", "x"});
+    for (const CellField f : options.cell_fields) {
+      const int nc = cell_field_components(f);
+      std::vector<hsize_t> dims{0, nz, ny, nx}, chunk{chunk_frames, nz, ny, nx};
+      if (nc > 1) {
+        dims.push_back(static_cast<hsize_t>(nc));
+        chunk.push_back(static_cast<hsize_t>(nc));
+        chunk[0] = std::max<hsize_t>(1, chunk_frames / static_cast<hsize_t>(nc));
+      }
+      FieldSink sink{f, {}, 0};
+      sink.ds.emplace(create_real(fields, to_string(f), dims, chunk, cell_field_units(f)));
+      sink.ds->set_attr("quantity", std::string(cell_field_quantity(f)));
+      std::vector<std::string> labels{"time", "z", "y", "x"};
+      if (nc > 1) labels.push_back("component (x, y, z)");
+      detail::attach_time(*sink.ds, *time, labels);
+      cell_fields.push_back(std::move(sink));
+    }
 
     const h5::Node parts = r.create_group("particles", true);
     p_time.emplace(make_scale(parts, "time", "snapshot time"));
@@ -340,6 +439,7 @@ const std::string& SimulationWriter::temporary_path() const { return impl_->tmp;
 
 void SimulationWriter::Impl::append_frames(const double* t, long n, const double* values, std::size_t size) {
   if (done) throw Error(where("/fields/porosity") + ": append after finish()");
+  require_fields_complete("porosity frame " + std::to_string(frames));
   const long cells = header.grid.cell_count();
   if (static_cast<long>(size) != cells * n)
     throw DataError(where("/fields/porosity") + ": frame " + std::to_string(frames) + " has " + std::to_string(size) +
@@ -358,8 +458,39 @@ void SimulationWriter::Impl::append_frames(const double* t, long n, const double
   frames += n;
 }
 
+void SimulationWriter::Impl::append_field_frames(CellField field, long n, const double* values, std::size_t size) {
+  const std::string name = "/fields/" + to_string(field);
+  if (done) throw Error(where(name) + ": append after finish()");
+  auto it = std::find_if(cell_fields.begin(), cell_fields.end(), [&](const FieldSink& s) { return s.field == field; });
+  if (it == cell_fields.end())
+    throw DataError(where(name) + ": field not declared in SimulationWriteOptions::cell_fields");
+  if (it->frames + n > frames)
+    throw DataError(where(name) + ": frame " + std::to_string(it->frames + n - 1) + " given before porosity frame " +
+                    std::to_string(it->frames + n - 1) + " (append the porosity frame first)");
+  const long cells = header.grid.cell_count();
+  const long expected = cells * cell_field_components(field);
+  if (static_cast<long>(size) != expected * n)
+    throw DataError(where(name) + ": frame " + std::to_string(it->frames) + " has " + std::to_string(size) +
+                    " values, expected nx*ny*nz*components = " + std::to_string(expected));
+  check_cell_field(field, values, n, it->frames, header.grid, where(name));
+  append_rows(*it->ds, values, static_cast<hsize_t>(n));
+  it->frames += n;
+}
+
+void SimulationWriter::Impl::require_fields_complete(const std::string& before) const {
+  for (const FieldSink& s : cell_fields)
+    if (s.frames != frames)
+      throw DataError(where("/fields/" + to_string(s.field)) + ": " + std::to_string(s.frames) +
+                      " frames before " + before + ", expected " + std::to_string(frames) +
+                      " (one per porosity frame)");
+}
+
 void SimulationWriter::append_porosity_frame(double time_s, std::span<const double> gas_fraction) {
   impl_->append_frames(&time_s, 1, gas_fraction.data(), gas_fraction.size());
+}
+
+void SimulationWriter::append_cell_field(CellField field, std::span<const double> values) {
+  impl_->append_field_frames(field, 1, values.data(), values.size());
 }
 
 void SimulationWriter::append_pressure(double time_s, double p_bottom_pa, double p_top_pa) {
@@ -439,11 +570,12 @@ void SimulationWriter::finish(const nlohmann::json& summary) {
     throw DataError(m.where("/summary") + ": summary is a JSON " + std::string(summary.type_name()) +
                     ", expected an object");
   try {
+    m.require_fields_complete("finish()");
     m.write_series("pressure", m.pressure_t, {{"bottom_pa", &m.p_bottom}, {"top_pa", &m.p_top}}, "Pa", "pressure time");
     m.write_series("bed_height", m.height_t, {{"height_m", &m.height}}, "m", "bed height time");
     write_string_dataset(*m.root, "summary", summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace));
     m.root->open_dataset("summary").set_attr("content_type", std::string("application/json"));
-    for (auto* n : {&m.time, &m.porosity, &m.p_time, &m.p_count, &m.p_id, &m.p_pos, &m.p_vel, &m.p_diam}) n->reset();
+    m.close_datasets();
     h5::commit_streamed_file(m.root, m.tmp, m.path);
     m.done = true;
   } catch (...) {
@@ -468,10 +600,21 @@ void write_simulation_file(const std::string& path, const SimulationFile& s, con
   same(s.pressure_time_s, s.p_bottom_pa, "p_bottom_pa");
   same(s.pressure_time_s, s.p_top_pa, "p_top_pa");
   same(s.bed_height_time_s, s.bed_height_m, "bed_height_m");
-  SimulationWriter w(path, s.header, options);
+  SimulationWriteOptions o = options;
+  o.cell_fields.clear();
+  for (const auto& [field, values] : s.cell_fields) {
+    o.cell_fields.push_back(field);
+    if (values.cols() != s.frame_time_s.size())
+      throw DataError(where + ": cell field " + to_string(field) + " has " + std::to_string(values.cols()) +
+                      " frames, expected " + std::to_string(s.frame_time_s.size()));
+  }
+  SimulationWriter w(path, s.header, o);
   if (s.frame_count() > 0)
     w.impl_->append_frames(s.frame_time_s.data(), s.frame_count(), s.porosity.data(),
                            static_cast<std::size_t>(s.porosity.size()));
+  for (const auto& [field, values] : s.cell_fields)
+    if (s.frame_count() > 0)
+      w.impl_->append_field_frames(field, s.frame_count(), values.data(), static_cast<std::size_t>(values.size()));
   for (Eigen::Index i = 0; i < s.pressure_time_s.size(); ++i)
     w.append_pressure(s.pressure_time_s[i], s.p_bottom_pa[i], s.p_top_pa[i]);
   for (Eigen::Index i = 0; i < s.bed_height_time_s.size(); ++i) w.append_bed_height(s.bed_height_time_s[i], s.bed_height_m[i]);
@@ -577,6 +720,19 @@ ReadLayout read_layout(const h5::Node& root) {
     s.precision = H5Tget_size(type.get()) > 4 ? FieldPrecision::kFloat64 : FieldPrecision::kFloat32;
   }
 
+  for (const auto& [field, name] : kCellFieldNames) {
+    const std::string rel = "fields/" + std::string(name);
+    if (!root.has_dataset(rel)) continue;
+    const int nc = cell_field_components(field);
+    std::vector<hsize_t> dims{frames, nz, ny, nx};
+    if (nc > 1) dims.push_back(static_cast<hsize_t>(nc));
+    const h5::Node ds = detail::dataset_with_shape(
+        root, rel, dims, nc > 1 ? "frames x nz x ny x nx x 3 as /fields/porosity" : "frames x nz x ny x nx as /fields/porosity");
+    if (ds.type_class() != H5T_FLOAT)
+      throw DataError(ds.where() + ": dataset is not floating point (expected f32 or f64)");
+    s.cell_fields[field].resize(static_cast<Eigen::Index>(h.grid.cell_count() * nc), 0);
+  }
+
   const h5::Node pg = root.open_group("pressure");
   s.pressure_time_s = read_times(pg, "time");
   const std::string pm = "samples of /pressure/time";
@@ -630,6 +786,15 @@ Eigen::MatrixXd read_frames(const h5::Node& root, const SimulationGrid& g, hsize
   return v;
 }
 
+Eigen::MatrixXd read_field_frames(const h5::Node& root, const SimulationGrid& g, CellField field, hsize_t begin,
+                                  hsize_t count) {
+  const h5::Node ds = root.open_dataset("fields/" + to_string(field));
+  Eigen::MatrixXd v(g.cell_count() * cell_field_components(field), static_cast<Eigen::Index>(count));
+  ds.read_rows(begin, count, v.data());
+  check_cell_field(field, v.data(), static_cast<long>(count), static_cast<long>(begin), g, ds.where());
+  return v;
+}
+
 ParticleSnapshot read_snapshot(const h5::Node& root, const ReadLayout& l, long index) {
   const SimulationFile& s = l.file;
   hsize_t first = 0;
@@ -670,14 +835,15 @@ SimulationFile read_simulation_file(const std::string& path) {
   ReadLayout l = read_layout(root);
   SimulationFile& s = l.file;
   s.porosity = read_frames(root, s.header.grid, 0, static_cast<hsize_t>(s.frame_count()));
+  for (auto& [field, values] : s.cell_fields)
+    values = read_field_frames(root, s.header.grid, field, 0, static_cast<hsize_t>(s.frame_count()));
   for (long k = 0; k < static_cast<long>(s.snapshot_sizes.size()); ++k) s.snapshots.push_back(read_snapshot(root, l, k));
   return std::move(l.file);
 }
 
-Eigen::MatrixXd read_porosity_frames(const std::string& path, long begin, long end) {
-  const h5::Node root = h5::open_file(path);
-  const ReadLayout l = read_layout(root);
-  const long frames = l.file.frame_count();
+namespace {
+
+void require_frame_range(const std::string& path, long begin, long end, long frames) {
   std::string range = "[";
   range += std::to_string(begin);
   range += ", ";
@@ -685,7 +851,30 @@ Eigen::MatrixXd read_porosity_frames(const std::string& path, long begin, long e
   range += ")";
   require(0 <= begin && begin < end && end <= frames, "file " + path, "frame range", range,
           "0 <= begin < end <= frames = " + std::to_string(frames));
+}
+
+}  // namespace
+
+Eigen::MatrixXd read_porosity_frames(const std::string& path, long begin, long end) {
+  const h5::Node root = h5::open_file(path);
+  const ReadLayout l = read_layout(root);
+  require_frame_range(path, begin, end, l.file.frame_count());
   return read_frames(root, l.file.header.grid, static_cast<hsize_t>(begin), static_cast<hsize_t>(end - begin));
+}
+
+Eigen::MatrixXd read_cell_field_frames(const std::string& path, CellField field, long begin, long end) {
+  const h5::Node root = h5::open_file(path);
+  const ReadLayout l = read_layout(root);
+  if (!l.file.cell_fields.count(field))
+    throw DataError("file " + path + ": /fields/" + to_string(field) + " is not stored (this run wrote " +
+                    [&] {
+                      std::string t = "porosity";
+                      for (const auto& kv : l.file.cell_fields) t += ", " + to_string(kv.first);
+                      return t;
+                    }() + ")");
+  require_frame_range(path, begin, end, l.file.frame_count());
+  return read_field_frames(root, l.file.header.grid, field, static_cast<hsize_t>(begin),
+                           static_cast<hsize_t>(end - begin));
 }
 
 ParticleSnapshot read_particle_snapshot(const std::string& path, long index) {

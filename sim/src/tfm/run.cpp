@@ -17,7 +17,7 @@ namespace ect::sim::tfm {
 namespace {
 
 constexpr char kCheckpointMagic[9] = "ECTTFMCK";
-constexpr std::uint32_t kCheckpointVersion = 1;
+constexpr std::uint32_t kCheckpointVersion = 2;  // 2: cell fields
 
 FaceVelocityField solids_field(const TfmSolver& s, const std::array<std::vector<double>, 3>& u) {
   FaceVelocityField f;
@@ -34,11 +34,28 @@ FaceVelocityField solids_field(const TfmSolver& s) {
   return f;
 }
 
+// One frame of a cell field in the file's layout (cell order, components fastest; 0 outside the domain).
+void append_cell_field(const TfmSolver& s, io::CellField field, std::vector<double>& out) {
+  const long nc = s.cell_count();
+  if (field == io::CellField::kGranularTemperature) {
+    for (long c = 0; c < nc; ++c) out.push_back(s.in_domain(c) ? s.theta()[c] : 0.0);
+    return;
+  }
+  const bool solids = field == io::CellField::kSolidsVelocity;
+  const std::array<std::vector<double>, 3> u{s.cell_velocity(solids, 0), s.cell_velocity(solids, 1),
+                                             s.cell_velocity(solids, 2)};
+  for (long c = 0; c < nc; ++c)
+    for (int a = 0; a < 3; ++a) out.push_back(s.in_domain(c) ? u[a][c] : 0.0);
+}
+
 }  // namespace
 
 void TfmRunOptions::validate() const {
   run_io::validate_run_paths("tfm run options", output_path, threads, end_time_s, checkpoint_every_s, checkpoint_path,
                              restart_path);
+  io::SimulationWriteOptions w;
+  w.cell_fields = cell_fields;
+  w.validate();
 }
 
 nlohmann::json tfm_run_summary_json(const TfmScene& scene, const TfmRunSummary& r) {
@@ -114,6 +131,8 @@ TfmRunSummary run_tfm(const TfmScene& scene, const TfmRunOptions& options, const
     tracers = TfmTracers(std::move(p[0]), std::move(p[1]), std::move(p[2]));
   }
   run_io::Samples smp;
+  // Cell-field frames (cells x components per frame, concatenated), one vector per options.cell_fields.
+  std::vector<std::vector<double>> field_frames(options.cell_fields.size());
   TfmRunSummary r;
   r.threads = threads;
   double theta_sum = 0.0, theta_weight = 0.0;
@@ -130,6 +149,12 @@ TfmRunSummary run_tfm(const TfmScene& scene, const TfmRunOptions& options, const
     ts.held_in_mask = rd.get<long>();
     tracers.set_summary(ts);
     smp.get(rd);
+    const std::string fields = rd.get_string();
+    if (fields != io::cell_fields_to_string(options.cell_fields))
+      throw DataError("checkpoint '" + options.restart_path + "': its run stores cell fields " + fields +
+                      ", this run asks for " + io::cell_fields_to_string(options.cell_fields) +
+                      " (restart with the same --cell-fields)");
+    for (auto& v : field_frames) v = rd.get_array<double>();
     r.checkpoints = rd.get<std::int64_t>();
     theta_sum = rd.get<double>();
     theta_weight = rd.get<double>();
@@ -166,6 +191,8 @@ TfmRunSummary run_tfm(const TfmScene& scene, const TfmRunOptions& options, const
       for (long c = 0; c < nc; ++c) gas_fraction[c] = solver.in_domain(c) ? 1.0 - solver.eps_s()[c] : 1.0;
       smp.frame_time.push_back(t);
       smp.frames.insert(smp.frames.end(), gas_fraction.begin(), gas_fraction.end());
+      for (std::size_t k = 0; k < options.cell_fields.size(); ++k)
+        append_cell_field(solver, options.cell_fields[k], field_frames[k]);
       smp.bed_time.push_back(t);
       smp.bed_height.push_back(solver.bed_height_m());
       ++smp.next_frame;
@@ -198,6 +225,8 @@ TfmRunSummary run_tfm(const TfmScene& scene, const TfmRunOptions& options, const
       w.put(tracers.summary().reflections);
       w.put(tracers.summary().held_in_mask);
       smp.put(w);
+      w.put_string(io::cell_fields_to_string(options.cell_fields));
+      for (const auto& v : field_frames) w.put_array(v);
       w.put<std::int64_t>(r.checkpoints + 1);
       w.put(theta_sum);
       w.put(theta_weight);
@@ -249,6 +278,11 @@ TfmRunSummary run_tfm(const TfmScene& scene, const TfmRunOptions& options, const
   h.pressure_interval_s = scene.pressure_sample_interval_s;
   h.provenance = std::string("libect ") + kVersion + " ect tfm run";
   run_io::fill_series(f, smp, nc);
+  for (std::size_t k = 0; k < options.cell_fields.size(); ++k) {
+    const long rows = nc * io::cell_field_components(options.cell_fields[k]);
+    f.cell_fields[options.cell_fields[k]] =
+        Eigen::Map<const Eigen::MatrixXd>(field_frames[k].data(), rows, static_cast<long>(field_frames[k].size()) / rows);
+  }
   r.answer = scene_answer(f, scene.startup_s);
   f.summary = tfm_run_summary_json(scene, r);
   io::SimulationWriteOptions wo;

@@ -14,6 +14,9 @@
 //                      cell_order, axes; /grid/mask uint8 nz x ny x nx (1 = cell in the domain)
 //   /time              frames f64 [s], dimension scale of the field frames
 //   /fields/porosity   frames x nz x ny x nx, f32 (default) or f64 [1]: gas fraction eps_f
+//   /fields/<cell field> optional, sampled with the porosity frames (CellField below):
+//                      solids_velocity, gas_velocity  frames x nz x ny x nx x 3 [m/s] (x, y, z),
+//                      granular_temperature           frames x nz x ny x nx [m^2/s^2]
 //   /pressure          time, bottom_pa, top_pa: samples f64 [s], [Pa] (absolute)
 //   /bed_height        time, height_m: samples f64 [s], [m]
 //   /particles         time (snapshots f64 [s]), count (snapshots int64), and the rows of all
@@ -29,6 +32,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <span>
@@ -94,6 +98,25 @@ struct SimulationHeader {
   void validate(const std::string& where) const;
 };
 
+// Cell fields a run may store beside the gas fraction, sampled at the porosity frames' times:
+// cell-centred phase velocities (a TFM averages its two faces per axis) and the granular
+// temperature theta. Components are the fastest index (x, y, z). Cells outside the domain hold 0.
+enum class CellField { kSolidsVelocity, kGasVelocity, kGranularTemperature };
+inline constexpr std::array<std::pair<CellField, std::string_view>, 3> kCellFieldNames{{
+    {CellField::kSolidsVelocity, "solids_velocity"},
+    {CellField::kGasVelocity, "gas_velocity"},
+    {CellField::kGranularTemperature, "granular_temperature"},
+}};
+inline std::string to_string(CellField f) { return enum_to_string(kCellFieldNames, f); }
+inline CellField cell_field_from_string(std::string_view s) { return enum_from_string(kCellFieldNames, s, "cell field"); }
+// Values per cell (3 for the velocities, 1 for theta) and the unit.
+int cell_field_components(CellField f);
+const char* cell_field_units(CellField f);
+// A list of cell fields as text: names joined by ',' ("none" for an empty list), and back (also
+// "all"; throws OptionError naming an unknown or repeated name).
+std::string cell_fields_to_string(const std::vector<CellField>& fields);
+std::vector<CellField> cell_fields_from_string(std::string_view text);
+
 // Storage precision of the porosity field and the particle snapshots (times, pressures and
 // bed heights are always f64). float32 halves the file (its 6e-8 relative step is far below
 // any statistic made of these fields); float64 keeps the values bit for bit.
@@ -112,6 +135,8 @@ struct SimulationWriteOptions {
   // HDF5 shuffle + deflate level of the field and particle datasets: 0 = none, 1..9 (1: the
   // ratio of higher levels on noisy floats at a fraction of the time, as the other files).
   int deflate_level = 1;
+  // Cell fields written with every porosity frame (append_cell_field), each at most once.
+  std::vector<CellField> cell_fields;
   void validate() const;  // throws OptionError naming the field
 };
 
@@ -136,6 +161,11 @@ class SimulationWriter {
   // One porosity frame at time_s (finite, > the previous frame's time): the gas fraction of
   // every cell in cell order (grid.cell_count() values, each finite and in [0, 1]).
   void append_porosity_frame(double time_s, std::span<const double> gas_fraction);
+  // Values of a cell field declared in the options for the newest porosity frame, in cell order
+  // with the components fastest (cells x cell_field_components values), finite, theta >= 0 and
+  // 0 outside the domain. Every declared field must be given once per frame before the next frame
+  // (and before finish()); DataError otherwise.
+  void append_cell_field(CellField field, std::span<const double> values);
   // Absolute gas pressure at the bottom (z = lo) and top (z = hi) of the domain [Pa], finite;
   // time_s finite and > the previous sample's time.
   void append_pressure(double time_s, double p_bottom_pa, double p_top_pa);
@@ -181,6 +211,10 @@ struct SimulationFile {
   // element order as the row-major frames x nz x ny x nx dataset. Empty (0 x frames) when
   // read by read_simulation_header.
   Eigen::MatrixXd porosity;
+  // The stored cell fields, (cells x components) x frames column-major (components fastest: the
+  // element order of the frames x nz x ny x nx (x 3) dataset); 0 x frames when read by
+  // read_simulation_header. Written by write_simulation_file whatever the options say.
+  std::map<CellField, Eigen::MatrixXd> cell_fields;
   Eigen::VectorXd pressure_time_s, p_bottom_pa, p_top_pa;
   Eigen::VectorXd bed_height_time_s, bed_height_m;
   Eigen::VectorXd snapshot_time_s;              // snapshots
@@ -214,6 +248,10 @@ SimulationFile read_simulation_header(const std::string& path);
 // Frames [begin, end) of the porosity field, cells x (end - begin), with the same checks.
 // Throws OptionError unless 0 <= begin < end <= frames.
 Eigen::MatrixXd read_porosity_frames(const std::string& path, long begin, long end);
+
+// Frames [begin, end) of a stored cell field, (cells x components) x (end - begin), with the same
+// checks. Throws DataError if the file has no such field, OptionError for a bad range.
+Eigen::MatrixXd read_cell_field_frames(const std::string& path, CellField field, long begin, long end);
 
 // Snapshot `index` (0 <= index < snapshots, else OptionError), with the same checks.
 ParticleSnapshot read_particle_snapshot(const std::string& path, long index);

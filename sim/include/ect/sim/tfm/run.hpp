@@ -2,7 +2,8 @@
 // A TFM run from a scene (`ect tfm run`): builds the solver (solver.hpp) and the tracers (tracers.hpp)
 // from the scene (scene.hpp), advances them to the end time, samples what the simulation file kind
 // holds (data-schema/simulation.md: gas fraction frames, absolute pressure at the inflow plane and the
-// top, bed height, tracer snapshots as particle snapshots with the particle diameter) and writes the
+// top, bed height, tracer snapshots as particle snapshots with the particle diameter, and the cell
+// fields chosen in the options: velocities and granular temperature) and writes the
 // file once, atomically, at the end, with the scene, its hash and a summary of speed and accuracy.
 //
 // Steps are those of the time-step control; the last one may pass the end time by less than a step.
@@ -14,9 +15,11 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "ect/io/simulation_file.hpp"
 #include "ect/sim/answer.hpp"
 #include "ect/sim/tfm/scene.hpp"
 #include "ect/sim/tfm/solver.hpp"
@@ -32,6 +35,11 @@ struct TfmRunOptions {
   std::string checkpoint_path;    // empty: output_path + ".checkpoint"
   std::string restart_path;
   bool float64 = false;
+  // Cell fields written with every porosity frame (data-schema/simulation.md): cell-centred solids and
+  // gas velocity, granular temperature. They cost 7 values per cell and frame beside the gas fraction
+  // (in memory until the end, then on disk): leave them out of long runs on large grids.
+  std::vector<io::CellField> cell_fields{io::CellField::kSolidsVelocity, io::CellField::kGasVelocity,
+                                         io::CellField::kGranularTemperature};
   void validate() const;
 };
 
