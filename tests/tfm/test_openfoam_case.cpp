@@ -77,6 +77,8 @@ TEST(UnitOpenFoamCase, FluidisedBedCaseHoldsTheSceneAndItsBed) {
   EXPECT_NE(kt.find("equilibrium             off;"), std::string::npos);
   EXPECT_NE(slurp(d / "constant/phaseProperties").find("GidaspowErgunWenYu"), std::string::npos);
   EXPECT_NE(slurp(d / "0/U.air").find("inletVelocity   uniform (0 0.25 0)"), std::string::npos);
+  EXPECT_NE(slurp(d / "0/U.particles").find("JohnsonJacksonParticleSlip;\n        specularityCoefficient 1;"),
+            std::string::npos);
   // The bed: the same solids fractions as ours, in blockMesh's cell order (x, then our z).
   const std::vector<double> alpha = read_openfoam_scalar_field((d / "0/alpha.particles").string(), 6000);
   TfmSolver solver(tfm_options(s, 1));

@@ -297,8 +297,11 @@ void write_openfoam_case(const TfmScene& scene, const std::string& dir, const Op
                                 "        value           " + u_in + ";\n",
                                 "        type            noSlip;\n", two_d)));
   const std::string zero_u = "        type            fixedValue;\n        value           uniform (0 0 0);\n";
+  // Our walls: Johnson-Jackson partial slip with the scene's specularity; v1912 has the same condition.
+  const std::string jj_u = "        type            JohnsonJacksonParticleSlip;\n        specularityCoefficient " +
+                           num(scene.specularity) + ";\n        value           uniform (0 0 0);\n";
   write_text(d / "0" / "U.particles", vol_field("volVectorField", "U.particles", "[0 1 -1 0 0 0 0]", "uniform (0 0 0)",
-                                                boundary(zero_u, zero_u, zero_u, two_d)));
+                                                boundary(zero_u, zero_u, jj_u, two_d)));
   const std::string p0 = num(scene.pressure_pa());
   const std::string calc = "        type            calculated;\n        value           uniform " + p0 + ";\n";
   write_text(d / "0" / "p", vol_field("volScalarField", "p", "[1 -1 -2 0 0 0 0]", "uniform " + p0,

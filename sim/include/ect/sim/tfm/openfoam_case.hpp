@@ -17,8 +17,9 @@
 //   solids: kineticTheory with equilibrium off (a granular-temperature PDE, as ours), restitution e,
 //     alphaMax = eps_s_max, Lun granular pressure, Gidaspow viscosity and conductivity, radial model and
 //     frictional stress as the scene (below), drag GidaspowErgunWenYu, no virtual mass, lift or
-//     turbulent dispersion (ours has none), fixedValue 0 velocity and zeroGradient theta at the walls,
-//     theta fixedValue theta_initial at the inlet.
+//     turbulent dispersion (ours has none); at the walls JohnsonJacksonParticleSlip with the scene's
+//     specularity (ours: Johnson-Jackson partial slip) and zeroGradient theta (ours: no theta flux);
+//     solids at rest at inlet and outlet; theta fixedValue theta_initial at the inlet.
 //   time: deltaT = the scene's dt_s, fixed (adjustTimeStep no), endTime = steps x dt, written once at the
 //     end (ASCII); 3 outer correctors (the tutorial's), p_rgh GAMG to p_tolerance (1e-8 Pa, the
 //     tutorial's), alpha with MULES, van Leer for alpha as ours.
