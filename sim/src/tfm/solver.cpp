@@ -926,6 +926,14 @@ static std::string tfm_step_impl(TfmSolver::Impl& m, const TfmOptions& o, double
 
 void TfmSolver::step() {
   start();
+  // Eigen's sparse matrix-vector products inside CG run on Eigen's own OpenMP team (all cores, not our
+  // thread count): on a shared machine the team's spinning made the ICCG pressure solve 3.6x slower
+  // (rig30, measured). Our loops are threaded by `threads`; Eigen runs serial during a step.
+  struct EigenSerial {
+    int saved = Eigen::nbThreads();
+    EigenSerial() { Eigen::setNbThreads(1); }
+    ~EigenSerial() { Eigen::setNbThreads(saved); }
+  } eigen_serial;
   const auto t0 = std::chrono::steady_clock::now();
   auto& m = *impl_;
   for (;;) {
