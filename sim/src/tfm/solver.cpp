@@ -48,6 +48,10 @@ struct CellSystem {
   std::vector<std::array<double*, 4>> face;  // per interior face: (L,L), (R,R), (L,R), (R,L)
   Eigen::SimplicialLDLT<SpMat> ldlt;
   Eigen::ConjugateGradient<SpMat, Eigen::Lower | Eigen::Upper, Eigen::IncompleteCholesky<double>> cg;
+  // Jacobi-preconditioned CG for the theta system (the mass term 1.5 eps_s rho_s / dt dominates the
+  // conduction), started from a guess that is part of the state, so a restart repeats it exactly.
+  bool jacobi = false;
+  Eigen::ConjugateGradient<SpMat, Eigen::Lower | Eigen::Upper, Eigen::DiagonalPreconditioner<double>> jcg;
   bool analysed = false;
   Eigen::VectorXd x;
 
@@ -60,7 +64,11 @@ struct CellSystem {
       *face[f][2] = -w[f];
       *face[f][3] = -w[f];
     }
-    if (kind == TfmLinearSolver::kDirect) {
+    if (jacobi) {
+      jcg.setTolerance(tolerance);
+      jcg.setMaxIterations(std::max<long>(1000, 4 * a.rows()));
+      jcg.compute(a);
+    } else if (kind == TfmLinearSolver::kDirect) {
       if (!analysed) ldlt.analyzePattern(a);
       ldlt.factorize(a);
       if (ldlt.info() != Eigen::Success) throw Error("tfm solver: LDLT factorisation failed (matrix not SPD)");
@@ -75,6 +83,12 @@ struct CellSystem {
   }
   // Solves in place (b in, x out); returns false if ICCG failed.
   bool solve(Eigen::VectorXd& b, long& iterations) {
+    if (jacobi) {
+      x = jcg.solveWithGuess(b, x);  // x: the caller's guess
+      iterations += jcg.iterations();
+      b = x;
+      return jcg.info() == Eigen::Success;
+    }
     if (kind == TfmLinearSolver::kDirect) {
       b = ldlt.solve(b);
       return ldlt.info() == Eigen::Success;
@@ -147,7 +161,8 @@ struct TfmSolver::Impl {
   std::vector<IFace> ifaces;
   std::vector<long> outlet_cells;  // cells with an outlet face above
   std::vector<long> inflow_cells;
-  CellSystem sys;  // pressure, then theta
+  CellSystem sys;        // pressure
+  CellSystem theta_sys;  // theta (Jacobi CG)
   std::string solver_name;
 
   // Work arrays.
@@ -232,7 +247,8 @@ struct TfmSolver::Impl {
       t.emplace_back(unknown[fc.l], unknown[fc.r], 0.0);
       t.emplace_back(unknown[fc.r], unknown[fc.l], 0.0);
     }
-    for (CellSystem* sy : {&sys}) {
+    theta_sys.jacobi = true;
+    for (CellSystem* sy : {&sys, &theta_sys}) {
       sy->kind = kindsel;
       sy->tolerance = opt.iccg_tolerance;
       sy->a.resize(nu, nu);
@@ -903,8 +919,10 @@ static std::string tfm_step_impl(TfmSolver::Impl& m, const TfmOptions& o, double
       const auto& fc = m.ifaces[q];
       m.wface[q] = m.area[fc.axis] / m.h[fc.axis] * 0.5 * (m.ekap[fc.l] + m.ekap[fc.r]);
     }
-    m.sys.assemble(m.diag, m.wface);
-    if (!m.sys.solve(m.rhs, sum.linear_iterations)) return "granular temperature solve did not converge";
+    m.theta_sys.assemble(m.diag, m.wface);
+    m.theta_sys.x.resize(nu);
+    for (long u = 0; u < nu; ++u) m.theta_sys.x[u] = std::max(th[m.cell_of[u]], kThetaMin);
+    if (!m.theta_sys.solve(m.rhs, sum.linear_iterations)) return "granular temperature solve did not converge";
     for (long u = 0; u < nu; ++u) {
       const long c = m.cell_of[u];
       double t = m.rhs[u];

@@ -163,7 +163,7 @@ struct TfmSummary {
   double max_courant = 0;               // over all steps
   long eps_s_clamped = 0;               // cell updates clamped into [0, eps_s,max - 1e-6] (mass error)
   long theta_clamped_high = 0;          // cell updates clamped at theta_max
-  long linear_iterations = 0;           // ICCG iterations (0 with the direct solver)
+  long linear_iterations = 0;           // CG iterations: theta (Jacobi CG) and, with ICCG, the pressure
   std::string linear_solver;            // "direct" or "iccg"
   long cell_steps = 0;                  // domain cells x accepted steps
   double wall_time_s = 0;
