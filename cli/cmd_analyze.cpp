@@ -95,6 +95,8 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
   b.value("--plane", o.planes, "planes", "Planes to analyse (repeat or comma separated; default all)")->delimiter(',');
   b.value("--window", o.window, "window",
           "Analysis window begin:end in seconds of the tomogram's time axis (e.g. 30:90; default all)");
+  b.value("--segment", o.segment, "segment",
+          "Named segment of the tomogram as the window (e.g. analysis; instead of --window)");
   if (pdf) b.value("--bin-width", o.bin_width, "bin_width", "Porosity PDF bin width");
   if (radial)
     b.value("--rings", o.rings, "rings", "Equal-area rings of the radial profile (and of --region ring)");
@@ -116,7 +118,7 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
                              : "Sensor file (TOML): plane spacing for the velocity, pipe radius for the pixel map")
         ->check(CLI::ExistingFile);
     b.optional("--plane-spacing-m", o.plane_spacing_m, "plane_spacing_m",
-               "Plane spacing [m] (instead of --sensor; default: from the sensor)");
+               "Plane spacing [m] (instead of --sensor; default: from --sensor, else the tomogram's sensor)");
   }
   if (spectrum) {
     b.value("--segment-length", o.segment_length, "segment_length", "Welch segment length [frames]");
@@ -148,8 +150,8 @@ const CommandRegistrar kRegistrar("analyze", [](CLI::App& app) {
       {K::kPdf, "Porosity PDF per plane (bin width 0.01, values above 1 kept) and series overlay"},
       {K::kRadial, "Time-averaged porosity on equal-area rings (14 x 58 pixels) and series overlay"},
       {K::kFluctuation, "Std over time of the plane-averaged porosity / permittivity, versus pressure"},
-      {K::kVelocity, "Twin-plane cross-correlation (eqs. 6.1, 6.2): bubble velocity; needs --sensor or "
-                     "--plane-spacing-m"},
+      {K::kVelocity, "Twin-plane cross-correlation (eqs. 6.1, 6.2): bubble velocity; plane spacing from the "
+                     "tomogram's sensor, --sensor or --plane-spacing-m"},
       {K::kSpectrum, "Welch power spectrum of the plane-averaged signal"},
       {K::kAll, "All of the above plus frame and slice-versus-time pictures"},
   }};

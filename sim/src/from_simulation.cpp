@@ -429,6 +429,7 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
   data::Tomogram& tr = out.truth;
   tr.sensor_name = sensor.name;
   tr.sensor_sha256 = sensor.source_sha256;
+  tr.sensor = sensor;
   tr.grid_size = n;
   tr.mask.assign(grid.pixel_count(), 0);
   for (int pix : grid.masked_pixels()) tr.mask[pix] = 1;

@@ -187,6 +187,37 @@ TEST(UnitAnalyze, PlaneSpacingFromTheSensorAndVelocitySkippedWithANote) {
   EXPECT_THROW(ea::plan_run(other, spec, ea::AnalysisKind::kVelocity, {}, &sensor), ect::DataError);
 }
 
+TEST(UnitAnalyze, TomogramsSensorAndSegmentsNeedNoSensorFile) {
+  // A tomogram of format_version 2 carries its sensor and the recording's segments.
+  auto t = tomo();
+  t.sensor = ect::geometry::load_sensor(kSensor);
+  t.segments = {{"packed-start", 0, 100}, {"analysis", 200, 1000}};
+  const ea::RunSpec spec{"a.h5", "a", std::nullopt};
+  ea::AnalyzeOptions o;
+  o.segment = "analysis";
+  const auto plan = ea::plan_run(t, spec, ea::AnalysisKind::kVelocity, o, nullptr);
+  ASSERT_TRUE(plan.run.plane_spacing_m);
+  const auto& z = t.sensor->planes;
+  EXPECT_DOUBLE_EQ(*plan.run.plane_spacing_m, z[1].z_m - z[0].z_m);
+  EXPECT_EQ(plan.run.window.begin, 200);
+  EXPECT_EQ(plan.run.window.end, 1000);
+  // The given spacing still wins over the stored sensor.
+  o.plane_spacing_m = 0.07;
+  EXPECT_DOUBLE_EQ(*ea::plan_run(t, spec, ea::AnalysisKind::kVelocity, o, nullptr).run.plane_spacing_m, 0.07);
+  // A missing segment names the ones there are; segment and window together are refused.
+  o.segment = "bubbling";
+  try {
+    ea::plan_run(t, spec, ea::AnalysisKind::kPdf, o, nullptr);
+    ADD_FAILURE() << "missing segment accepted";
+  } catch (const ect::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("no segment 'bubbling' (segments: packed-start, analysis)"),
+              std::string::npos)
+        << e.what();
+  }
+  o.window = "1:2";
+  EXPECT_NE(option_error([&] { o.validate(); }).find("segment"), std::string::npos);
+}
+
 TEST(UnitAnalyze, PicturedFrameIsTheHighestPlanePorosityOrTheNearestToFrameS) {
   ea::AnalyzeOptions o;
   o.window = "0.995:8.995";

@@ -74,7 +74,7 @@ TEST(InvariantCli, MainJobPassesAndDriftedRunIsRefused) {
   const std::string tomo = (d / "tomo.h5").string();
   const auto ok = run("reconstruct " + (d / "ok/run.h5").string() + " --sensitivity " + s + cal + " -o " + tomo + " --json");
   ASSERT_EQ(ok.code, 0) << ok.err;
-  EXPECT_NE(ok.out.find("\"clamped_pixels\""), std::string::npos);
+  EXPECT_NE(ok.out.find("\"out_of_range_values\""), std::string::npos);
   const auto t = ect::io::read_tomogram(tomo);
   EXPECT_EQ(t.planes.size(), 2u);
   EXPECT_EQ(t.planes[0].porosity.cols(), 550);
@@ -100,7 +100,7 @@ TEST(InvariantCli, MainJobPassesAndDriftedRunIsRefused) {
       for (Eigen::Index i = 0; i < a.size(); ++i)
         if (t.mask[static_cast<std::size_t>(i % a.rows())] && a.data()[i] != b.data()[i]) ++differ;
       EXPECT_EQ(differ, 0) << "plane " << p;
-      EXPECT_EQ(t.planes[p].clamped_pixels, other->planes[p].clamped_pixels);
+      EXPECT_EQ(t.planes[p].range.out_of_range, other->planes[p].range.out_of_range);
     }
 
   // A drifted run is refused, nothing is written; --force images it.

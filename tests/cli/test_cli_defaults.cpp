@@ -57,6 +57,7 @@ const std::string kEct = ect::test::ect_program();
 const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"calibrate", {"--empty", "--full", "--output", "--json"}},
     {"check", {"file", "--json"}},
+    {"export", {"tomogram", "--format", "--output", "--json"}},
     // --units: required; --plane: argument of io::import_recording (default: the sensor's
     // planes); --segment: parsed into ImportOptions::segments (default: none);
     // --particles: default from the sensor file.
@@ -324,6 +325,7 @@ std::map<std::string, Expected> library_defaults() {
     const std::string p = "analysis::AnalyzeOptions.";
     t[p + "planes"] = txt(join(o.planes));
     t[p + "window"] = txt(o.window);
+    t[p + "segment"] = txt(o.segment);
     t[p + "non_finite"] = txt(analysis::to_string(o.non_finite));
     t[p + "labels"] = txt(join(o.labels));
     t[p + "pressures_bar"] = nums(o.pressures_bar);

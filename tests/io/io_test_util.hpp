@@ -136,6 +136,7 @@ inline data::Tomogram make_tomogram(const geometry::Sensor& s, long frames, int 
   data::Tomogram t;
   t.sensor_name = s.name;
   t.sensor_sha256 = s.source_sha256;
+  t.sensor = s;
   t.grid_size = s.grid_size;
   const geometry::PixelGrid grid(s);
   for (int p = 0; p < grid.pixel_count(); ++p) t.mask.push_back(grid.in_mask(p) ? 1 : 0);
@@ -149,7 +150,7 @@ inline data::Tomogram make_tomogram(const geometry::Sensor& s, long frames, int 
     pt.frame_flags.assign(static_cast<std::size_t>(frames), 0);
     pt.frame_flags[1] = 1;
     pt.frame_flags[static_cast<std::size_t>(frames - 1)] = 2;
-    pt.clamped_pixels = 4321 + k;
+    pt.range = {100000, 4000 + k, 321, 0, 4321 + k};
     t.planes.push_back(pt);
   }
   t.method = "landweber";
@@ -161,6 +162,13 @@ inline data::Tomogram make_tomogram(const geometry::Sensor& s, long frames, int 
   t.recording_source = "rec.h5 (sha256 22)";
   t.pressure_pa = 3.0e5;
   t.provenance = "io test";
+  t.range_policy = "extrapolate";
+  data::OperatingConditions c;
+  c.pressure_pa = t.pressure_pa;
+  c.temperature_k = 300.0;
+  c.superficial_velocity_m_s = 0.25;
+  t.conditions = c;
+  t.segments = {{"analysis", 0, frames}};
   return t;
 }
 

@@ -48,7 +48,7 @@ TEST(UnitCheckFile, ValidFilesOfEveryKindPass) {
     EXPECT_EQ(r.kind, kind) << name;
     EXPECT_TRUE(r.ok) << name << ": " << joined(r.problems);
     EXPECT_TRUE(r.problems.empty()) << name;
-    EXPECT_EQ(r.summary.format_version, 1);
+    EXPECT_EQ(r.summary.format_version, kind == FileKind::kTomogram ? 2 : 1) << name;
     EXPECT_EQ(r.summary.sensor_name, "pvc300-12e") << name;
   }
   const auto rec = check_file(dir.path("r.h5"));

@@ -280,7 +280,9 @@ TEST(UnitTomogramFile, RoundTripKeepsMaskedPixelsAndPutsNanOutside) {
     expect_images_equal(t.planes[k].permittivity, back.planes[k].permittivity, t.mask);
     expect_images_equal(t.planes[k].porosity, back.planes[k].porosity, t.mask);
     EXPECT_EQ(back.planes[k].frame_flags, t.planes[k].frame_flags);
-    EXPECT_EQ(back.planes[k].clamped_pixels, t.planes[k].clamped_pixels);
+    EXPECT_EQ(back.planes[k].range.out_of_range, t.planes[k].range.out_of_range);
+    EXPECT_EQ(back.planes[k].range.below, t.planes[k].range.below);
+    EXPECT_EQ(back.planes[k].range.converted, t.planes[k].range.converted);
   }
 }
 
@@ -312,7 +314,7 @@ TEST(UnitTomogramFile, ImagesAreChunkedAlongTimeAndDeflated) {
   const h5::Node flags = root.open_dataset("planes/P1/frame_flags");
   h5::Id ftype(H5Dget_type(flags.id()));
   EXPECT_GT(H5Tequal(ftype.get(), H5T_STD_U8LE), 0);
-  EXPECT_EQ(root.open_group("planes/P1").attr_int("clamped_pixels"), 4321);
+  EXPECT_EQ(root.open_group("planes/P1").attr_int("out_of_range_values"), 4321);
   EXPECT_NO_THROW(root.attr_string("parameters"));
 }
 
@@ -335,7 +337,7 @@ TEST(InvariantTomogramFile, PartialFrameReadEqualsSliceOfFullRead) {
     EXPECT_EQ(std::memcmp(p.porosity.data(), fq.data(), sizeof(float) * fq.size()), 0) << b << "," << e;
     EXPECT_EQ(p.frame_flags, std::vector<unsigned char>(full.planes[1].frame_flags.begin() + b,
                                                         full.planes[1].frame_flags.begin() + e));
-    EXPECT_EQ(p.clamped_pixels, full.planes[1].clamped_pixels);
+    EXPECT_EQ(p.range.out_of_range, full.planes[1].range.out_of_range);
     EXPECT_EQ(part.mask, full.mask);
   }
 }
@@ -361,7 +363,7 @@ TEST(UnitTomogramFile, HeaderReadHasMetadataWithoutImages) {
   EXPECT_EQ(h.time_s.size(), 10);
   ASSERT_EQ(h.planes.size(), 2u);
   EXPECT_EQ(h.planes[1].name, "P2");
-  EXPECT_EQ(h.planes[1].clamped_pixels, 4322);
+  EXPECT_EQ(h.planes[1].range.out_of_range, 4322);
   EXPECT_EQ(h.planes[1].permittivity.size(), 0);
 }
 

@@ -62,8 +62,8 @@ void write_in_blocks(const std::string& path, const data::Tomogram& t, long bloc
       w.write_block(p, f0, t.planes[p].permittivity.middleCols(f0, n), t.planes[p].porosity.middleCols(f0, n),
                     t.planes[p].frame_flags.data() + f0);
   }
-  std::vector<long> clamped;
-  for (const auto& p : t.planes) clamped.push_back(p.clamped_pixels);
+  std::vector<data::RangeCounts> clamped;
+  for (const auto& p : t.planes) clamped.push_back(p.range);
   w.finish(clamped);
 }
 
@@ -122,7 +122,7 @@ TEST(InvariantTomogramWriter, BlockSizesAndThreadCountsDoNotChangeTheStoredBytes
     EXPECT_TRUE(same_images(back.planes[p].permittivity, masked(t.planes[p].permittivity, t.mask)));
     EXPECT_TRUE(same_images(back.planes[p].porosity, masked(t.planes[p].porosity, t.mask)));
     EXPECT_EQ(back.planes[p].frame_flags, t.planes[p].frame_flags);
-    EXPECT_EQ(back.planes[p].clamped_pixels, t.planes[p].clamped_pixels);
+    EXPECT_EQ(back.planes[p].range.out_of_range, t.planes[p].range.out_of_range);
   }
 }
 
@@ -195,7 +195,7 @@ TEST(BadInputTomogramWriter, BlocksOutOfOrderWrongShapeOrMissingFramesAreRejecte
                  DataError)
         << "past the end";
     try {
-      w.finish({1, 2});
+      w.finish({data::RangeCounts{10, 1, 0, 0, 1}, data::RangeCounts{10, 1, 1, 0, 2}});
       FAIL() << "plane 2 has no frames";
     } catch (const DataError& e) {
       EXPECT_NE(std::string(e.what()).find("received 0 of 100 frames"), std::string::npos) << e.what();
@@ -219,11 +219,12 @@ TEST(UnitTomogramCollector, AssemblesBlocksAndChecksOrder) {
   c.begin(t.header());
   const auto& p = t.planes[0];
   c.write_block(0, 0, p.permittivity.leftCols(40), p.porosity.leftCols(40), p.frame_flags.data());
-  EXPECT_THROW(c.finish({p.clamped_pixels}), DataError) << "50 frames missing";
+  EXPECT_THROW(c.finish({p.range}), DataError) << "50 frames missing";
   c.write_block(0, 40, p.permittivity.rightCols(50), p.porosity.rightCols(50), p.frame_flags.data() + 40);
-  EXPECT_THROW(c.finish({-1}), DataError) << "negative count";
-  EXPECT_NO_THROW(c.finish({p.clamped_pixels}));
-  EXPECT_THROW(c.finish({p.clamped_pixels}), DataError) << "twice";
+  EXPECT_THROW(c.finish({data::RangeCounts{-1, 0, 0, 0, 0}}), DataError) << "negative count";
+  EXPECT_THROW(c.finish({data::RangeCounts{10, 1, 1, 0, 3}}), DataError) << "out_of_range != below + above";
+  EXPECT_NO_THROW(c.finish({p.range}));
+  EXPECT_THROW(c.finish({p.range}), DataError) << "twice";
 }
 
 TEST(UnitTomogramCollector, CollectedTomogramEqualsTheInput) {
@@ -235,7 +236,7 @@ TEST(UnitTomogramCollector, CollectedTomogramEqualsTheInput) {
     c.write_block(k, 0, p.permittivity.leftCols(40), p.porosity.leftCols(40), p.frame_flags.data());
     c.write_block(k, 40, p.permittivity.rightCols(50), p.porosity.rightCols(50), p.frame_flags.data() + 40);
   }
-  c.finish({t.planes[0].clamped_pixels, t.planes[1].clamped_pixels});
+  c.finish({t.planes[0].range, t.planes[1].range});
   const auto& out = c.tomogram();
   EXPECT_EQ(out.provenance, t.provenance);
   EXPECT_EQ(out.recording_source, t.recording_source);
@@ -243,7 +244,7 @@ TEST(UnitTomogramCollector, CollectedTomogramEqualsTheInput) {
     EXPECT_TRUE(same_images(out.planes[k].permittivity, masked(t.planes[k].permittivity, t.mask)));
     EXPECT_TRUE(same_images(out.planes[k].porosity, masked(t.planes[k].porosity, t.mask)));
     EXPECT_EQ(out.planes[k].frame_flags, t.planes[k].frame_flags);
-    EXPECT_EQ(out.planes[k].clamped_pixels, t.planes[k].clamped_pixels);
+    EXPECT_EQ(out.planes[k].range.out_of_range, t.planes[k].range.out_of_range);
   }
 }
 

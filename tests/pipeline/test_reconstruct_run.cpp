@@ -322,7 +322,10 @@ TEST(InvariantPipeline, StreamedFileEqualsTheInMemoryTomogram) {
     EXPECT_EQ(max_diff(file.planes[p].permittivity, mem.tomogram.planes[p].permittivity), 0.0);
     EXPECT_EQ(max_diff(file.planes[p].porosity, mem.tomogram.planes[p].porosity), 0.0);
     EXPECT_EQ(file.planes[p].frame_flags, mem.tomogram.planes[p].frame_flags);
-    EXPECT_EQ(file.planes[p].clamped_pixels, sum.planes[p].concentration.clamped());
+    EXPECT_EQ(file.planes[p].range.out_of_range, sum.planes[p].concentration.clamped());
+    EXPECT_EQ(file.planes[p].range.below, sum.planes[p].concentration.clamped_low);
+    EXPECT_EQ(file.planes[p].range.above, sum.planes[p].concentration.clamped_high);
+    EXPECT_EQ(file.planes[p].range.converted, sum.planes[p].concentration.values);
     EXPECT_EQ(sum.planes[p].concentration.clamped(), mem.summary.planes[p].concentration.clamped());
   }
 }
@@ -336,7 +339,7 @@ struct CountingSink final : data::TomogramSink {
                    const unsigned char*) override {
     ++blocks;
   }
-  void finish(const std::vector<long>&) override { ++finishes; }
+  void finish(const std::vector<data::RangeCounts>&) override { ++finishes; }
 };
 }  // namespace
 

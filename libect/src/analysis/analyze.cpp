@@ -24,6 +24,8 @@ void require_finite(double v, const char* field, const char* constraint, bool ok
 
 void AnalyzeOptions::validate() const {
   parse_time_window(window);
+  require(segment.empty() || window.empty(), kWhere, "segment", segment,
+          "not together with window = '" + window + "' (one window: seconds or a named segment)");
   for (double p : pressures_bar) require_finite(p, "pressures_bar", "> 0 (absolute pressure)", p > 0);
   require_finite(bin_width, "bin_width", "> 0", bin_width > 0);
   PdfOptions po;
@@ -109,7 +111,21 @@ RunPlan plan_run(const data::Tomogram& tomo, const RunSpec& spec, AnalysisKind k
   check_tomogram(tomo, spec.file);
   RunPlan plan;
   RunOptions& ro = plan.run;
-  ro.window = frame_window(tomo, parse_time_window(options.window));
+  if (!options.segment.empty()) {
+    if (!tomo.has_segment(options.segment)) {
+      std::string names;
+      for (const auto& g : tomo.segments) names += (names.empty() ? "" : ", ") + g.name;
+      throw DataError(spec.file + ": no segment '" + options.segment + "' (segments: " +
+                      (names.empty() ? std::string("none; tomograms written before format_version 2 carry none")
+                                     : names) +
+                      ")");
+    }
+    const auto& g = tomo.segment(options.segment);
+    ro.window.begin = g.begin;
+    ro.window.end = g.end;
+  } else {
+    ro.window = frame_window(tomo, parse_time_window(options.window));
+  }
   ro.non_finite = options.non_finite;
   ro.planes = options.planes;
   ro.pdf.bin_width = options.bin_width;
@@ -147,12 +163,15 @@ RunPlan plan_run(const data::Tomogram& tomo, const RunSpec& spec, AnalysisKind k
                           (sensor->source.empty() ? std::string("given") : sensor->source) + " describes '" +
                           sensor->name + "'");
         ro.plane_spacing_m = plane_spacing(*sensor, ro.lower_plane, ro.upper_plane);
+      } else if (tomo.sensor) {
+        ro.plane_spacing_m = plane_spacing(*tomo.sensor, ro.lower_plane, ro.upper_plane);
       } else if (needed) {
         throw OptionError("velocity needs the plane spacing: give the sensor (--sensor SENSOR.toml; the tomogram "
-                          "stores only the sensor name '" + tomo.sensor_name + "') or plane_spacing_m "
-                          "(--plane-spacing-m)");
+                          "stores only the sensor name '" + tomo.sensor_name + "', being of format_version 1) or "
+                          "plane_spacing_m (--plane-spacing-m)");
       } else {
-        plan.notes.push_back(spec.label + ": velocity skipped (no --sensor or --plane-spacing-m)");
+        plan.notes.push_back(spec.label + ": velocity skipped (no --sensor or --plane-spacing-m, and no sensor in the "
+                                          "tomogram)");
       }
     }
   }
@@ -251,6 +270,7 @@ AnalysisReport analyse(AnalysisKind kind, const AnalyzeOptions& options, const s
   if (sensor) report.pipe_radius_m = sensor->pipe_inner_radius_m;
   for (const auto& spec : specs) {
     const data::Tomogram tomo = load(spec);
+    if (!report.pipe_radius_m && tomo.sensor) report.pipe_radius_m = tomo.sensor->pipe_inner_radius_m;
     report.runs.push_back(analyse_tomogram(tomo, spec, kind, options, sensor, report.notes));
   }
   // Planes analysed in every run, in the first run's order.

@@ -6,13 +6,41 @@
 
 namespace ect::data {
 
+void check_range_counts(const RangeCounts& r, const std::string& where) {
+  const std::pair<const char*, long> fields[] = {{"converted", r.converted}, {"below", r.below}, {"above", r.above},
+                                                 {"non_finite", r.non_finite}, {"out_of_range", r.out_of_range}};
+  for (const auto& [name, v] : fields)
+    if (v < 0) throw DataError(where + ": range." + name + " = " + std::to_string(v) + " violates >= 0");
+  if (r.out_of_range != r.below + r.above)
+    throw DataError(where + ": range.out_of_range = " + std::to_string(r.out_of_range) +
+                    " violates == below + above = " + std::to_string(r.below + r.above));
+  if (r.below + r.above + r.non_finite > r.converted)
+    throw DataError(where + ": range.below + above + non_finite = " + std::to_string(r.below + r.above + r.non_finite) +
+                    " violates <= converted = " + std::to_string(r.converted));
+}
+
+bool TomogramInfo::has_segment(const std::string& name) const {
+  for (const auto& s : segments)
+    if (s.name == name) return true;
+  return false;
+}
+
+const Segment& TomogramInfo::segment(const std::string& name) const {
+  std::string names;
+  for (const auto& s : segments) {
+    if (s.name == name) return s;
+    names += (names.empty() ? "" : ", ") + s.name;
+  }
+  throw DataError("tomogram: no segment '" + name + "' (segments: " + (names.empty() ? "none" : names) + ")");
+}
+
 Tomogram Tomogram::header() const {
   Tomogram h;
   static_cast<TomogramInfo&>(h) = *this;
   for (const auto& p : planes) {
     PlaneTomogram q;
     q.name = p.name;
-    q.clamped_pixels = p.clamped_pixels;
+    q.range = p.range;
     h.planes.push_back(std::move(q));
   }
   return h;
@@ -52,15 +80,12 @@ long SinkOrder::block(std::size_t plane, long first_frame, Eigen::Index perm_row
   return count;
 }
 
-void SinkOrder::finish(const std::vector<long>& clamped_pixels) {
+void SinkOrder::finish(const std::vector<RangeCounts>& range) {
   if (!begun_ || finished_) throw DataError(who_ + ": finish() without begin(), or twice");
-  if (clamped_pixels.size() != next_frame_.size())
-    throw DataError(who_ + ": " + std::to_string(clamped_pixels.size()) + " clamped-pixel counts for " +
+  if (range.size() != next_frame_.size())
+    throw DataError(who_ + ": " + std::to_string(range.size()) + " range counts for " +
                     std::to_string(next_frame_.size()) + " planes");
-  for (std::size_t p = 0; p < clamped_pixels.size(); ++p)
-    if (clamped_pixels[p] < 0)
-      throw DataError(who_ + ": plane " + std::to_string(p) + " clamped_pixels = " + std::to_string(clamped_pixels[p]) +
-                      " violates >= 0");
+  for (std::size_t p = 0; p < range.size(); ++p) check_range_counts(range[p], who_ + ": plane " + std::to_string(p));
   for (std::size_t p = 0; p < next_frame_.size(); ++p)
     if (next_frame_[p] != frames_)
       throw DataError(who_ + ": plane " + std::to_string(p) + " received " + std::to_string(next_frame_[p]) + " of " +
@@ -98,9 +123,9 @@ void TomogramCollector::write_block(std::size_t plane, long first_frame,
   for (long f = 0; f < count; ++f) p.frame_flags[static_cast<std::size_t>(first_frame + f)] = frame_flags[f];
 }
 
-void TomogramCollector::finish(const std::vector<long>& clamped_pixels) {
-  order_.finish(clamped_pixels);
-  for (std::size_t p = 0; p < clamped_pixels.size(); ++p) tomogram_.planes[p].clamped_pixels = clamped_pixels[p];
+void TomogramCollector::finish(const std::vector<RangeCounts>& range) {
+  order_.finish(range);
+  for (std::size_t p = 0; p < range.size(); ++p) tomogram_.planes[p].range = range[p];
 }
 
 }  // namespace ect::data

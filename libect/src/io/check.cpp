@@ -158,9 +158,32 @@ struct Checker {
   }
 };
 
+std::string join(const std::vector<std::string>& v, const char* sep) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
+  return s;
+}
+
 void count_nonfinite(const Eigen::MatrixXd& m, long& count) {
   for (Eigen::Index i = 0; i < m.size(); ++i)
     if (!std::isfinite(m.data()[i])) ++count;
+}
+
+// The sensor group of sensitivity and tomogram files (data-schema/sensitivity.md).
+void check_sensor_group(const h5::Node& g, Checker& c) {
+  c.attrs(g, {{"name", AttrType::kString}, {"description", AttrType::kString}, {"source", AttrType::kString},
+          {"source_sha256", AttrType::kString}, {"electrode_count", AttrType::kInteger},
+          {"electrode_span_rad", AttrType::kNumber}, {"first_electrode_angle_rad", AttrType::kNumber},
+          {"numbering", AttrType::kString}, {"electrode_radius_m", AttrType::kNumber},
+          {"electrode_length_m", AttrType::kNumber}, {"pipe_inner_radius_m", AttrType::kNumber},
+          {"pipe_outer_radius_m", AttrType::kNumber}, {"wall_permittivity", AttrType::kNumber},
+          {"screen_radius_m", AttrType::kNumber}, {"gap_permittivity", AttrType::kNumber},
+          {"radial_guards", AttrType::kInteger}, {"guard_inner_radius_m", AttrType::kNumber},
+          {"guard_outer_radius_m", AttrType::kNumber}, {"plane_names", AttrType::kStrings},
+          {"plane_z_m", AttrType::kNumbers}, {"grid_size", AttrType::kInteger},
+          {"pixel_rule", AttrType::kString}, {"empty_permittivity", AttrType::kNumber},
+          {"particle_name", AttrType::kString}, {"particle_permittivity", AttrType::kNumber},
+          {"packing_fraction", AttrType::kNumber}});
 }
 
 void check_sensitivity(const h5::Node& root, Checker& c) {
@@ -169,21 +192,7 @@ void check_sensitivity(const h5::Node& root, Checker& c) {
                         "capacitance/pair_empty", "capacitance/pair_full", "capacitance/gas_derivative",
                         "sensitivity/raw", "sensitivity/normalised"})
     c.dataset(root, d);
-  if (root.has_group("sensor"))
-    c.attrs(root.open_group("sensor"),
-            {{"name", AttrType::kString}, {"description", AttrType::kString}, {"source", AttrType::kString},
-             {"source_sha256", AttrType::kString}, {"electrode_count", AttrType::kInteger},
-             {"electrode_span_rad", AttrType::kNumber}, {"first_electrode_angle_rad", AttrType::kNumber},
-             {"numbering", AttrType::kString}, {"electrode_radius_m", AttrType::kNumber},
-             {"electrode_length_m", AttrType::kNumber}, {"pipe_inner_radius_m", AttrType::kNumber},
-             {"pipe_outer_radius_m", AttrType::kNumber}, {"wall_permittivity", AttrType::kNumber},
-             {"screen_radius_m", AttrType::kNumber}, {"gap_permittivity", AttrType::kNumber},
-             {"radial_guards", AttrType::kInteger}, {"guard_inner_radius_m", AttrType::kNumber},
-             {"guard_outer_radius_m", AttrType::kNumber}, {"plane_names", AttrType::kStrings},
-             {"plane_z_m", AttrType::kNumbers}, {"grid_size", AttrType::kInteger},
-             {"pixel_rule", AttrType::kString}, {"empty_permittivity", AttrType::kNumber},
-             {"particle_name", AttrType::kString}, {"particle_permittivity", AttrType::kNumber},
-             {"packing_fraction", AttrType::kNumber}});
+  if (root.has_group("sensor")) check_sensor_group(root.open_group("sensor"), c);
   if (root.has_group("solver"))
     c.attrs(root.open_group("solver"), {{"spacing_m", AttrType::kNumber}, {"refinement", AttrType::kInteger},
                                         {"nodes", AttrType::kInteger}, {"radial_nodes", AttrType::kInteger},
@@ -214,7 +223,109 @@ void check_calibration(const h5::Node& root, Checker& c) {
     for (const auto& d : c.planes(root, {"c_low", "c_high", "noise_low", "noise_high"})) c.dataset(root, d);
 }
 
-void check_tomogram(const h5::Node& root, Checker& c) {
+// `scale` (absolute path) is a dimension scale attached to dimension `dim` of `ds`.
+void scale_attached(const h5::Node& root, const h5::Node& ds, const std::string& scale, unsigned dim, Checker& c) {
+  if (!root.has_dataset(scale.substr(1))) return;  // reported as missing
+  const h5::Node sc = root.open_dataset(scale.substr(1));
+  if (H5DSis_scale(sc.id()) <= 0) return;  // reported once for the scale
+  if (!is_attached(ds, sc, dim))
+    c.problem(ds.path() + ": " + scale + " is not attached to dimension " + std::to_string(dim) + " (H5DSattach_scale)");
+}
+
+void string_attr_is(const h5::Node& node, const char* name, const std::string& want, Checker& c) {
+  if (!node.has_attr(name)) {
+    c.problem(node.path() + ": missing attribute '" + name + "'");
+    return;
+  }
+  try {
+    const std::string v = node.attr_string(name);
+    if (v != want) c.problem(node.path() + ": attribute " + name + " = '" + h5::escape_controls(v) + "', expected '" + want + "'");
+  } catch (const DataError& e) {
+    c.failed(e);
+  }
+}
+
+// Format version 2: coordinates, sensor, conditions, segments, NeXus attributes,
+// long names, NaN fill values, range counts.
+void check_tomogram_v2(const h5::Node& root, Checker& c) {
+  c.attrs(root, {{"range_policy", AttrType::kString}});
+  string_attr_is(root, "NX_class", "NXroot", c);
+  string_attr_is(root, "default", "planes", c);
+  const bool sensor = root.has_group("sensor");
+  if (sensor) {
+    check_sensor_group(root.open_group("sensor"), c);
+    for (const char* d : {"x", "y"})
+      if (c.dataset(root, d)) {
+        const h5::Node ds = root.open_dataset(d);
+        c.attrs(ds, {{"units", AttrType::kString}, {"long_name", AttrType::kString}});
+        if (H5DSis_scale(ds.id()) <= 0) c.problem(ds.path() + ": not an HDF5 dimension scale (H5DSset_scale)");
+      }
+    if (root.has_dataset("mask")) {
+      const h5::Node mds = root.open_dataset("mask");
+      scale_attached(root, mds, "/y", 0, c);
+      scale_attached(root, mds, "/x", 1, c);
+    }
+  } else {
+    c.warning("/sensor: missing; the images have no coordinates in metres (/x, /y) and the velocity needs a sensor "
+              "file or a plane spacing");
+  }
+  if (root.has_group("conditions"))
+    c.attrs(root.open_group("conditions"), {{"pressure_pa", AttrType::kNumber}, {"temperature_k", AttrType::kNumber},
+                                            {"gas", AttrType::kString}, {"particles", AttrType::kString},
+                                            {"superficial_velocity_m_s", AttrType::kNumber}});
+  else
+    c.warning("/conditions: missing (operating conditions not known, e.g. truth images)");
+  c.group(root, "segments");
+  for (const char* d : {"mask", "time"})
+    if (root.has_dataset(d)) c.attrs(root.open_dataset(d), {{"long_name", AttrType::kString}});
+  if (!root.has_group("planes")) return;
+  const h5::Node planes = root.open_group("planes");
+  string_attr_is(planes, "NX_class", "NXentry", c);
+  if (planes.has_attr("plane_names")) try {
+      const auto names = planes.attr_strings("plane_names");
+      if (!names.empty()) string_attr_is(planes, "default", names.front(), c);
+    } catch (const DataError&) {  // reported by planes()
+    }
+  for (const auto& name : planes.children()) {
+    if (!planes.has_group(name)) continue;
+    const h5::Node g = planes.open_group(name);
+    c.attrs(g, {{"converted_values", AttrType::kInteger}, {"below_range_values", AttrType::kInteger},
+                {"above_range_values", AttrType::kInteger}, {"out_of_range_values", AttrType::kInteger},
+                {"non_finite_values", AttrType::kInteger}, {"description", AttrType::kString},
+                {"axes", AttrType::kStrings}});
+    string_attr_is(g, "NX_class", "NXdata", c);
+    string_attr_is(g, "signal", "porosity", c);
+    if (g.has_attr("axes")) try {
+        const auto axes = g.attr_strings("axes");
+        const std::vector<std::string> want = {"time", sensor ? "y" : ".", sensor ? "x" : "."};
+        if (axes != want)
+          c.problem(g.path() + ": attribute axes = [" + join(axes, ", ") + "], expected [" + join(want, ", ") + "]");
+        for (const auto& a : axes)
+          if (a != "." && !g.has_dataset(a)) c.problem(g.path() + ": axis '" + a + "' is not a dataset of the group");
+      } catch (const DataError& e) {
+        c.failed(e);
+      }
+    for (const char* d : {"permittivity", "porosity", "frame_flags"}) {
+      if (!g.has_dataset(d)) continue;
+      const h5::Node ds = g.open_dataset(d);
+      c.attrs(ds, {{"units", AttrType::kString}, {"long_name", AttrType::kString}});
+      if (std::string(d) == "frame_flags") continue;
+      c.attrs(ds, {{"description", AttrType::kString}});
+      if (sensor) {
+        scale_attached(root, ds, "/y", 1, c);
+        scale_attached(root, ds, "/x", 2, c);
+      }
+      h5::Id dcpl(H5Dget_create_plist(ds.id()));
+      H5D_fill_value_t defined = H5D_FILL_VALUE_UNDEFINED;
+      float fill = 0.0f;
+      if (H5Pfill_value_defined(dcpl.get(), &defined) < 0 || defined != H5D_FILL_VALUE_USER_DEFINED ||
+          H5Pget_fill_value(dcpl.get(), H5T_NATIVE_FLOAT, &fill) < 0 || !std::isnan(fill))
+        c.problem(ds.path() + ": fill value is not NaN (pixels never written must read as NaN)");
+    }
+  }
+}
+
+void check_tomogram(const h5::Node& root, Checker& c, int version) {
   c.attrs(root, {{"sensor_name", AttrType::kString}, {"sensor_sha256", AttrType::kString},
                  {"grid_size", AttrType::kInteger}, {"frame_rate_hz", AttrType::kNumber},
                  {"method", AttrType::kString}, {"parameters", AttrType::kString}, {"model", AttrType::kString},
@@ -223,6 +334,11 @@ void check_tomogram(const h5::Node& root, Checker& c) {
                  {"pressure_pa", AttrType::kNumber}, {"provenance", AttrType::kString}});
   c.dataset(root, "mask");
   c.dataset(root, "time");
+  if (version >= 2) check_tomogram_v2(root, c);
+  else
+    c.warning("format_version 1: no sensor, pixel coordinates, conditions or segments, and one count "
+              "'clamped_pixels' that counts values outside [0, 1] whether clamped or not; image the recording again "
+              "with this libect for a self-describing tomogram");
   if (!c.group(root, "planes")) return;
   const auto datasets = c.planes(root, {"permittivity", "porosity", "frame_flags"});
   c.time_scale(root, datasets);
@@ -230,7 +346,7 @@ void check_tomogram(const h5::Node& root, Checker& c) {
   for (const auto& name : planes.children()) {
     if (!planes.has_group(name)) continue;
     const h5::Node g = planes.open_group(name);
-    if (!g.has_attr("clamped_pixels"))
+    if (version == 1 && !g.has_attr("clamped_pixels"))
       c.problem(g.path() + ": missing attribute 'clamped_pixels'");
     for (const char* d : {"permittivity", "porosity"}) {
       if (!g.has_dataset(d)) continue;
@@ -341,6 +457,12 @@ void summarise_tomogram(const std::string& path, CheckReport& r) {
   m.frames = t.time_s.size();
   m.frame_rate_hz = t.frame_rate_hz;
   if (m.frames > 1) m.duration_s = t.time_s[m.frames - 1] - t.time_s[0];
+  m.segments = t.segments;
+  if (t.conditions && std::abs(t.conditions->pressure_pa - t.pressure_pa) > 1e-9 * t.pressure_pa)
+    r.problems.push_back("/conditions: pressure_pa = " + ect::detail::to_text(t.conditions->pressure_pa) +
+                         " differs from /@pressure_pa = " + ect::detail::to_text(t.pressure_pa));
+  if (t.sensor && !t.sensor_name.empty() && t.sensor->name != t.sensor_name)
+    r.problems.push_back("/sensor: name '" + t.sensor->name + "' differs from /@sensor_name '" + t.sensor_name + "'");
   if (!t.parameters_json.empty()) {
     try {
       const auto parsed = nlohmann::json::parse(t.parameters_json);
@@ -447,11 +569,6 @@ void check_checksums(const h5::Node& root, Checker& c) {
               "data can go unnoticed; rewrite the file to protect it");
 }
 
-std::string join(const std::vector<std::string>& v, const char* sep) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
-  return s;
-}
 
 }  // namespace
 
@@ -505,16 +622,19 @@ CheckReport check_file(const std::string& path) {
                           : report.kind == FileKind::kCalibration ? kCalibrationFormatVersion
                           : report.kind == FileKind::kSimulation  ? kSimulationFormatVersion
                                                                   : kTomogramFormatVersion;
-    if (m.format_version != supported) {
+    const int oldest = report.kind == FileKind::kTomogram ? kTomogramOldestFormatVersion : supported;
+    if (m.format_version < oldest || m.format_version > supported) {
+      std::string versions;
+      for (int k = oldest; k <= supported; ++k) versions += (versions.empty() ? "" : ", ") + std::to_string(k);
       c.problem("/: format_version = " + std::to_string(m.format_version) + " is not supported (supported: " +
-                std::to_string(supported) + ")");
+                versions + ")");
       return report;
     }
     switch (report.kind) {
       case FileKind::kSensitivity: check_sensitivity(root, c); break;
       case FileKind::kRecording: check_recording(root, c); break;
       case FileKind::kCalibration: check_calibration(root, c); break;
-      case FileKind::kTomogram: check_tomogram(root, c); break;
+      case FileKind::kTomogram: check_tomogram(root, c, m.format_version); break;
       case FileKind::kSimulation: check_simulation(root, c); break;
       default: break;
     }

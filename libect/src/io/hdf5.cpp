@@ -260,6 +260,11 @@ Node Node::create_group(const std::string& name, bool track_order) const {
   return Node(std::move(g), file_, child_path(name));
 }
 
+void Node::link(const std::string& name, const std::string& target) const {
+  if (H5Lcreate_hard(id(), target.c_str(), id(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
+    throw Error("file " + file_ + ": cannot link " + child_path(name) + " to " + target + write_reason());
+}
+
 std::vector<std::string> Node::children() const {
   H5G_info_t info;
   if (H5Gget_info(id(), &info) < 0) throw_damaged(file_, path_ + ": cannot list group");
@@ -516,6 +521,11 @@ Node Node::write_raw(const std::string& name, hid_t storage, hid_t memory, const
     // Last in the pipeline: the checksum covers the bytes as stored (built into every reader).
     H5Pset_fletcher32(dcpl.get());
   }
+  if (layout.fill_value) {
+    const double fill = *layout.fill_value;
+    if (H5Pset_fill_value(dcpl.get(), H5T_NATIVE_DOUBLE, &fill) < 0)
+      throw Error("file " + file_ + ": " + path + ": cannot set the fill value");
+  }
   Id space = simple_space(dims, &maxdims);
   Id ds(H5Dcreate2(id(), name.c_str(), storage, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT));
   if (!ds.valid()) throw Error("file " + file_ + ": cannot create dataset " + path + write_reason());
@@ -738,6 +748,11 @@ void write_format_header(const Node& root, const std::string& format, int versio
 }
 
 void check_format_header(const Node& root, const std::string& format, int version, const std::string& kind) {
+  check_format_header(root, format, version, version, kind);
+}
+
+int check_format_header(const Node& root, const std::string& format, int min_version, int max_version,
+                        const std::string& kind) {
   if (!root.has_attr("format"))
     throw DataError("file " + root.file() + ": not a libect " + kind + " (no 'format' attribute on /)");
   std::string found;
@@ -751,9 +766,14 @@ void check_format_header(const Node& root, const std::string& format, int versio
                     "', expected '" +
                     format + "')");
   const long long v = root.attr_int("format_version");
-  if (v != version)
+  if (v < min_version || v > max_version) {
+    std::string supported;
+    for (int k = min_version; k <= max_version; ++k) supported += (supported.empty() ? "" : ", ") + std::to_string(k);
     throw DataError("file " + root.file() + ": format_version = " + std::to_string(v) + " of " + format +
-                    " is not supported by libect " + ect::kVersion + " (supported: " + std::to_string(version) + ")");
+                    " is not supported by libect " + ect::kVersion + " (supported: " + supported + ")" +
+                    (v > max_version ? "; it was written by a newer libect: update libect to read it" : ""));
+  }
+  return static_cast<int>(v);
 }
 
 }  // namespace ect::io::h5

@@ -120,6 +120,9 @@ struct TypeOf<std::int64_t> {
 struct Layout {
   std::vector<hsize_t> chunk;  // empty = contiguous
   int deflate_level = 0;       // 0 = no compression, 1..9 = gzip level (needs chunk)
+  // HDF5 fill value (what a reader sees in unwritten elements; h5py: ds.fillvalue),
+  // converted to the storage type; unset = HDF5's default 0.
+  std::optional<double> fill_value;
 };
 
 // A file, group or dataset, remembered with the file name and its absolute
@@ -151,6 +154,9 @@ class Node {
   Node open_dataset(const std::string& rel) const;  // DataError "missing dataset"
   // New group; with track_order the attributes and links keep creation order.
   Node create_group(const std::string& name, bool track_order = false) const;
+  // A hard link `name` in this group to the existing object at absolute path
+  // `target` (the same object under a second name: no copy of its data).
+  void link(const std::string& name, const std::string& target) const;
   // Names of the direct children, in creation order if tracked, else by name.
   std::vector<std::string> children() const;
 
@@ -282,6 +288,10 @@ void write_format_header(const Node& root, const std::string& format, int versio
 // Checks the format attribute and version; throws DataError
 //   "file X: not a libect <kind> (format = ...)" or "... format_version = 2 ...".
 void check_format_header(const Node& root, const std::string& format, int version, const std::string& kind);
+// The same for a kind whose readers accept versions min_version..max_version;
+// returns the file's version. The message lists the supported versions.
+int check_format_header(const Node& root, const std::string& format, int min_version, int max_version,
+                        const std::string& kind);
 
 // Current UTC time as "YYYY-MM-DDThh:mm:ssZ".
 std::string utc_now_iso8601();

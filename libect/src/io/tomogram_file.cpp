@@ -1,5 +1,6 @@
 #include "ect/io/tomogram_file.hpp"
 
+#include <hdf5_hl.h>
 #include <omp.h>
 #include <unistd.h>
 
@@ -12,10 +13,14 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
+#include <tuple>
+#include <cmath>
 
 #include "chunk_codec.hpp"
 #include "common.hpp"
 #include "ect/core/error.hpp"
+#include "ect/geometry/pixel_grid.hpp"
 #include "ect/io/formats.hpp"
 
 namespace ect::io {
@@ -48,9 +53,33 @@ void validate_tomogram(const data::Tomogram& t, const std::string& where, bool i
     if (!p.frame_flags.empty() && static_cast<long>(p.frame_flags.size()) != frames)
       throw DataError(where + ": plane " + p.name + " has " + std::to_string(p.frame_flags.size()) +
                       " frame flags, expected 0 or " + std::to_string(frames));
-    if (p.clamped_pixels < 0)
-      throw DataError(where + ": plane " + p.name + " clamped_pixels = " + std::to_string(p.clamped_pixels) +
-                      " violates >= 0");
+    data::check_range_counts(p.range, where + ": plane " + p.name);
+  }
+  if (t.range_policy != "extrapolate" && t.range_policy != "clamp" && t.range_policy != "none")
+    throw DataError(where + ": range_policy = '" + t.range_policy + "' violates extrapolate | clamp | none");
+  if (t.sensor) {
+    t.sensor->validate();
+    if (t.sensor->grid_size != n)
+      throw DataError(where + ": sensor grid_size = " + std::to_string(t.sensor->grid_size) +
+                      " violates == the tomogram's grid_size = " + std::to_string(n));
+    if (!t.sensor_name.empty() && t.sensor->name != t.sensor_name)
+      throw DataError(where + ": sensor name '" + t.sensor->name + "' violates == sensor_name '" + t.sensor_name + "'");
+    const geometry::PixelGrid grid(*t.sensor);
+    for (int q = 0; q < grid.pixel_count(); ++q)
+      if ((t.mask[static_cast<std::size_t>(q)] != 0) != grid.in_mask(q))
+        throw DataError(where + ": mask pixel " + std::to_string(q) + " differs from the sensor's pixel grid (rule " +
+                        geometry::to_string(t.sensor->pixel_rule) + ")");
+  }
+  if (t.conditions && std::abs(t.conditions->pressure_pa - t.pressure_pa) > 1e-9 * t.pressure_pa)
+    throw DataError(where + ": conditions.pressure_pa = " + ect::detail::to_text(t.conditions->pressure_pa) +
+                    " violates == pressure_pa = " + ect::detail::to_text(t.pressure_pa));
+  std::set<std::string> seen;
+  for (const auto& g : t.segments) {
+    if (g.name.empty() || !seen.insert(g.name).second)
+      throw DataError(where + ": segment name '" + g.name + "' violates non-empty and unique");
+    if (!(0 <= g.begin && g.begin < g.end && g.end <= frames))
+      throw DataError(where + ": segment " + g.name + " = [" + std::to_string(g.begin) + ", " +
+                      std::to_string(g.end) + ") violates 0 <= begin < end <= frames = " + std::to_string(frames));
   }
   detail::check_plane_names(names, where);
   if (!t.parameters_json.empty()) {
@@ -149,7 +178,8 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
 }
 
 data::Tomogram read_header(const h5::Node& root) {
-  h5::check_format_header(root, kTomogramFormat, kTomogramFormatVersion, "tomogram");
+  const int version =
+      h5::check_format_header(root, kTomogramFormat, kTomogramOldestFormatVersion, kTomogramFormatVersion, "tomogram");
   data::Tomogram t;
   t.sensor_name = root.attr_string("sensor_name");
   t.sensor_sha256 = root.attr_string("sensor_sha256");
@@ -180,8 +210,66 @@ data::Tomogram read_header(const h5::Node& root) {
   for (const auto& name : detail::read_plane_names(planes)) {
     data::PlaneTomogram p;
     p.name = name;
-    p.clamped_pixels = static_cast<long>(planes.open_group(name).attr_int("clamped_pixels"));
+    const h5::Node g = planes.open_group(name);
+    if (version == 1) {  // the sum only, named for what it was not (nothing is clamped under extrapolate)
+      p.range = {-1, -1, -1, -1, static_cast<long>(g.attr_int("clamped_pixels"))};
+    } else {
+      p.range.converted = static_cast<long>(g.attr_int("converted_values"));
+      p.range.below = static_cast<long>(g.attr_int("below_range_values"));
+      p.range.above = static_cast<long>(g.attr_int("above_range_values"));
+      p.range.non_finite = static_cast<long>(g.attr_int("non_finite_values"));
+      p.range.out_of_range = static_cast<long>(g.attr_int("out_of_range_values"));
+      data::check_range_counts(p.range, g.where());
+    }
     t.planes.push_back(std::move(p));
+  }
+  if (version == 1) {
+    t.range_policy.clear();  // not recorded
+    return t;
+  }
+  t.range_policy = root.attr_string("range_policy");
+  if (t.range_policy != "extrapolate" && t.range_policy != "clamp" && t.range_policy != "none")
+    throw DataError(root.where() + " attribute range_policy = '" + h5::escape_controls(t.range_policy) +
+                    "' violates extrapolate | clamp | none");
+  if (root.has_group("sensor")) {
+    const h5::Node sg = root.open_group("sensor");
+    try {
+      t.sensor = detail::read_sensor_attrs(sg);
+      t.sensor->validate();
+    } catch (const DamagedFileError&) {
+      throw;
+    } catch (const Error& e) {
+      throw DataError(sg.where() + ": " + e.what());
+    }
+    if (t.sensor->grid_size != t.grid_size)
+      throw DataError(sg.where() + ": grid_size = " + std::to_string(t.sensor->grid_size) +
+                      " violates == / grid_size = " + std::to_string(t.grid_size));
+    const geometry::PixelGrid grid(*t.sensor);
+    for (int q = 0; q < grid.pixel_count(); ++q)
+      if ((t.mask[static_cast<std::size_t>(q)] != 0) != grid.in_mask(q))
+        throw DataError(mds.where() + ": pixel " + std::to_string(q) + " differs from the mask of the stored sensor");
+  }
+  if (root.has_group("conditions")) {
+    const h5::Node cond = root.open_group("conditions");
+    data::OperatingConditions c;
+    c.pressure_pa = cond.attr_double("pressure_pa");
+    c.temperature_k = cond.attr_double("temperature_k");
+    c.gas = cond.attr_string("gas");
+    c.particles = cond.attr_string("particles");
+    c.superficial_velocity_m_s = cond.attr_double("superficial_velocity_m_s");
+    t.conditions = c;
+  }
+  const h5::Node segs = root.open_group("segments");
+  const long frames = t.time_s.size();
+  for (const auto& name : segs.attr_names()) {
+    const auto v = segs.attr_ints(name);
+    if (v.size() != 2)
+      throw DataError(segs.where() + ": attribute '" + name + "' has " + std::to_string(v.size()) +
+                      " elements, expected 2 (begin, end)");
+    if (!(0 <= v[0] && v[0] < v[1] && v[1] <= frames))
+      throw DataError(segs.where() + ": segment " + name + " = [" + std::to_string(v[0]) + ", " + std::to_string(v[1]) +
+                      ") violates 0 <= begin < end <= frames = " + std::to_string(frames));
+    t.segments.push_back({name, static_cast<long>(v[0]), static_cast<long>(v[1])});
   }
   return t;
 }
@@ -320,27 +408,89 @@ void TomogramWriter::begin(const data::Tomogram& t) {
   root.set_attr("recording_source", t.recording_source);
   root.set_attr("pressure_pa", t.pressure_pa);
   root.set_attr("provenance", t.provenance);
+  root.set_attr("range_policy", t.range_policy);
+  // NeXus: silx and h5web follow `default` from the root to the NXentry /planes and
+  // on to its first plane, an NXdata group, and plot its porosity over (time, y, x).
+  root.set_attr("NX_class", "NXroot");
+  root.set_attr("default", "planes");
+  if (t.sensor) detail::write_sensor_attrs(root.create_group("sensor"), *t.sensor);
+  if (t.conditions) {
+    const h5::Node cond = root.create_group("conditions");
+    cond.set_attr("pressure_pa", t.conditions->pressure_pa);
+    cond.set_attr("temperature_k", t.conditions->temperature_k);
+    cond.set_attr("gas", t.conditions->gas);
+    cond.set_attr("particles", t.conditions->particles);
+    cond.set_attr("superficial_velocity_m_s", t.conditions->superficial_velocity_m_s);
+  }
+  const h5::Node segs = root.create_group("segments", true);
+  for (const auto& g : t.segments) segs.set_attr_int64(g.name, std::vector<long long>{g.begin, g.end});
   std::vector<std::uint8_t> mask(t.mask.begin(), t.mask.end());
   for (Eigen::Index p = 0; p < m.pixels; ++p)
     if (!mask[static_cast<std::size_t>(p)]) m.outside.push_back(p);
   const h5::Node mds = root.write_dataset("mask", mask.data(), {m.n, m.n});
   mds.set_attr("units", std::string("1"));
+  mds.set_attr("long_name", "imaged pixel (1 = centre inside the pipe)");
   mds.set_attr("pixel_order", std::string("p = row*n + col, row 0 at y = +R, col 0 at x = -R"));
   m.time.emplace(detail::write_time(root, t.time_s));
+  m.time->set_attr("long_name", "time");
+  // Pixel-centre coordinates (geometry::PixelGrid): x of each column, y of each row.
+  std::optional<h5::Node> xs, ys;
+  if (t.sensor) {
+    const geometry::PixelGrid grid(*t.sensor);
+    std::vector<double> x(m.n), y(m.n);
+    for (int k = 0; k < t.grid_size; ++k) {
+      x[static_cast<std::size_t>(k)] = grid.centre_x(k);
+      y[static_cast<std::size_t>(k)] = grid.centre_y(k * t.grid_size);
+    }
+    xs.emplace(root.write_dataset("x", x.data(), {m.n}));
+    ys.emplace(root.write_dataset("y", y.data(), {m.n}));
+    for (auto [ds, label, text] : {std::tuple{&*xs, "x", "x (pixel centre; column 0 at x = -R)"},
+                                   std::tuple{&*ys, "y", "y (pixel centre; row 0 at y = +R, decreasing)"}}) {
+      ds->set_attr("units", "m");
+      ds->set_attr("long_name", text);
+      if (H5DSset_scale(ds->id(), label) < 0) throw Error(ds->where() + ": cannot make it a dimension scale");
+    }
+    if (H5DSattach_scale(mds.id(), ys->id(), 0) < 0 || H5DSattach_scale(mds.id(), xs->id(), 1) < 0)
+      throw Error(mds.where() + ": cannot attach the dimension scales /y, /x");
+  }
+  H5DSset_label(mds.id(), 0, "y");
+  H5DSset_label(mds.id(), 1, "x");
   const h5::Node planes = root.create_group("planes", true);
   std::vector<std::string> names;
   for (const auto& p : t.planes) names.push_back(p.name);
   planes.set_attr("plane_names", names);
+  planes.set_attr("NX_class", "NXentry");
+  planes.set_attr("default", names.front());
   const int level = m.codec.compress ? m.codec.level : 0;
   // The chunks are deflated here and stored as if HDF5 had done it: the datasets must
   // declare exactly shuffle + deflate + fletcher32, or readers would take the bytes as raw floats.
   if (m.codec.compress && (H5Zfilter_avail(H5Z_FILTER_DEFLATE) <= 0 || H5Zfilter_avail(H5Z_FILTER_SHUFFLE) <= 0))
     throw Error("file " + m.path + ": this HDF5 library has no deflate/shuffle filter; use compression = none");
-  const h5::Layout layout{{detail::kTomogramChunkFrames, m.n, m.n}, level};
+  const h5::Layout layout{{detail::kTomogramChunkFrames, m.n, m.n}, level, std::numeric_limits<double>::quiet_NaN()};
   for (const auto& p : t.planes) {
     h5::Node g = planes.create_group(p.name);
     h5::Node perm = g.write_dataset<float>("permittivity", nullptr, {frames, m.n, m.n}, layout);
     h5::Node por = g.write_dataset<float>("porosity", nullptr, {frames, m.n, m.n}, layout);
+    // NXdata: the axes are fields of the group, so /time, /x, /y are linked in (no copy).
+    g.set_attr("NX_class", "NXdata");
+    g.set_attr("signal", "porosity");
+    g.set_attr("auxiliary_signals", std::vector<std::string>{"permittivity"});
+    g.set_attr("axes", std::vector<std::string>{"time", t.sensor ? "y" : ".", t.sensor ? "x" : "."});
+    g.set_attr_int32("time_indices", 0);
+    g.link("time", "/time");
+    if (t.sensor) {
+      g.set_attr_int32("y_indices", 1);
+      g.set_attr_int32("x_indices", 2);
+      g.link("y", "/y");
+      g.link("x", "/x");
+    }
+    std::string z = "(sensor not stored)";
+    if (t.sensor)
+      for (const auto& sp : t.sensor->planes)
+        if (sp.name == p.name) z = ect::detail::to_text(sp.z_m) + " m";
+    g.set_attr("description", "plane " + p.name + " at z = " + z +
+                                  ": images over (time, y, x); attributes *_values count pixel values (mask pixels "
+                                  "x frames) by their normalised permittivity K_EN, treated per /@range_policy");
     Impl::Plane pl(std::move(g), std::move(perm), std::move(por));
     for (const h5::Node* ds : {&pl.permittivity, &pl.porosity}) {
       h5::Id dcpl(H5Dget_create_plist(ds->id()));
@@ -348,8 +498,17 @@ void TomogramWriter::begin(const data::Tomogram& t) {
       if (H5Pget_nfilters(dcpl.get()) != (m.codec.compress ? 3 : 1))
         throw Error(ds->where() + ": the dataset's filter pipeline was not created as requested");
       ds->set_attr("units", std::string("1"));
-      detail::attach_time(*ds, *m.time, {"time", "row", "col"});
+      ds->set_attr("interpretation", "image");
+      detail::attach_time(*ds, *m.time, {"time", "y", "x"});
+      if (xs && (H5DSattach_scale(ds->id(), ys->id(), 1) < 0 || H5DSattach_scale(ds->id(), xs->id(), 2) < 0))
+        throw Error(ds->where() + ": cannot attach the dimension scales /y, /x");
     }
+    pl.permittivity.set_attr("long_name", "normalised permittivity K_EN");
+    pl.permittivity.set_attr("description", "(eps - eps_low) / (eps_high - eps_low) of each pixel, 0 = empty (gas), "
+                                            "1 = packed bed; NaN outside the mask and in flagged frames");
+    pl.porosity.set_attr("long_name", "porosity (gas fraction)");
+    pl.porosity.set_attr("description", "gas fraction eps = 1 - alpha X from K_EN by the concentration /@model; "
+                                        "1 - packing_fraction = packed bed; NaN outside the mask and in flagged frames");
     for (auto& s : pl.stage) s.resize(m.pixels, static_cast<Eigen::Index>(Impl::kBatchFrames));
     pl.flags.assign(frames, 0);
     m.planes.push_back(std::move(pl));
@@ -381,18 +540,24 @@ void TomogramWriter::write_block(std::size_t plane, long first_frame,
   }
 }
 
-void TomogramWriter::finish(const std::vector<long>& clamped_pixels) {
+void TomogramWriter::finish(const std::vector<data::RangeCounts>& range) {
   auto& m = *impl_;
-  m.order.finish(clamped_pixels);
+  m.order.finish(range);
   try {
     const hsize_t frames = m.planes.empty() ? 0 : static_cast<hsize_t>(m.planes.front().flags.size());
     for (std::size_t p = 0; p < m.planes.size(); ++p) {
       Impl::Plane& pl = m.planes[p];
       m.flush(pl);
-      pl.group.set_attr_int64("clamped_pixels", clamped_pixels[p]);
+      const data::RangeCounts& r = range[p];
+      pl.group.set_attr_int64("converted_values", r.converted);
+      pl.group.set_attr_int64("below_range_values", r.below);
+      pl.group.set_attr_int64("above_range_values", r.above);
+      pl.group.set_attr_int64("out_of_range_values", r.out_of_range);
+      pl.group.set_attr_int64("non_finite_values", r.non_finite);
       const h5::Node fds = pl.group.write_dataset("frame_flags", pl.flags.data(), {frames},
                                                   {{kFlagChunkFrames}, detail::kDeflateLevel});
       fds.set_attr("units", std::string("1"));
+      fds.set_attr("long_name", "frame flags");
       fds.set_attr("bits", std::string("0 = ok; bit value 1: input had NaN/inf; bit value 2: saturated"));
       detail::attach_time(fds, *m.time, {"time"});
     }
@@ -411,15 +576,15 @@ void write_tomogram(const std::string& path, const data::Tomogram& t, const Tomo
   validate_tomogram(t, "file " + path, true);
   TomogramWriter w(path, options);
   w.begin(t.header());
-  std::vector<long> clamped;
+  std::vector<data::RangeCounts> ranges;
   std::vector<unsigned char> zeros;
   for (std::size_t p = 0; p < t.planes.size(); ++p) {
     const auto& pt = t.planes[p];
     if (pt.frame_flags.empty()) zeros.assign(static_cast<std::size_t>(t.time_s.size()), 0);
     w.write_block(p, 0, pt.permittivity, pt.porosity, pt.frame_flags.empty() ? zeros.data() : pt.frame_flags.data());
-    clamped.push_back(pt.clamped_pixels);
+    ranges.push_back(pt.range);
   }
-  w.finish(clamped);
+  w.finish(ranges);
 }
 
 data::Tomogram read_tomogram_header(const std::string& path) {

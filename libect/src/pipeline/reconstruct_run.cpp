@@ -49,7 +49,7 @@ void ReconstructRunOptions::validate() const {
   require(stream_frames >= 1, "ReconstructRunOptions", "stream_frames", stream_frames, ">= 1");
 }
 
-long ReconstructRunSummary::clamped_pixels() const {
+long ReconstructRunSummary::out_of_range_values() const {
   long n = 0;
   for (const auto& p : planes) n += p.concentration.clamped();
   return n;
@@ -69,7 +69,9 @@ std::string ReconstructRunSummary::to_json() const {
   j["validated"] = validated;
   if (validated) j["validation"] = nlohmann::json::parse(validation.to_json());
   j["notes"] = notes;
-  j["clamped_pixels"] = clamped_pixels();
+  // Pixel values (mask pixels x frames) with K_EN outside [0, 1], all planes; what was
+  // done with them is the range policy (extrapolated or clamped).
+  j["out_of_range_values"] = out_of_range_values();
   for (const auto& p : planes) {
     j["planes"].push_back({{"name", p.name},
                            {"flagged_frames", p.flagged_frames},
@@ -399,6 +401,14 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   header.recording_source = options.recording_source;
   header.sensitivity_source = options.sensitivity_source;
   header.calibration_source = options.calibration_source;
+  header.range_policy = concentration::to_string(options.range_policy);
+  header.sensor = s.sensor;
+  header.conditions = rec->conditions;
+  // Segments in the tomogram's frames: clipped to the imaged range [f0, f1).
+  for (const auto& seg : rec->segments) {
+    const long b = std::max(seg.begin, f0) - f0, e = std::min(seg.end, f1) - f0;
+    if (b < e) header.segments.push_back({seg.name, b, e});
+  }
   for (const std::size_t pi : plane_index) {
     data::PlaneTomogram pt;
     pt.name = rec->planes[pi].name;
@@ -426,7 +436,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   const auto t_begin = Clock::now();
   sink.begin(header);
   seconds_output += seconds_since(t_begin);
-  std::vector<long> clamped;
+  std::vector<data::RangeCounts> ranges;
   for (std::size_t oi = 0; oi < plane_index.size(); ++oi) {
     const auto& plane = rec->planes[plane_index[oi]];
     PlaneRunSummary ps;
@@ -465,11 +475,12 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
       seconds_output += seconds_since(t_out);
       if (progress) progress((static_cast<double>(oi) + static_cast<double>(b0 + cnt) / nf) / plane_index.size());
     }
-    clamped.push_back(ps.concentration.clamped());
+    const auto& cs = ps.concentration;
+    ranges.push_back({cs.values, cs.clamped_low, cs.clamped_high, cs.non_finite, cs.clamped()});
     sum.planes.push_back(std::move(ps));
   }
   const auto t_fin = Clock::now();
-  sink.finish(clamped);
+  sink.finish(ranges);
   seconds_output += seconds_since(t_fin);
   sum.seconds_output = seconds_output;
   sum.seconds_reconstruct = seconds_since(t0) - seconds_output;

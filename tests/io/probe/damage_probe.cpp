@@ -107,7 +107,7 @@ std::uint64_t fingerprint(const std::string& kind, const std::string& path) {
       f.mat(p.permittivity);
       f.mat(p.porosity);
       f.bytes(p.frame_flags.data(), p.frame_flags.size());
-      f.num(double(p.clamped_pixels));
+      f.num(double(p.range.out_of_range));
     }
   } else {
     throw std::invalid_argument("unknown kind '" + kind + "'");

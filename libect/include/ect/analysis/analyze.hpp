@@ -13,8 +13,11 @@
 //    planes (the series table needs them); spectra only for kSpectrum/kAll, the
 //    velocity only for kVelocity/kAll. kAll skips the velocity with a note when
 //    the tomogram has one plane or no plane spacing is known; kVelocity throws.
-//  * Plane spacing: AnalyzeOptions::plane_spacing_m, else the sensor's
-//    z_upper - z_lower (the sensor must carry the tomogram's sensor name).
+//  * Plane spacing: AnalyzeOptions::plane_spacing_m, else the given sensor's
+//    z_upper - z_lower (the sensor must carry the tomogram's sensor name), else
+//    that of the sensor stored in the tomogram (format_version >= 2).
+//  * Window: AnalyzeOptions::window in seconds, or AnalyzeOptions::segment, a named
+//    segment of the tomogram (DataError naming the segments it has if missing).
 //  * Pictured frame (kAll): the frame nearest frame_s if set (it must lie
 //    within one frame period of a frame time), else the frame of the window with
 //    the highest plane-averaged porosity (the biggest bubble, thesis Fig. 6.6).
@@ -66,6 +69,9 @@ inline bool includes(AnalysisKind kind, AnalysisKind part) { return kind == Anal
 struct AnalyzeOptions {
   std::vector<std::string> planes;  // planes for PDF/radial/fluctuation/spectrum/pictures; empty = all
   std::string window;               // "begin:end" [s] on the tomogram's time axis, either side may be empty; "" = all
+  // Named segment of the tomogram (carried over from the recording, e.g. "analysis")
+  // as the window; "" = none. Not together with `window`.
+  std::string segment;
   NonFinitePolicy non_finite = NonFinitePolicy::kSkip;
   std::vector<std::string> labels;   // one per tomogram, or empty (file stems)
   std::vector<double> pressures_bar; // absolute pressure per tomogram [bar], or empty (from the files)

@@ -41,7 +41,10 @@ inline constexpr const char* kSimulationFormat = "libect-simulation";
 inline constexpr int kSensitivityFormatVersion = 1;
 inline constexpr int kRecordingFormatVersion = 1;
 inline constexpr int kCalibrationFormatVersion = 1;
-inline constexpr int kTomogramFormatVersion = 1;
+// Tomograms: version 2 added the sensor, pixel coordinates, conditions, segments, NeXus
+// attributes and the range counts that replaced `clamped_pixels`; readers still read 1.
+inline constexpr int kTomogramFormatVersion = 2;
+inline constexpr int kTomogramOldestFormatVersion = 1;
 inline constexpr int kSimulationFormatVersion = 1;
 
 // Value of the `format` attribute for a kind ("" for kUnknown).

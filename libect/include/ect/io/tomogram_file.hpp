@@ -75,8 +75,8 @@ class TomogramWriter final : public data::TomogramSink {
   void begin(const data::Tomogram& header) override;
   void write_block(std::size_t plane, long first_frame, const Eigen::Ref<const Eigen::MatrixXf>& permittivity,
                    const Eigen::Ref<const Eigen::MatrixXf>& porosity, const unsigned char* frame_flags) override;
-  // Writes the remaining chunks, frame flags and clamped counts, closes and renames.
-  void finish(const std::vector<long>& clamped_pixels) override;
+  // Writes the remaining chunks, frame flags and range counts, closes and renames.
+  void finish(const std::vector<data::RangeCounts>& range) override;
 
   struct Impl;
 

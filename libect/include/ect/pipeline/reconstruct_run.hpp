@@ -152,7 +152,9 @@ struct ReconstructRunSummary {
   double seconds_reconstruct = 0.0; // normalisation + reconstruction + concentration
   double seconds_output = 0.0;      // inside the sink (writing, compressing)
   std::vector<std::string> notes;   // what was corrected (pressure, drift, median)
-  long clamped_pixels() const;
+  // Pixel values (mask pixels x frames) with K_EN outside [0, 1], all planes
+  // (concentration clamped_low + clamped_high: clamped only under RangePolicy::kClamp).
+  long out_of_range_values() const;
   std::string to_json() const;
 };
 
