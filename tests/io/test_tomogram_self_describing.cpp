@@ -198,6 +198,8 @@ TEST(BadInputCheckFile, TomogramVersion2AttributesAreChecked) {
       {"mask long_name", del_attr("/mask", "long_name"), "/mask: missing attribute 'long_name'"},
       {"time long_name", del_attr("/time", "long_name"), "/time: missing attribute 'long_name'"},
       {"x units", del_attr("/x", "units"), "/x: missing attribute 'units'"},
+      {"y description", del_attr("/y", "description"), "/y: missing attribute 'description'"},
+      {"plane title", del_attr("/planes/P2", "title"), "/planes/P2: missing attribute 'title'"},
       {"y missing", [](const h5::Node& r) {
          ASSERT_GE(H5Ldelete(r.id(), "/y", H5P_DEFAULT), 0);
          ASSERT_GE(H5Ldelete(r.id(), "/planes/P1/y", H5P_DEFAULT), 0);

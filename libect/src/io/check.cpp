@@ -257,7 +257,8 @@ void check_tomogram_v2(const h5::Node& root, Checker& c) {
     for (const char* d : {"x", "y"})
       if (c.dataset(root, d)) {
         const h5::Node ds = root.open_dataset(d);
-        c.attrs(ds, {{"units", AttrType::kString}, {"long_name", AttrType::kString}});
+        c.attrs(ds, {{"units", AttrType::kString}, {"long_name", AttrType::kString},
+                     {"description", AttrType::kString}});
         if (H5DSis_scale(ds.id()) <= 0) c.problem(ds.path() + ": not an HDF5 dimension scale (H5DSset_scale)");
       }
     if (root.has_dataset("mask")) {
@@ -292,7 +293,7 @@ void check_tomogram_v2(const h5::Node& root, Checker& c) {
     c.attrs(g, {{"converted_values", AttrType::kInteger}, {"below_range_values", AttrType::kInteger},
                 {"above_range_values", AttrType::kInteger}, {"out_of_range_values", AttrType::kInteger},
                 {"non_finite_values", AttrType::kInteger}, {"description", AttrType::kString},
-                {"axes", AttrType::kStrings}});
+                {"title", AttrType::kString}, {"axes", AttrType::kStrings}});
     string_attr_is(g, "NX_class", "NXdata", c);
     string_attr_is(g, "signal", "porosity", c);
     if (g.has_attr("axes")) try {

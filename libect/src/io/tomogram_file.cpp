@@ -432,7 +432,7 @@ void TomogramWriter::begin(const data::Tomogram& t) {
   mds.set_attr("long_name", "imaged pixel (1 = centre inside the pipe)");
   mds.set_attr("pixel_order", std::string("p = row*n + col, row 0 at y = +R, col 0 at x = -R"));
   m.time.emplace(detail::write_time(root, t.time_s));
-  m.time->set_attr("long_name", "time");
+  m.time->set_attr("long_name", "time [s]");
   // Pixel-centre coordinates (geometry::PixelGrid): x of each column, y of each row.
   std::optional<h5::Node> xs, ys;
   if (t.sensor) {
@@ -444,10 +444,14 @@ void TomogramWriter::begin(const data::Tomogram& t) {
     }
     xs.emplace(root.write_dataset("x", x.data(), {m.n}));
     ys.emplace(root.write_dataset("y", y.data(), {m.n}));
-    for (auto [ds, label, text] : {std::tuple{&*xs, "x", "x (pixel centre; column 0 at x = -R)"},
-                                   std::tuple{&*ys, "y", "y (pixel centre; row 0 at y = +R, decreasing)"}}) {
+    // long_name is what viewers put on the axis (silx, h5web): short, with the unit.
+    for (auto [ds, label, text] :
+         {std::tuple{&*xs, "x", "x-coordinate of each pixel column's centre, -R + (col + 1/2) 2R/n; column 0 at x = -R"},
+          std::tuple{&*ys, "y", "y-coordinate of each pixel row's centre, R - (row + 1/2) 2R/n; row 0 at y = +R, "
+                                "so y decreases with the row"}}) {
       ds->set_attr("units", "m");
-      ds->set_attr("long_name", text);
+      ds->set_attr("long_name", std::string(label) + " [m]");
+      ds->set_attr("description", text);
       if (H5DSset_scale(ds->id(), label) < 0) throw Error(ds->where() + ": cannot make it a dimension scale");
     }
     if (H5DSattach_scale(mds.id(), ys->id(), 0) < 0 || H5DSattach_scale(mds.id(), xs->id(), 1) < 0)
@@ -488,6 +492,7 @@ void TomogramWriter::begin(const data::Tomogram& t) {
     if (t.sensor)
       for (const auto& sp : t.sensor->planes)
         if (sp.name == p.name) z = ect::detail::to_text(sp.z_m) + " m";
+    g.set_attr("title", "porosity of plane " + p.name + " (z = " + z + ")");
     g.set_attr("description", "plane " + p.name + " at z = " + z +
                                   ": images over (time, y, x); attributes *_values count pixel values (mask pixels "
                                   "x frames) by their normalised permittivity K_EN, treated per /@range_policy");
@@ -503,7 +508,7 @@ void TomogramWriter::begin(const data::Tomogram& t) {
       if (xs && (H5DSattach_scale(ds->id(), ys->id(), 1) < 0 || H5DSattach_scale(ds->id(), xs->id(), 2) < 0))
         throw Error(ds->where() + ": cannot attach the dimension scales /y, /x");
     }
-    pl.permittivity.set_attr("long_name", "normalised permittivity K_EN");
+    pl.permittivity.set_attr("long_name", "normalised permittivity K_EN [1]");
     pl.permittivity.set_attr("description", "(eps - eps_low) / (eps_high - eps_low) of each pixel, 0 = empty (gas), "
                                             "1 = packed bed; NaN outside the mask and in flagged frames");
     pl.porosity.set_attr("long_name", "porosity (gas fraction)");

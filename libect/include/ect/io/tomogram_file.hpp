@@ -1,20 +1,30 @@
 #pragma once
 // Tomogram files: reconstructed images of every plane, layout in
-// data-schema/tomogram.md. Summary:
-//   /              format="libect-tomogram", format_version=1, toolkit_version, created,
+// data-schema/tomogram.md (format_version 2; version 1 files are still read). Summary:
+//   /              format="libect-tomogram", format_version=2, toolkit_version, created,
 //                  sensor_name, sensor_sha256, grid_size (int32), frame_rate_hz, method,
-//                  parameters (JSON text), model, packing_fraction, calibration_source,
-//                  sensitivity_source, recording_source, pressure_pa, provenance
+//                  parameters (JSON text), model, packing_fraction, range_policy,
+//                  calibration_source, sensitivity_source, recording_source, pressure_pa,
+//                  provenance; NeXus NX_class="NXroot", default="planes"
+//   /sensor        the sensor as in sensitivity files (absent if the writer had none)
+//   /conditions    the recording's pressure_pa, temperature_k, gas, particles,
+//                  superficial_velocity_m_s (absent if not known)
+//   /segments      the recording's segments in this tomogram's frames (int64 [begin, end])
+//   /x, /y         n f64 [m] pixel-centre coordinates, dimension scales "x", "y"
 //   /mask          n x n uint8, 1 = imaged pixel; pixel (row, col), row 0 at y = +R
 //   /time          frames f64 [s], an HDF5 dimension scale ("time")
-//   /planes        attribute plane_names (plane order); per plane group (attribute
-//                  clamped_pixels, int64):
+//   /planes        attribute plane_names (plane order), NX_class="NXentry", default = first
+//                  plane; per plane an NXdata group (signal porosity, axes time, y, x, hard
+//                  links time, x, y) with the int64 range counts converted_values,
+//                  below_range_values, above_range_values, out_of_range_values,
+//                  non_finite_values (data::RangeCounts):
 //   /planes/<name>/permittivity   frames x n x n f32 [1], normalised permittivity K_EN
 //   /planes/<name>/porosity       frames x n x n f32 [1], gas fraction eps
 //   /planes/<name>/frame_flags    frames uint8 (0 ok, bit 1 input NaN/inf, bit 2 saturated)
 // Image datasets are chunked 64 x n x n (one chunk = 64 consecutive frames),
-// shuffle + deflate (TomogramWriteOptions::compression), NaN outside the mask,
-// /time attached to dimension 0.
+// shuffle + deflate (TomogramWriteOptions::compression), NaN outside the mask and as
+// the HDF5 fill value, /time, /y, /x attached to dimensions 0, 1, 2, with units,
+// long_name and description.
 // In memory (data::Tomogram) images are (n*n) x frames column-major: the same
 // element order as the row-major frames x n x n dataset.
 #include <array>
@@ -85,7 +95,9 @@ class TomogramWriter final : public data::TomogramSink {
 };
 
 // Validates shapes (mask n*n of 0/1, images n*n x frames, frame_flags of size
-// frames or 0 = all ok, unique plane names, parameters valid JSON if not empty)
+// frames or 0 = all ok, unique plane names, parameters valid JSON if not empty), the
+// range counts (data::check_range_counts), range_policy, the sensor against grid_size,
+// sensor_name and mask, conditions' pressure = pressure_pa and the segments' ranges,
 // and writes atomically through TomogramWriter. Throws ect::DataError / ect::Error.
 void write_tomogram(const std::string& path, const data::Tomogram& tomogram, const TomogramWriteOptions& options = {});
 
@@ -93,12 +105,12 @@ void write_tomogram(const std::string& path, const data::Tomogram& tomogram, con
 data::Tomogram read_tomogram(const std::string& path);
 
 // Reads the metadata, mask and time axis only: planes carry their name and
-// clamped_pixels, with empty images and flags. For planning partial reads.
+// range counts, with empty images and flags. For planning partial reads.
 data::Tomogram read_tomogram_header(const std::string& path);
 
 // Reads frames [begin, end) of one plane (hyperslab; other frames are not read,
 // nor decompressed beyond their chunks). time_s holds the selected frames'
-// times; planes has one entry; its clamped_pixels is the whole-run count.
+// times; planes has one entry; its range counts are the whole run's.
 // Throws ect::OptionError unless 0 <= begin < end <= frames, DataError if the
 // plane is missing.
 data::Tomogram read_tomogram_frames(const std::string& path, const std::string& plane, long begin, long end);
