@@ -20,6 +20,7 @@
 #include "command.hpp"
 #include "options.hpp"
 #include "ect/analysis/analyze.hpp"
+#include "ect/core/error.hpp"
 #include "ect/figures/analysis_figures.hpp"
 #include "ect/geometry/sensor.hpp"
 #include "ect/io/tomogram_file.hpp"
@@ -45,7 +46,11 @@ int run(K kind, const AnalyzeArgs& a) {
   a.opt.validate();
   a.fig.validate();
   // Simulation files go to the simulation PDF (pdf) or are refused with the subcommands that take them.
-  if (simulation_inputs(ea::to_string(kind), a.tomograms))
+  const bool simulation = simulation_inputs(ea::to_string(kind), a.tomograms);
+  if (simulation && !a.opt.segment.empty())
+    throw OptionError("analyze: --segment " + a.opt.segment + " names a segment of a tomogram; simulation files have "
+                      "none (use --window)");
+  if (simulation)
     return kind == K::kAll ? analyze_simulation_all(a.tomograms, a.opt.labels, a.opt.window, a.out_dir, a.json)
                            : analyze_simulation_pdf(a.tomograms, a.opt.labels, a.opt.window, a.opt.bin_width,
                                                     a.out_dir, a.json);

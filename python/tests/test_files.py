@@ -199,6 +199,9 @@ def test_analyze_uses_the_tomograms_segment_and_sensor(files, truth, tmp_path):
     v = run["velocity"]["overall"]
     assert v["valid"]
     assert v["velocity_m_s"] == pytest.approx(truth["bubble_velocity_m_s"], rel=0.05)
+    # --segment with a simulation file (which has no segments) is refused.
+    p = run_ect("analyze", "pdf", files["simulation"], "--segment", "analysis", "-o", tmp_path / "c", expect=1)
+    assert "--segment" in p.stderr and not (tmp_path / "c").exists()
     # A segment the tomogram lacks is refused with the ones it has.
     p = run_ect("analyze", "pdf", files["tomogram"], "--segment", "bubbling", "-o", tmp_path / "b", expect=1)
     assert "no segment 'bubbling'" in p.stderr and "analysis" in p.stderr
