@@ -20,6 +20,7 @@
 #include "command.hpp"
 #include "options.hpp"
 #include "ect/analysis/analyze.hpp"
+#include "ect/core/error.hpp"
 #include "ect/figures/analysis_figures.hpp"
 #include "ect/geometry/sensor.hpp"
 #include "ect/io/tomogram_file.hpp"
@@ -45,7 +46,11 @@ int run(K kind, const AnalyzeArgs& a) {
   a.opt.validate();
   a.fig.validate();
   // Simulation files go to the simulation PDF (pdf) or are refused with the subcommands that take them.
-  if (simulation_inputs(ea::to_string(kind), a.tomograms))
+  const bool simulation = simulation_inputs(ea::to_string(kind), a.tomograms);
+  if (simulation && !a.opt.segment.empty())
+    throw OptionError("analyze: --segment " + a.opt.segment + " names a segment of a tomogram; simulation files have "
+                      "none (use --window)");
+  if (simulation)
     return kind == K::kAll ? analyze_simulation_all(a.tomograms, a.opt.labels, a.opt.window, a.out_dir, a.json)
                            : analyze_simulation_pdf(a.tomograms, a.opt.labels, a.opt.window, a.opt.bin_width,
                                                     a.out_dir, a.json);
@@ -95,6 +100,8 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
   b.value("--plane", o.planes, "planes", "Planes to analyse (repeat or comma separated; default all)")->delimiter(',');
   b.value("--window", o.window, "window",
           "Analysis window begin:end in seconds of the tomogram's time axis (e.g. 30:90; default all)");
+  b.value("--segment", o.segment, "segment",
+          "Named segment of the tomogram as the window (e.g. analysis; instead of --window)");
   if (pdf) b.value("--bin-width", o.bin_width, "bin_width", "Porosity PDF bin width");
   if (radial)
     b.value("--rings", o.rings, "rings", "Equal-area rings of the radial profile (and of --region ring)");
@@ -116,7 +123,7 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
                              : "Sensor file (TOML): plane spacing for the velocity, pipe radius for the pixel map")
         ->check(CLI::ExistingFile);
     b.optional("--plane-spacing-m", o.plane_spacing_m, "plane_spacing_m",
-               "Plane spacing [m] (instead of --sensor; default: from the sensor)");
+               "Plane spacing [m] (instead of --sensor; default: from --sensor, else the tomogram's sensor)");
   }
   if (spectrum) {
     b.value("--segment-length", o.segment_length, "segment_length", "Welch segment length [frames]");
@@ -148,8 +155,8 @@ const CommandRegistrar kRegistrar("analyze", [](CLI::App& app) {
       {K::kPdf, "Porosity PDF per plane (bin width 0.01, values above 1 kept) and series overlay"},
       {K::kRadial, "Time-averaged porosity on equal-area rings (14 x 58 pixels) and series overlay"},
       {K::kFluctuation, "Std over time of the plane-averaged porosity / permittivity, versus pressure"},
-      {K::kVelocity, "Twin-plane cross-correlation (eqs. 6.1, 6.2): bubble velocity; needs --sensor or "
-                     "--plane-spacing-m"},
+      {K::kVelocity, "Twin-plane cross-correlation (eqs. 6.1, 6.2): bubble velocity; plane spacing from the "
+                     "tomogram's sensor, --sensor or --plane-spacing-m"},
       {K::kSpectrum, "Welch power spectrum of the plane-averaged signal"},
       {K::kAll, "All of the above plus frame and slice-versus-time pictures"},
   }};
