@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <string_view>
+#include <unordered_map>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -14,6 +16,7 @@
 #include "ect/core/hash.hpp"
 #include "ect/forward/solver.hpp"
 #include "ect/geometry/pixel_grid.hpp"
+#include "ect/sensitivity/sensitivity.hpp"
 #include "ect/sim/phantoms.hpp"
 #include "ect/version.hpp"
 
@@ -293,7 +296,15 @@ void FromSimulationOptions::validate() const {
   require(frames >= 0, w, "frames", frames, ">= 0 (0 = all)");
   require(truth_subsamples >= 1 && truth_subsamples <= 64, w, "truth_subsamples", truth_subsamples, "1..64");
   require(batch_frames >= 1 && batch_frames <= 4096, w, "batch_frames", batch_frames, "1..4096");
+  require(linear_check_every >= 1, w, "linear_check_every", linear_check_every, ">= 1");
   mesh.validate();
+  if (forward == ForwardModel::kLinear && !sensitivity) sensitivity_mesh.validate();
+}
+
+std::string LinearForwardError::describe() const {
+  return std::to_string(frames) + " frames, dCn rms " + num_text(cn_rms) + " max " + num_text(cn_max) +
+         ", relative rms " + num_text(relative_rms) + ", LBP porosity rms " + num_text(porosity_rms) +
+         " plane-mean max " + num_text(porosity_mean_max);
 }
 
 FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, const FrameReader& read_frames,
@@ -451,7 +462,59 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
     tr.planes.push_back(std::move(pt));
   }
   const auto t_fd = std::chrono::steady_clock::now();
-  long fd_solves = 0;
+  long fd_solves = 0, fd_reused = 0;
+  // Uniform beds: packed and empty at the run's conditions; empty and packed at calibration conditions.
+  const bool linear = opt.forward == ForwardModel::kLinear;
+  const double eps_full1 = mixing_permittivity(opt.rule, alpha, eps_p, eps_g1);
+  std::vector<Eigen::VectorXd> ref_media{base_cells(solver, eps_packed, eps_g), base_cells(solver, eps_g1, eps_g1),
+                                         base_cells(solver, eps_full1, eps_g1)};
+  if (linear) ref_media.push_back(base_run);
+  const auto refs = solver.solve_batch(ref_media, false);
+  fd_solves += static_cast<long>(refs.size());
+  const Eigen::VectorXd c_packed = refs[0].pair_capacitance, c_low = refs[1].pair_capacitance,
+                        c_high = refs[2].pair_capacitance;
+  const Eigen::VectorXd dc = c_high - c_low;
+
+  // Linear model: S on the masked pixels, its LBP operator, the run's references.
+  std::shared_ptr<const data::SensitivityMatrix> sens = opt.sensitivity;
+  Eigen::MatrixXd s_masked;  // M x N
+  Eigen::VectorXd lbp_d;     // S^T 1
+  Eigen::VectorXd c_low_run, dc_run;
+  std::vector<Eigen::MatrixXd> k_eps(np);  // per plane: masked pixels x batch, normalised permittivity
+  const auto& masked = grid.masked_pixels();
+  const long nmask = static_cast<long>(masked.size());
+  LinearForwardError lerr;
+  double sum_cn2 = 0.0, sum_rel2 = 0.0, sum_por2 = 0.0;
+  long n_cn = 0, n_rel = 0, n_por = 0;
+  std::string sens_text;
+  if (linear) {
+    if (!sens) {
+      sensitivity::SensitivityOptions so;
+      so.mesh = opt.sensitivity_mesh;
+      sens = std::make_shared<const data::SensitivityMatrix>(sensitivity::build_sensitivity(sensor, so));
+      sens_text = "built on a " + num_text(opt.sensitivity_mesh.spacing_m * 1e3) + " mm mesh";
+    } else {
+      sens_text = "given, " + num_text(sens->resolution.spacing_m * 1e3) + " mm mesh";
+    }
+    if (!sens->sensor.source_sha256.empty() && !sensor.source_sha256.empty() &&
+        sens->sensor.source_sha256 != sensor.source_sha256)
+      throw OptionError("from-simulation: the sensitivity matrix was made for sensor file sha256 " +
+                        sens->sensor.source_sha256 + ", not for " + sensor.name + " (sha256 " +
+                        sensor.source_sha256 + ")");
+    if (sens->normalised.rows() != npair || sens->normalised.cols() != grid.pixel_count())
+      throw OptionError("from-simulation: the sensitivity matrix is " + std::to_string(sens->normalised.rows()) +
+                        " x " + std::to_string(sens->normalised.cols()) + ", expected " + std::to_string(npair) +
+                        " pairs x " + std::to_string(grid.pixel_count()) + " pixels of sensor " + sensor.name);
+    s_masked.resize(npair, nmask);
+    for (long k = 0; k < nmask; ++k) s_masked.col(k) = sens->normalised.col(masked[k]);
+    lbp_d = s_masked.colwise().sum().transpose();
+    if (!(lbp_d.minCoeff() > 0))
+      throw DataError("from-simulation: the sensitivity matrix has a masked pixel with column sum <= 0 (LBP undefined)");
+    c_low_run = refs[3].pair_capacitance;
+    dc_run = c_packed - c_low_run;
+  }
+  const double keps_den = eps_packed - eps_g;
+
   for (long b0 = 0; b0 < nf; b0 += opt.batch_frames) {
     const long nb = std::min(opt.batch_frames, nf - b0);
     const Eigen::MatrixXd gas = read_frames(f0 + b0, f0 + b0 + nb);
@@ -459,10 +522,15 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
       throw DataError("from-simulation: frames " + std::to_string(f0 + b0) + ".." + std::to_string(f0 + b0 + nb) +
                       " of " + source + " have " + std::to_string(gas.rows()) + " x " + std::to_string(gas.cols()) +
                       " values, expected " + std::to_string(g.cell_count()) + " x " + std::to_string(nb));
-    std::vector<Eigen::VectorXd> media(static_cast<std::size_t>(nb * nl));
+    // Frames solved with FD: all (fd), or the check frames (linear).
+    std::vector<long> fd_frames;
+    for (long f = 0; f < nb; ++f)
+      if (!linear || (b0 + f) % opt.linear_check_every == 0) fd_frames.push_back(f);
+    const long nfd = static_cast<long>(fd_frames.size());
+    std::vector<Eigen::VectorXd> media(static_cast<std::size_t>(nfd * nl));
 #pragma omp parallel for schedule(static)
-    for (long k = 0; k < nb * nl; ++k) {
-      const long f = k / nl, l = k % nl;
+    for (long k = 0; k < nfd * nl; ++k) {
+      const long f = fd_frames[k / nl], l = k % nl;
       const long iz = layers[l];
       Eigen::VectorXd e = base_run;
       const long layer_cells = g.cells[0] * g.cells[1], layer0 = iz * layer_cells;
@@ -472,41 +540,93 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
         e[c] = layer_mean(cell_w[c], g, iz, [&](long cell) { return layer_eps[cell - layer0]; }, eps_g);
       media[k] = std::move(e);
     }
-    const auto sols = solver.solve_batch(media, false);
+    // Identical fields (an undisturbed layer) are solved once: same input, same bits out.
+    std::vector<long> unique_of(media.size());
+    std::vector<Eigen::VectorXd> unique_media;
+    {
+      std::unordered_multimap<std::size_t, long> seen;
+      for (std::size_t k = 0; k < media.size(); ++k) {
+        const std::string_view bytes(reinterpret_cast<const char*>(media[k].data()),
+                                     static_cast<std::size_t>(media[k].size()) * sizeof(double));
+        const std::size_t hk = std::hash<std::string_view>{}(bytes);
+        long found = -1;
+        auto [it, stop] = seen.equal_range(hk);
+        for (; it != stop; ++it)
+          if (unique_media[it->second] == media[k]) {
+            found = it->second;
+            break;
+          }
+        if (found < 0) {
+          found = static_cast<long>(unique_media.size());
+          seen.emplace(hk, found);
+          unique_media.push_back(std::move(media[k]));
+        } else {
+          ++fd_reused;
+        }
+        unique_of[k] = found;
+      }
+    }
+    const auto sols = solver.solve_batch(unique_media, false);
     fd_solves += static_cast<long>(sols.size());
-    for (long f = 0; f < nb; ++f)
+    std::vector<std::vector<Eigen::VectorXd>> c_fd(np, std::vector<Eigen::VectorXd>(nb));
+    for (long j = 0; j < nfd; ++j)
       for (std::size_t p = 0; p < np; ++p) {
         Eigen::VectorXd acc = Eigen::VectorXd::Zero(npair);
-        for (long iz : summary.slice_layers[p]) acc += sols[f * nl + layer_slot(iz)].pair_capacitance;
-        c_sim[p].col(b0 + f) = acc / static_cast<double>(opt.slices);
+        for (long iz : summary.slice_layers[p]) acc += sols[unique_of[j * nl + layer_slot(iz)]].pair_capacitance;
+        c_fd[p][fd_frames[j]] = acc / static_cast<double>(opt.slices);
+        if (!linear) c_sim[p].col(b0 + fd_frames[j]) = c_fd[p][fd_frames[j]];
       }
     for (std::size_t p = 0; p < np; ++p) {
       auto& pt = tr.planes[p];
       const auto& sl = summary.slice_layers[p];
+      if (linear) k_eps[p].resize(nmask, nb);
 #pragma omp parallel for schedule(static)
       for (long f = 0; f < nb; ++f) {
         const auto col = gas.col(f);
-        for (int pix : grid.masked_pixels()) {
-          double s = 0.0;
-          for (long iz : sl) s += layer_mean(pix_w[pix], g, iz, [&](long cell) { return col[cell]; }, 1.0);
+        for (long k = 0; k < nmask; ++k) {
+          const int pix = masked[k];
+          double s = 0.0, se = 0.0;
+          for (long iz : sl) {
+            s += layer_mean(pix_w[pix], g, iz, [&](long cell) { return col[cell]; }, 1.0);
+            if (linear)
+              se += layer_mean(pix_w[pix], g, iz, [&](long cell) { return eps_of_gas_fraction(col[cell]); }, eps_g);
+          }
           const double por = s / static_cast<double>(sl.size());
           pt.porosity(pix, b0 + f) = static_cast<float>(por);
           pt.permittivity(pix, b0 + f) = static_cast<float>((1.0 - por) / alpha);
+          if (linear) k_eps[p](k, f) = (se / static_cast<double>(sl.size()) - eps_g) / keps_den;
         }
+      }
+      if (!linear) continue;
+      // C = C_L + (C_H - C_L) .* (S K), and its error on the check frames.
+      const Eigen::MatrixXd cn_lin = s_masked * k_eps[p];
+      for (long f = 0; f < nb; ++f)
+        c_sim[p].col(b0 + f) = c_low_run + dc_run.cwiseProduct(cn_lin.col(f));
+      for (long f : fd_frames) {
+        const Eigen::VectorXd cl = c_sim[p].col(b0 + f);
+        const Eigen::VectorXd& cf = c_fd[p][f];
+        const Eigen::VectorXd dcn = (cl - cf).cwiseQuotient(dc_run);
+        sum_cn2 += dcn.squaredNorm();
+        n_cn += npair;
+        lerr.cn_max = std::max(lerr.cn_max, dcn.cwiseAbs().maxCoeff());
+        const double rel = (cl - cf).norm() / cf.norm();
+        sum_rel2 += rel * rel;
+        ++n_rel;
+        // LBP porosity difference: -alpha D^-1 S^T dCn.
+        const Eigen::VectorXd dpor = -alpha * (s_masked.transpose() * dcn).cwiseQuotient(lbp_d);
+        sum_por2 += dpor.squaredNorm();
+        n_por += nmask;
+        lerr.porosity_mean_max = std::max(lerr.porosity_mean_max, std::abs(dpor.mean()));
       }
     }
   }
+  if (linear) {
+    lerr.frames = n_rel / static_cast<long>(np);
+    lerr.cn_rms = n_cn > 0 ? std::sqrt(sum_cn2 / n_cn) : 0.0;
+    lerr.relative_rms = n_rel > 0 ? std::sqrt(sum_rel2 / n_rel) : 0.0;
+    lerr.porosity_rms = n_por > 0 ? std::sqrt(sum_por2 / n_por) : 0.0;
+  }
   summary.seconds_fd = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_fd).count();
-
-  // Uniform beds: packed at the run's conditions; empty and packed at calibration conditions.
-  const double eps_full1 = mixing_permittivity(opt.rule, alpha, eps_p, eps_g1);
-  const auto refs = solver.solve_batch(
-      {base_cells(solver, eps_packed, eps_g), base_cells(solver, eps_g1, eps_g1), base_cells(solver, eps_full1, eps_g1)},
-      false);
-  fd_solves += 3;
-  const Eigen::VectorXd c_packed = refs[0].pair_capacitance, c_low = refs[1].pair_capacitance,
-                        c_high = refs[2].pair_capacitance;
-  const Eigen::VectorXd dc = c_high - c_low;
 
   // 5-6. Recordings.
   const long n_start = std::max(1L, std::lround(opt.packed_start_s * rate));
@@ -518,7 +638,11 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
        << io::to_string(h.model) << ", scene_hash " << h.scene_hash << ", frames " << f0 << ".." << f0 + nf - 1
        << "), map " << map.describe() << ", heights " << height_text << ", rule " << to_string(opt.rule)
        << " (eps_p " << num_text(eps_p) << ", eps_g " << num_text(eps_g) << "), slices " << opt.slices
-       << ", FD mesh " << num_text(opt.mesh.spacing_m * 1e3) << " mm, noise " << num_text(opt.noise_fraction)
+       << ", FD mesh " << num_text(opt.mesh.spacing_m * 1e3) << " mm, forward " << to_string(opt.forward);
+  if (linear)
+    prov << " (C = C_L + (C_H - C_L) S K, S " << sens_text << "; against FD on every " << opt.linear_check_every
+         << "th frame: " << lerr.describe() << ")";
+  prov << ", noise " << num_text(opt.noise_fraction)
        << ", drift " << num_text(opt.drift_fraction) << ", jump " << num_text(opt.jump_fraction) << ", packed "
        << to_string(opt.packed) << ", seed " << opt.seed
        << "; geometric scaling only, not dynamic similarity";
@@ -541,7 +665,7 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
   out.run.conditions.temperature_k = h.temperature_k;
   out.run.conditions.superficial_velocity_m_s = h.superficial_velocity_m_s;
   out.run.description = "synthetic recording from a " + io::to_string(h.model) + " simulation: packed bed (" +
-                        to_string(opt.packed) + "), " + std::to_string(nf) + " simulation frames, packed bed; FD capacitances";
+                        to_string(opt.packed) + "), " + std::to_string(nf) + " simulation frames, packed bed; " + (linear ? std::string("linear-model") : std::string("FD")) + " capacitances";
   out.run.segments = {{data::kSegmentPackedStart, 0, n_start},
                       {data::kSegmentAnalysis, n_start, n_start + nf},
                       {data::kSegmentPackedEnd, n_start + nf, n_run}};
@@ -576,7 +700,10 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
   tr.time_s = out.run.time_s.segment(n_start, nf);
   tr.provenance = summary.provenance + "; truth: mapped gas fraction, mean over the slices, area average per pixel";
   summary.frames = nf;
+  summary.forward = to_string(opt.forward);
   summary.fd_solves = fd_solves;
+  summary.fd_reused = fd_reused;
+  summary.linear_error = lerr;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   out.summary = summary;
   return out;

@@ -438,3 +438,58 @@ TEST(VerificationFromSimulation, JumpBetweenPackedSegmentsMeetsTheDriftCheck) {
       EXPECT_THROW(pipeline::reconstruct_run(r.run, coarse_sensitivity(), cal, ro), pipeline::ValidationFailed);
   }
 }
+
+// --forward linear: C = C_L + (C_H - C_L) S K. The sensitivity is the derivative at the empty
+// sensor, so the model is close to FD for a weak perturbation of it (a dilute bed, phi <= 0.06)
+// and off for a strong one (a packed bed with a gas column). The reported error is the
+// difference of the linear and the FD recordings on the check frames.
+TEST(VerificationFromSimulation, LinearForwardAgreesWithFdForWeakPerturbationsOnly) {
+  BedSpec b;
+  b.cylinder = 0.0125;
+  auto column = [](double x, double y, double gas_in, double gas_out) {
+    const double dx = x - 0.00625, dy = y - 0.00625;
+    return dx * dx + dy * dy < 0.003 * 0.003 ? gas_in : gas_out;
+  };
+  const auto weak = make_sim(b, 2, [&](double x, double y, double, long f) { return column(x, y, 1.0, 0.94 + 0.01 * f); });
+  const auto strong = make_sim(b, 2, [&](double x, double y, double, long f) { return column(x, y, 1.0, 0.4 + 0.01 * f); });
+  auto o = quick_options();
+  o.noise_fraction = 0.0;
+  o.forward = sim::ForwardModel::kLinear;
+  o.linear_check_every = 1;
+  o.sensitivity = std::shared_ptr<const data::SensitivityMatrix>(&coarse_sensitivity(), [](const auto*) {});
+  auto fd = o;
+  fd.forward = sim::ForwardModel::kFd;
+  std::array<sim::LinearForwardError, 2> err;
+  for (int k = 0; k < 2; ++k) {
+    const auto& s = k == 0 ? weak : strong;
+    const auto lin = sim::synthesize_from_simulation(s, "lin.h5", pvc(), o);
+    const auto ref = sim::synthesize_from_simulation(s, "fd.h5", pvc(), fd);
+    err[k] = lin.summary.linear_error;
+    EXPECT_EQ(err[k].frames, 2);
+    EXPECT_EQ(lin.summary.forward, "linear");
+    EXPECT_NE(lin.run.provenance.find("forward linear"), std::string::npos);
+    // The reported max |dCn| is that of the two recordings' analysis frames.
+    const auto& seg = lin.run.segment(data::kSegmentAnalysis);
+    double worst = 0.0;
+    for (std::size_t p = 0; p < lin.run.planes.size(); ++p) {
+      const Eigen::MatrixXd cl = lin.run.planes[p].capacitance.middleCols(seg.begin, seg.size());
+      const Eigen::MatrixXd cf = ref.run.planes[p].capacitance.middleCols(seg.begin, seg.size());
+      const Eigen::VectorXd dc = ref.run.planes[p].capacitance.col(0) - lin.empty.planes[p].capacitance.col(0);
+      for (long f = 0; f < cl.cols(); ++f)
+        worst = std::max(worst, ((cl.col(f) - cf.col(f)).array() / dc.array()).abs().maxCoeff());
+      // Packed segments and calibrations are FD in both modes.
+      EXPECT_EQ((lin.full.planes[p].capacitance - ref.full.planes[p].capacitance).cwiseAbs().maxCoeff(), 0.0);
+    }
+    EXPECT_NEAR(err[k].cn_max, worst, 1e-6 * worst + 1e-12);
+    EXPECT_GT(err[k].cn_rms, 0.0);
+    EXPECT_LE(err[k].cn_rms, err[k].cn_max);
+    RecordProperty(k == 0 ? "weak_cn_max" : "strong_cn_max", std::to_string(err[k].cn_max));
+    RecordProperty(k == 0 ? "weak_porosity_rms" : "strong_porosity_rms", std::to_string(err[k].porosity_rms));
+  }
+  EXPECT_LT(err[0].cn_max, 0.01);
+  EXPECT_GT(err[1].cn_max, 5.0 * err[0].cn_max);
+  EXPECT_GT(err[1].porosity_rms, 3.0 * err[0].porosity_rms);
+  // Every frame but the checks skips FD: 2 frames checked at every 2nd -> 1.
+  o.linear_check_every = 2;
+  EXPECT_EQ(sim::synthesize_from_simulation(strong, "lin.h5", pvc(), o).summary.linear_error.frames, 1);
+}

@@ -33,9 +33,21 @@
 //  4. Per frame: each mesh cell of the forward solver (forward::ForwardSolver, its own mesh, by
 //     default 3.2 mm against the 2.3 mm of `ect sensitivity`: no inverse crime) gets the
 //     area-weighted mean permittivity of the mapped simulation cells (sub-samples per mesh cell);
-//     one FD solve per distinct (frame, cell layer); C(frame, plane) = mean over the n_s slices
+//     one FD solve per distinct (frame, cell layer), a layer field identical to one already in the
+//     batch (e.g. an undisturbed emulsion) solved once; C(frame, plane) = mean over the n_s slices
 //     (slices are capacitors in parallel along the axis). Frames are solved in parallel
 //     (solve_batch, OpenMP); the results do not depend on the thread count.
+//     --forward linear (exploration, design note 3.4): no FD solve per frame; the linear model
+//       Cn = S K,  C = C_L + (C_H - C_L) .* Cn   (per pair)
+//     with S the normalised sensitivity of `ect sensitivity` (data::SensitivityMatrix::normalised,
+//     M x n^2), K the truth pixels' normalised permittivity (eps_pix - eps_g)/(eps_packed - eps_g),
+//     eps_pix the pixel's area-weighted mean permittivity over the slices (for the parallel rule
+//     K is the normalised packed fraction X), and C_L, C_H the FD capacitances of the empty and
+//     the packed (phi = alpha) sensor at the run's gas (at 1 bar these are the calibration's).
+//     Its error is measured against FD on every linear_check_every-th frame (FD solved there
+//     too): normalised capacitance error dCn = (C_lin - C_fd)/(C_H - C_L), relative error
+//     |C_lin - C_fd|_2 / |C_fd|_2, and the porosity error it causes through normalised LBP
+//     (K = D^-1 S^T Cn, porosity = 1 - alpha K, the parallel model): pixel rms and plane mean.
 //  5. Instrument: Gaussian noise sigma = noise_fraction (C_H - C_L) per pair and frame
 //     (sim::add_noise; thesis 6.2.3 "noise level of about 5 %"), optional linear drift over the run
 //     and a jump, both as fractions of C_H - C_L. No median filter (the reconstruction does it).
@@ -53,6 +65,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -60,6 +73,7 @@
 
 #include "ect/core/enum_names.hpp"
 #include "ect/data/recording.hpp"
+#include "ect/data/sensitivity_matrix.hpp"
 #include "ect/data/tomogram.hpp"
 #include "ect/forward/polar_mesh.hpp"
 #include "ect/geometry/sensor.hpp"
@@ -100,6 +114,16 @@ inline constexpr std::array<std::pair<HeightMap, std::string_view>, 2> kHeightMa
 inline std::string to_string(HeightMap m) { return enum_to_string(kHeightMapNames, m); }
 inline HeightMap height_map_from_string(std::string_view s) {
   return enum_from_string(kHeightMapNames, s, "height map");
+}
+
+enum class ForwardModel { kFd, kLinear };
+inline constexpr std::array<std::pair<ForwardModel, std::string_view>, 2> kForwardModelNames{{
+    {ForwardModel::kFd, "fd"},
+    {ForwardModel::kLinear, "linear"},
+}};
+inline std::string to_string(ForwardModel m) { return enum_to_string(kForwardModelNames, m); }
+inline ForwardModel forward_model_from_string(std::string_view s) {
+  return enum_from_string(kForwardModelNames, s, "forward model");
 }
 
 enum class PackedSource { kUniform, kSimulation };
@@ -167,6 +191,10 @@ struct FromSimulationOptions {
     m.spacing_m = 3.2e-3;
     return m;
   }();
+  ForwardModel forward = ForwardModel::kFd;  // linear: C = C_L + (C_H - C_L) S K (see 4.)
+  long linear_check_every = 50;          // linear: FD too on frames 0, n, 2n, ... for the error report
+  forward::MeshOptions sensitivity_mesh; // linear: S built on this mesh (`ect sensitivity`'s default) ...
+  std::shared_ptr<const data::SensitivityMatrix> sensitivity;  // ... unless given (same sensor file)
   double noise_fraction = 0.05;          // std of Gaussian noise / (C_H - C_L) (thesis 6.2.3)
   double drift_fraction = 0.0;           // linear drift over the whole run / (C_H - C_L)
   double jump_fraction = 0.0;            // step at jump_time_s / (C_H - C_L)
@@ -184,6 +212,17 @@ struct FromSimulationOptions {
   void validate() const;                 // throws OptionError naming the field
 };
 
+// Error of the linear forward model against FD on the check frames (see 4.); zero frames in FD mode.
+struct LinearForwardError {
+  long frames = 0;                  // check frames (each solved with FD and the linear model)
+  double cn_rms = 0.0;              // rms over pairs, planes and frames of dCn
+  double cn_max = 0.0;              // max |dCn|
+  double relative_rms = 0.0;        // rms over planes and frames of |C_lin - C_fd|_2 / |C_fd|_2
+  double porosity_rms = 0.0;        // rms over masked pixels, planes, frames of the LBP porosity difference
+  double porosity_mean_max = 0.0;   // max |difference of the LBP plane-mean porosity|
+  std::string describe() const;     // one line for the provenance
+};
+
 struct FromSimulationSummary {
   std::string map;                       // CrossSectionMap::describe()
   double scale = 0.0;
@@ -191,8 +230,11 @@ struct FromSimulationSummary {
   std::vector<double> bed_heights_m;     // per plane: the slab centre in the bed [m]
   std::vector<std::vector<long>> slice_layers;  // per plane: the cell layer iz of each slice
   long frames = 0;                       // simulation frames used
+  std::string forward = "fd";            // to_string(ForwardModel)
   long fd_solves = 0;
-  double seconds_fd = 0.0;               // wall time of the frame solves
+  long fd_reused = 0;                    // frame-layer fields identical to one already solved in the batch
+  LinearForwardError linear_error;       // linear mode only
+  double seconds_fd = 0.0;               // wall time of the frame solves (linear: model + check solves)
   double seconds = 0.0;                  // total
   double eps_gas = 0.0;                  // at the simulation's pressure and temperature
   double eps_packed = 0.0;               // mixing rule at phi = alpha, same gas
