@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
@@ -13,7 +14,9 @@
 #include "ect/core/error.hpp"
 #include "ect/io/recording_file.hpp"
 #include "ect/io/tomogram_file.hpp"
+#include "ect/io/sensitivity_file.hpp"
 #include "ect/sim/from_simulation.hpp"
+#include "ect/sim/import/simulation_source.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 
 namespace ect::cli {
@@ -61,13 +64,21 @@ struct SynthArgs {
   sim::SyntheticRunOptions opt;  // library defaults, bound to the options below
   std::string from_sim;          // simulation file: the --from-sim mode
   sim::FromSimulationOptions sim_opt;
+  sim::import::ImportOptions import_opt;
+  std::string sensitivity;       // --forward linear: S from this file (else built)
   std::vector<CLI::Option*> bubble_only, sim_only;  // options of one mode, refused in the other
   bool json = false;
 };
 
 int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
   namespace fs = std::filesystem;
-  const auto r = sim::synthesize_from_simulation_file(a.from_sim, sensor, a.sim_opt);
+  sim::FromSimulationOptions opt = a.sim_opt;
+  if (!a.sensitivity.empty()) {
+    if (opt.forward != sim::ForwardModel::kLinear) throw OptionError("synth: --sensitivity needs --forward linear");
+    opt.sensitivity = std::make_shared<const data::SensitivityMatrix>(io::read_sensitivity(a.sensitivity));
+  }
+  const auto format = sim::import::resolve_simulation_format(a.from_sim, a.import_opt.format);
+  const auto r = sim::import::synthesize_from_source(a.from_sim, a.import_opt, sensor, opt);
   fs::create_directories(a.out_dir);
   const fs::path dir(a.out_dir);
   const std::string run_path = (dir / "run.h5").string(), empty_path = (dir / "empty.h5").string(),
@@ -83,6 +94,8 @@ int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
   nlohmann::json j;
   j["sensor"] = sensor.name;
   j["simulation"] = a.from_sim;
+  j["simulation_format"] = sim::import::to_string(format);
+  j["forward"] = s.forward;
   j["map"] = s.map;
   j["scale"] = s.scale;
   j["height_map"] = sim::to_string(a.sim_opt.height_map);
@@ -100,6 +113,14 @@ int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
   j["seed"] = a.sim_opt.seed;
   j["frames"] = s.frames;
   j["fd_solves"] = s.fd_solves;
+  j["fd_reused"] = s.fd_reused;
+  if (opt.forward == sim::ForwardModel::kLinear)
+    j["linear_error"] = {{"check_frames", s.linear_error.frames},
+                         {"cn_rms", s.linear_error.cn_rms},
+                         {"cn_max", s.linear_error.cn_max},
+                         {"relative_rms", s.linear_error.relative_rms},
+                         {"porosity_rms", s.linear_error.porosity_rms},
+                         {"porosity_mean_max", s.linear_error.porosity_mean_max}};
   j["seconds_fd"] = s.seconds_fd;
   j["frames_per_s"] = s.seconds_fd > 0 ? s.frames / s.seconds_fd : 0.0;
   j["seconds"] = s.seconds;
@@ -113,7 +134,10 @@ int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
               << " simulation frames x " << s.planes.size() << " planes, map " << s.map << ", rule "
               << sim::to_string(a.sim_opt.rule) << ", " << a.sim_opt.slices << " slices, " << s.fd_solves
               << " FD solves in " << s.seconds_fd << " s (" << (s.seconds_fd > 0 ? s.frames / s.seconds_fd : 0.0)
-              << " frames/s)\nwrote " << run_path << ", " << empty_path << ", " << full_path << ", " << truth_path
+              << " frames/s)\n";
+    if (opt.forward == sim::ForwardModel::kLinear)
+      std::cout << "linear forward model against FD: " << s.linear_error.describe() << "\n";
+    std::cout << "wrote " << run_path << ", " << empty_path << ", " << full_path << ", " << truth_path
               << ", synth.json\n";
   }
   return kExitOk;
@@ -200,8 +224,10 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
     if (opt->get_name() != "--sensor" && opt->get_name() != "--output-dir" && opt->get_name() != "--help")
       a->bubble_only.push_back(opt);
 
-  sub->add_option("--from-sim", a->from_sim, "Simulation file (libect-simulation): synthesize from its porosity frames")
-      ->check(CLI::ExistingFile);
+  sub->add_option("--from-sim", a->from_sim,
+                  "Simulation: a libect-simulation file, a LAMMPS/LIGGGHTS text dump or an OpenFOAM case "
+                  "directory: synthesize from its porosity frames")
+      ->check(CLI::ExistingPath);
   auto& f = a->sim_opt;
   Binder fb(sub, "sim::FromSimulationOptions");
   std::vector<CLI::Option*>& so = a->sim_only;
@@ -220,6 +246,17 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
                          "Mixing rule solids fraction -> permittivity: maxwell-garnett, looyenga, parallel (--from-sim)"));
   so.push_back(fb.scaled("--sim-spacing-mm", f.mesh.spacing_m, 1e-3, "mesh.spacing_m",
                          "FD grid spacing of the forward solves [mm] (--from-sim)"));
+  so.push_back(fb.choice("--forward", f.forward, sim::forward_model_from_string, "forward",
+                         "Forward model: fd (a solve per frame and layer) or linear (C_L + (C_H - C_L) S K, "
+                         "exploration; its error against FD reported) (--from-sim)"));
+  so.push_back(fb.value("--linear-check-every", f.linear_check_every, "linear_check_every",
+                        "--forward linear: also solve every n-th frame with FD for the error report (--from-sim)"));
+  so.push_back(fb.scaled("--sensitivity-spacing-mm", f.sensitivity_mesh.spacing_m, 1e-3, "sensitivity_mesh.spacing_m",
+                         "--forward linear: mesh spacing of the sensitivity matrix built when --sensitivity is not "
+                         "given [mm] (--from-sim)"));
+  so.push_back(sub->add_option("--sensitivity", a->sensitivity,
+                               "--forward linear: sensitivity matrix file (ect sensitivity) instead of building one")
+                   ->check(CLI::ExistingFile));
   so.push_back(fb.value("--sim-noise", f.noise_fraction, "noise_fraction",
                         "Noise std as a fraction of C_H - C_L (--from-sim)"));
   so.push_back(fb.value("--sim-drift", f.drift_fraction, "drift_fraction",
@@ -242,6 +279,48 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   so.push_back(fb.value("--truth-subsamples", f.truth_subsamples, "truth_subsamples",
                         "Sub-samples per pixel and direction of the truth tomogram (--from-sim)"));
   so.push_back(fb.value("--sim-seed", f.seed, "seed", "Random seed (--from-sim)"));
+  auto& im = a->import_opt;
+  Binder ib(sub, "sim::import::ImportOptions");
+  so.push_back(ib.choice("--sim-format", im.format, sim::import::simulation_format_from_string, "format",
+                         "Format of --from-sim: auto, libect, lammps-dump, openfoam"));
+  so.push_back(ib.value("--import-cylinder-diameter", im.bed.cylinder_diameter_m, "bed.cylinder_diameter_m",
+                        "Imported dump/OpenFOAM bed: cylinder diameter [m] inside the box, 0 = box bed"));
+  so.push_back(ib.scaled("--import-pressure-bar", im.bed.pressure_pa, 1e5, "bed.pressure_pa",
+                         "Imported dump/OpenFOAM bed: absolute operating pressure [bar]"));
+  so.push_back(ib.value("--import-temperature", im.bed.temperature_k, "bed.temperature_k",
+                        "Imported dump/OpenFOAM bed: gas temperature [K]"));
+  so.push_back(ib.custom<std::array<long, 3>>(
+      "--dump-cells", im.dump.cells,
+      [](const std::string& t) {
+        std::array<long, 3> c{};
+        char x1 = 0, x2 = 0;
+        std::istringstream in(t);
+        if (!(in >> c[0] >> x1 >> c[1] >> x2 >> c[2]) || x1 != ',' || x2 != ',' || !in.eof())
+          throw OptionError("synth: --dump-cells = '" + t + "' is not nx,ny,nz");
+        return c;
+      },
+      [](const std::array<long, 3>& c) {
+        return std::to_string(c[0]) + "," + std::to_string(c[1]) + "," + std::to_string(c[2]);
+      },
+      "dump.cells", "Particle dump: grid cells nx,ny,nz of the porosity field, 0,0,0 = cells of >= 3 mean diameters"));
+  so.push_back(ib.value("--dump-window", im.dump.window_factor, "dump.window_factor",
+                        "Particle dump: mapping window semi-width / mean diameter (DPM kernel, thesis 2.5)"));
+  so.push_back(ib.value("--dump-length-scale", im.dump.length_scale, "dump.length_scale",
+                        "Particle dump: metres per dump length unit"));
+  so.push_back(ib.value("--dump-timestep", im.dump.timestep_s, "dump.timestep_s",
+                        "Particle dump: seconds per timestep (frame times), 0 = --dump-frame-interval per snapshot"));
+  so.push_back(ib.value("--dump-frame-interval", im.dump.frame_interval_s, "dump.frame_interval_s",
+                        "Particle dump: seconds between snapshots when --dump-timestep is 0"));
+  so.push_back(ib.value("--foam-phase", im.openfoam.phase, "openfoam.phase",
+                        "OpenFOAM case: phase of the alpha.<phase> fields"));
+  so.push_back(ib.flag("--foam-gas-phase", im.openfoam.phase_is_gas, "openfoam.phase_is_gas",
+                       "OpenFOAM case: the phase is the gas (porosity = alpha), not the solids (1 - alpha)"));
+  so.push_back(ib.value("--foam-first-time", im.openfoam.first_time_s, "openfoam.first_time_s",
+                        "OpenFOAM case: first time directory used [s]"));
+  so.push_back(ib.value("--foam-last-time", im.openfoam.last_time_s, "openfoam.last_time_s",
+                        "OpenFOAM case: last time directory used [s], < 0 = all"));
+  so.push_back(ib.value("--foam-frame-interval", im.openfoam.frame_interval_s, "openfoam.frame_interval_s",
+                        "OpenFOAM case: frame interval when there is one time directory [s]"));
   sub->add_flag("--json", a->json, "Print a JSON summary");
   return std::function<int()>([a] { return run(*a); });
 });

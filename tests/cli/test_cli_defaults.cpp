@@ -37,6 +37,7 @@
 #include "ect/sim/tfm/scene.hpp"
 #include "ect/sim/tfm/verification.hpp"
 #include "ect/sim/from_simulation.hpp"
+#include "ect/sim/import/simulation_source.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #if __has_include("ect/studies/method_study.hpp")  // `ect bench` is built with the studies module
 #include "ect/studies/method_study.hpp"
@@ -63,7 +64,7 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"import", {"files", "--sensor", "--units", "--plane", "--segment", "--particles", "--output", "--json"}},
     {"reconstruct", {"recording", "--sensitivity", "--calibration", "--output", "--json"}},
     {"sensitivity", {"sensor", "--output", "--check", "--json"}},  // --check: pixels to verify, none by default
-    {"synth", {"--sensor", "--output-dir", "--from-sim", "--json"}},
+    {"synth", {"--sensor", "--output-dir", "--from-sim", "--json", "--sensitivity"}},
     {"validate", {"recording", "--calibration", "--sensitivity", "--json"}},
     // --sensor: plane spacing and pipe radius come from the sensor file.
     {"analyze", {}},
@@ -288,6 +289,28 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "planes"] = txt(join(o.planes));
     t[p + "truth_subsamples"] = num(o.truth_subsamples);
     t[p + "seed"] = num(static_cast<double>(o.seed));
+    t[p + "forward"] = txt(sim::to_string(o.forward));
+    t[p + "linear_check_every"] = num(static_cast<double>(o.linear_check_every));
+    t[p + "sensitivity_mesh.spacing_m"] = num(o.sensitivity_mesh.spacing_m);
+  }
+  {
+    const sim::import::ImportOptions o;
+    const std::string p = "sim::import::ImportOptions.";
+    t[p + "format"] = txt(sim::import::to_string(o.format));
+    t[p + "bed.cylinder_diameter_m"] = num(o.bed.cylinder_diameter_m);
+    t[p + "bed.pressure_pa"] = num(o.bed.pressure_pa);
+    t[p + "bed.temperature_k"] = num(o.bed.temperature_k);
+    t[p + "dump.cells"] = txt(std::to_string(o.dump.cells[0]) + "," + std::to_string(o.dump.cells[1]) + "," +
+                              std::to_string(o.dump.cells[2]));
+    t[p + "dump.window_factor"] = num(o.dump.window_factor);
+    t[p + "dump.length_scale"] = num(o.dump.length_scale);
+    t[p + "dump.timestep_s"] = num(o.dump.timestep_s);
+    t[p + "dump.frame_interval_s"] = num(o.dump.frame_interval_s);
+    t[p + "openfoam.phase"] = txt(o.openfoam.phase);
+    t[p + "openfoam.phase_is_gas"] = flag(o.openfoam.phase_is_gas);
+    t[p + "openfoam.first_time_s"] = num(o.openfoam.first_time_s);
+    t[p + "openfoam.last_time_s"] = num(o.openfoam.last_time_s);
+    t[p + "openfoam.frame_interval_s"] = num(o.openfoam.frame_interval_s);
   }
   {
     const io::ImportOptions o;

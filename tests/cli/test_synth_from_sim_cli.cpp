@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -116,5 +117,54 @@ TEST(BadInputCliSynthFromSim, SlabAndOptionsOfTheOtherMode) {
   const auto orphan = test::run_ect("synth --sensor " + sensor + " -o " + (dir / "o").string() + " --rule parallel");
   EXPECT_NE(orphan.code, 0);
   EXPECT_NE(orphan.err.find("--rule needs --from-sim"), std::string::npos) << orphan.err;
+  fs::remove_all(dir);
+}
+
+// An OpenFOAM case and a particle dump enter the same command; --forward linear reports its error;
+// a malformed dump is one line on stderr naming the file and line, and writes nothing.
+TEST(CliSynthFromSim, ImportedCaseDumpAndLinearModel) {
+  const auto dir = test::fresh_output_dir("synth-from-sim-import");
+  const std::string sensor = test::source_path("sensors/pvc300-12e.toml");
+  auto write = [](const fs::path& p, const std::string& text) {
+    fs::create_directories(p.parent_path());
+    std::ofstream(p) << text;
+  };
+  // 12 x 12 x 48 mm box, 4 x 4 x 16 cells, gravity -z; alpha.particles 0.6 (porosity 0.4) in two frames.
+  const fs::path foam = dir / "case";
+  write(foam / "system" / "blockMeshDict",
+        "FoamFile { format ascii; class dictionary; object blockMeshDict; }\nconvertToMeters 0.001;\n"
+        "vertices ( (0 0 0) (12 0 0) (12 12 0) (0 12 0) (0 0 48) (12 0 48) (12 12 48) (0 12 48) );\n"
+        "blocks ( hex (0 1 2 3 4 5 6 7) (4 4 16) simpleGrading (1 1 1) );\nedges ( );\n");
+  for (const char* t : {"0.01", "0.02"})
+    write(foam / t / "alpha.particles", "FoamFile { format ascii; class volScalarField; }\n"
+                                        "dimensions [0 0 0 0 0 0 0];\ninternalField uniform 0.6;\n");
+  const std::string common = " --sensor " + sensor + kQuick + " --sim-noise 0 --height-map scale";
+  const auto r = test::run_ect("synth --from-sim " + foam.string() + common + " -o " + (dir / "of").string() +
+                               " --forward linear --linear-check-every 1 --sensitivity-spacing-mm 6 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["simulation_format"], "openfoam");
+  EXPECT_EQ(j["forward"], "linear");
+  EXPECT_EQ(j["frames"], 2);
+  EXPECT_EQ(j["linear_error"]["check_frames"], 2);
+  EXPECT_GT(j["linear_error"]["cn_max"].get<double>(), 0.0);
+  const auto truth = io::read_tomogram((dir / "of" / "truth.h5").string());
+  for (long p = 0; p < truth.planes[0].porosity.rows(); ++p)
+    if (truth.mask[p]) ASSERT_NEAR(truth.planes[0].porosity(p, 1), 0.4, 1e-6);
+
+  const fs::path dump = dir / "bed.dump";
+  write(dump, "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp ff\n0 0.012\n0 0.012\n0 0.048\n"
+              "ITEM: ATOMS id type x y z radius\n1 1 0.003 0.003 0.003 0.0005\n2 1 0.009 0.009 0.002 0.0005\n");
+  const auto d = test::run_ect("synth --from-sim " + dump.string() + common + " -o " + (dir / "dump").string() + " --json");
+  ASSERT_EQ(d.code, 0) << d.err;
+  EXPECT_EQ(nlohmann::json::parse(d.out)["simulation_format"], "lammps-dump");
+
+  write(dump, "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp ff\n0 0.012\n0 0.012\n0 0.048\n"
+              "ITEM: ATOMS id type x y z radius\n1 1 0.003 0.003 0.003\n");
+  const auto bad = test::run_ect("synth --from-sim " + dump.string() + common + " -o " + (dir / "bad").string());
+  EXPECT_NE(bad.code, 0);
+  EXPECT_EQ(bad.err.find('\n'), bad.err.size() - 1) << bad.err;
+  EXPECT_NE(bad.err.find(dump.string() + ", line 10: expected 6 values"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad" / "run.h5"));
   fs::remove_all(dir);
 }
