@@ -100,6 +100,8 @@ TEST(VerificationFromSimulation, RisingBubblesReproduceThePhantomRecording) {
   const auto fs = sim::synthesize_from_simulation(s, "bubbles", pvc(), o);
   EXPECT_EQ(fs.summary.map, "similarity s=1");
   EXPECT_GT(fs.summary.fd_reused, 0);
+  RecordProperty("fd_solves", std::to_string(fs.summary.fd_solves));
+  RecordProperty("fd_reused", std::to_string(fs.summary.fd_reused));
 
   // FD error of the phantom path's own tables: the depth of the deepest bubble signal.
   double worst_rms = 0.0, worst_plane_mean = 0.0, depth = 0.0;
