@@ -661,6 +661,10 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
     return rec;
   };
   out.run = make_recording(n_run);
+  // The analysis frames carry the simulation's frame times (the packed segments come before and
+  // after, possibly at negative times), so that `ect compare` finds the simulation window in them.
+  const double t_first = sim.frame_time_s.size() > f0 ? sim.frame_time_s[f0] : 0.0;
+  out.run.time_s.array() += t_first - static_cast<double>(n_start) / rate;
   out.run.conditions.pressure_pa = h.pressure_pa;
   out.run.conditions.temperature_k = h.temperature_k;
   out.run.conditions.superficial_velocity_m_s = h.superficial_velocity_m_s;

@@ -438,3 +438,30 @@ TEST(BadInputCompare, SceneThatIsNotToml) {
   EXPECT_DOUBLE_EQ(*f.startup_time_s, 0.03);
   EXPECT_DOUBLE_EQ(*f.packed_height_m, 0.05);
 }
+
+// A synthetic recording's tomogram has packed frames before the simulation's; its truth holds only
+// the simulation's frames. The truth's frames are found by time: a truth of frames 3..9 alone gives
+// the PDF of the full-length truth's frames 3..9.
+TEST(KnownAnswerCompare, TruthFramesFoundByTime) {
+  const auto sim = synthetic_simulation();
+  const auto tomo = synthetic_tomogram();
+  auto value = [](int, int px, long f) { return px % (3 + static_cast<int>(f)) == 0 ? 1.0f : 0.4f; };
+  const auto full = ect::test::make_tomogram(10, 1, value);
+  ect::data::Tomogram part = full;
+  part.time_s = full.time_s.segment(3, 7);
+  for (auto& p : part.planes) {
+    p.porosity = Eigen::MatrixXf(p.porosity.middleCols(3, 7));
+    p.permittivity = Eigen::MatrixXf(p.permittivity.middleCols(3, 7));
+    p.frame_flags.assign(7, 0);
+  }
+  const auto a = cmp::compare(tomo, sim, &full, {});
+  const auto b = cmp::compare(tomo, sim, &part, {});
+  ASSERT_EQ(a.tomogram_frame_begin, 3);
+  EXPECT_EQ(a.planes[0].pdf("truth").pdf.counts, b.planes[0].pdf("truth").pdf.counts);
+  EXPECT_EQ(b.planes[0].pdf("truth").pdf.frames_used, 7);
+  // A truth on another time axis is refused.
+  ect::data::Tomogram shifted = full;
+  shifted.time_s.array() += 0.005;
+  expect_throw_with<ect::DataError>([&] { cmp::compare(tomo, sim, &shifted, {}); },
+                                    "do not cover the tomogram's window");
+}

@@ -411,6 +411,15 @@ TEST(UnitFromSimulation, FileAndMemoryAgree) {
   ASSERT_EQ(from_file.summary.slice_layers.size(), 2u);
   EXPECT_EQ(from_file.summary.slice_layers[0].size(), 5u);
   EXPECT_NEAR(from_file.summary.bed_heights_m[0], 0.025 * 0.025 / 0.6, 1e-12);
+  // The analysis frames and the truth carry the simulation's frame times (ect compare's shared axis).
+  auto o1 = o;
+  o1.first_frame = 1;
+  const auto later = sim::synthesize_from_simulation(s, "mem", pvc(), o1);
+  const auto& seg = later.run.segment(data::kSegmentAnalysis);
+  EXPECT_NEAR(later.run.time_s[seg.begin], s.frame_time_s[1], 1e-12);
+  EXPECT_NEAR(later.run.time_s[seg.begin + 1], s.frame_time_s[2], 1e-12);
+  EXPECT_NEAR(later.truth.time_s[0], s.frame_time_s[1], 1e-12);
+  EXPECT_LT(later.run.time_s[0], 0.0);  // packed-start before the simulation's frames
   std::filesystem::remove_all(dir);
 }
 

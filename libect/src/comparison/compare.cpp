@@ -124,17 +124,26 @@ ComparisonReport compare(const data::Tomogram& tomo, const io::SimulationFile& s
   r.tomogram_window_begin_s = ea::frame_time(tomo, first);
   r.tomogram_window_end_s =
       ea::frame_time(tomo, last - 1) + (tomo.frame_rate_hz > 0 ? 1.0 / tomo.frame_rate_hz : 0.0);
+  long truth_first = first;
   if (truth) {
-    // The truth is the same frames of the same simulation at pixel resolution.
+    // The truth holds the same frames of the same simulation at pixel resolution, found by time: a
+    // synthetic recording's tomogram has packed segments before them, its truth only these frames.
     const long n = ea::frame_count(*truth);
-    if (n < last)
+    const double t0 = ea::frame_time(tomo, first);
+    auto same_time = [](double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(b)); };
+    truth_first = -1;
+    for (long k = 0; k < n && truth_first < 0; ++k)
+      if (same_time(ea::frame_time(*truth, k), t0)) truth_first = k;
+    if (truth_first < 0 || truth_first + (last - first) > n)
       throw DataError("truth tomogram: " + std::to_string(n) + " frames at " + time_range(*truth) +
                       " do not cover the tomogram's window, frames [" + std::to_string(first) + ", " +
-                      std::to_string(last) + ")");
+                      std::to_string(last) + ") at " + text(t0) + " s on");
     for (long k : {first, last - 1})
-      if (std::abs(ea::frame_time(*truth, k) - ea::frame_time(tomo, k)) > 1e-9 * std::max(1.0, std::abs(ea::frame_time(tomo, k))))
-        throw DataError("truth tomogram: frame " + std::to_string(k) + " at " + text(ea::frame_time(*truth, k)) +
-                        " s, the tomogram's at " + text(ea::frame_time(tomo, k)) + " s: the two must share the time axis");
+      if (!same_time(ea::frame_time(*truth, truth_first + k - first), ea::frame_time(tomo, k)))
+        throw DataError("truth tomogram: frame " + std::to_string(truth_first + k - first) + " at " +
+                        text(ea::frame_time(*truth, truth_first + k - first)) + " s, the tomogram's frame " +
+                        std::to_string(k) + " at " + text(ea::frame_time(tomo, k)) +
+                        " s: the two must share the time axis");
   }
 
   std::vector<std::string> planes = o.planes;
@@ -168,9 +177,13 @@ ComparisonReport compare(const data::Tomogram& tomo, const io::SimulationFile& s
     pc.plane = name;
     pc.pdfs.push_back({"simulation", r.simulation.pdf, r.simulation_features});
     if (truth) {
-      ea::PorosityPdf p = ea::porosity_pdf(*truth, name, po);
+      ea::PdfOptions tpo = po;
+      tpo.window = {truth_first, truth_first + (last - first)};
+      ea::FluctuationOptions tfo = fo;
+      tfo.window = tpo.window;
+      ea::PorosityPdf p = ea::porosity_pdf(*truth, name, tpo);
       pc.pdfs.push_back({"truth", p, pdf_features(p, o.features)});
-      pc.truth_fluctuation = ea::plane_fluctuation(*truth, name, fo);
+      pc.truth_fluctuation = ea::plane_fluctuation(*truth, name, tfo);
     }
     ea::PorosityPdf p = ea::porosity_pdf(tomo, name, po);
     pc.pdfs.push_back({"tomogram", p, pdf_features(p, o.features)});

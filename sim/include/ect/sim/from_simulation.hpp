@@ -56,6 +56,10 @@
 //     unchanged; packed segments from a uniform bed phi = alpha (sensor packing_fraction) at the
 //     run's pressure, or from the simulation's first / last frame. Calibration recordings (2 s
 //     each) at 1 bar, 293.15 K: empty = gas, full = uniform phi = alpha, same mixing rule.
+//     Time axis of the run: analysis frame k at the simulation's frame time t_sim(first_frame) + k/rate
+//     (the packed-start frames before it, possibly at negative times), so that tomograms of it share
+//     the simulation's time axis (`ect compare --time-axis shared`); drift and jump times
+//     (jump_time_s) count from the run's first frame.
 //  7. Truth: tomogram of the mapped gas fraction (mean over the n_s slices) area-averaged over the
 //     in-pipe part of each pixel of the sensor's image grid (as sim::truth_on_grid), NaN outside
 //     the mask; its permittivity images hold the normalised packed fraction X = (1 - eps_f)/alpha.
