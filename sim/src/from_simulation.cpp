@@ -663,8 +663,14 @@ FromSimulationResult synthesize_from_simulation(const io::SimulationFile& sim, c
   out.run = make_recording(n_run);
   // The analysis frames carry the simulation's frame times (the packed segments come before and
   // after, possibly at negative times), so that `ect compare` finds the simulation window in them.
-  const double t_first = sim.frame_time_s.size() > f0 ? sim.frame_time_s[f0] : 0.0;
-  out.run.time_s.array() += t_first - static_cast<double>(n_start) / rate;
+  // The simulation's times are copied, not recomputed, so that a window [t_first, t_last + dt)
+  // holds exactly the analysis frames.
+  if (sim.frame_time_s.size() >= f0 + nf) {
+    const double dt = h.frame_interval_s, t_first = sim.frame_time_s[f0], t_last = sim.frame_time_s[f0 + nf - 1];
+    for (long k = 0; k < n_start; ++k) out.run.time_s[k] = t_first - static_cast<double>(n_start - k) * dt;
+    out.run.time_s.segment(n_start, nf) = sim.frame_time_s.segment(f0, nf);
+    for (long k = 0; k < n_end; ++k) out.run.time_s[n_start + nf + k] = t_last + static_cast<double>(k + 1) * dt;
+  }
   out.run.conditions.pressure_pa = h.pressure_pa;
   out.run.conditions.temperature_k = h.temperature_k;
   out.run.conditions.superficial_velocity_m_s = h.superficial_velocity_m_s;
