@@ -1,5 +1,5 @@
 // The OpenFOAM side-by-side (ect/sim/tfm/openfoam_case.hpp): the case written from a scene, the log and
-// field parsers, the bed profile. OpenFOAM itself is never run here (not needed by the tests).
+// field parsers, the bed profile, and the case read back by the importer of `ect synth --from-sim`. OpenFOAM itself is never run here (not needed by the tests).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -9,6 +9,8 @@
 #include <unistd.h>
 
 #include "ect/core/error.hpp"
+#include "ect/io/simulation_file.hpp"
+#include "ect/sim/import/openfoam_reader.hpp"
 #include "ect/sim/tfm/openfoam_case.hpp"
 #include "ect/sim/tfm/scene.hpp"
 #include "ect/sim/tfm/solver.hpp"
@@ -80,7 +82,7 @@ TEST(UnitOpenFoamCase, FluidisedBedCaseHoldsTheSceneAndItsBed) {
   EXPECT_NE(slurp(d / "0/U.particles").find("JohnsonJacksonParticleSlip;\n        specularityCoefficient 1;"),
             std::string::npos);
   // The bed: the same solids fractions as ours, in blockMesh's cell order (x, then our z).
-  const std::vector<double> alpha = read_openfoam_scalar_field((d / "0/alpha.particles").string(), 6000);
+  const std::vector<double> alpha = ect::sim::import::read_internal_field((d / "0/alpha.particles").string(), 6000);
   TfmSolver solver(tfm_options(s, 1));
   set_initial_state(s, solver);
   double sum = 0;
@@ -89,8 +91,20 @@ TEST(UnitOpenFoamCase, FluidisedBedCaseHoldsTheSceneAndItsBed) {
     sum += alpha[static_cast<std::size_t>(c)];
   }
   EXPECT_NEAR(sum, 30 * 100 * 0.55, 1e-9);  // 0.55 below 0.5 m of 1 m (200 layers)
-  const std::vector<double> air = read_openfoam_scalar_field((d / "0/alpha.air").string(), 6000);
+  const std::vector<double> air = ect::sim::import::read_internal_field((d / "0/alpha.air").string(), 6000);
   EXPECT_NEAR(air[0] + alpha[0], 1.0, 1e-12);
+  // The importer of `ect synth --from-sim` reads the written case back: OpenFOAM's y is vertical (constant/g),
+  // so libect's (x, y, z) are OpenFOAM's (z, x, y) and the bed is 1 x 30 x 200 cells.
+  ect::sim::import::OpenFoamReadOptions ro;
+  const ect::io::SimulationFile f = ect::sim::import::read_openfoam_case(d.string(), ro);
+  ASSERT_EQ(f.frame_count(), 1);
+  EXPECT_EQ(f.header.grid.cells, (std::array<long, 3>{1, 30, 200}));
+  EXPECT_NEAR(f.header.grid.hi_m[2] - f.header.grid.lo_m[2], 1.0, 1e-12);
+  for (long iz = 0; iz < 200; iz += 7)
+    for (long ix = 0; ix < 30; ++ix)
+      EXPECT_NEAR(f.porosity(f.header.grid.cell_index(0, ix, iz), 0),
+                  1.0 - solver.eps_s()[static_cast<std::size_t>(iz * 30 + ix)], 1e-12)
+          << ix << " " << iz;
   fs::remove_all(d);
 }
 
@@ -133,26 +147,6 @@ TEST(UnitOpenFoamLog, StepsExecutionTimesAndOuterIterations) {
   EXPECT_NEAR(l.cell_steps_per_s(6000), 6000.0 * 18 / 0.9, 1e-6);
   expect_error<ect::DataError>([] { (void)parse_openfoam_log("FOAM FATAL ERROR\n", "log.bad"); },
                                {"log.bad", "no completed time step"});
-}
-
-TEST(BadInputOpenFoamField, InternalFieldFormsAndDamage) {
-  const fs::path d = scratch("field");
-  const auto write = [&](const std::string& body) {
-    std::ofstream(d / "f") << "FoamFile\n{\n    class volScalarField;\n}\ndimensions [0 0 0 0 0 0 0];\n" << body
-                           << "\nboundaryField\n{\n}\n";
-    return (d / "f").string();
-  };
-  EXPECT_EQ(read_openfoam_scalar_field(write("internalField   uniform 0.25;"), 4), (std::vector<double>(4, 0.25)));
-  EXPECT_EQ(read_openfoam_scalar_field(write("internalField nonuniform List<scalar>\n3\n(\n0.1\n0.2\n0.3\n)\n;"), 3),
-            (std::vector<double>{0.1, 0.2, 0.3}));
-  expect_error<ect::DataError>([&] { (void)read_openfoam_scalar_field(write("internalField nonuniform List<scalar> 3 (0.1 0.2 0.3);"), 4); },
-                               {"3 values", "4 cells"});
-  expect_error<ect::DataError>([&] { (void)read_openfoam_scalar_field(write("internalField nonuniform List<scalar> 3 (0.1 x 0.3);"), 3); },
-                               {"value 1 of 3"});
-  expect_error<ect::DataError>([&] { (void)read_openfoam_scalar_field(write("internalField nonuniform List<vector> 1 ((0 0 0));"), 1); },
-                               {"List<scalar>"});
-  expect_error<ect::DataError>([&] { (void)read_openfoam_scalar_field(write("dimensions only"), 1); }, {"no internalField"});
-  fs::remove_all(d);
 }
 
 TEST(UnitBedProfile, HeightAndBandMeansOfAKnownBed) {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "ect/core/error.hpp"
+#include "ect/sim/import/openfoam_reader.hpp"
 #include "ect/sim/tfm/solver.hpp"
 
 namespace ect::sim::tfm {
@@ -368,37 +369,6 @@ OpenFoamLog parse_openfoam_log(const std::string& text, const std::string& name)
   return log;
 }
 
-std::vector<double> read_openfoam_scalar_field(const std::string& path, long cells) {
-  const std::string text = read_text(path);
-  const std::size_t at = text.find("internalField");
-  if (at == std::string::npos) throw DataError(path + ": no internalField");
-  std::istringstream in(text.substr(at + 13));
-  std::string kind;
-  in >> kind;
-  std::vector<double> v;
-  if (kind == "uniform") {
-    double x = 0;
-    if (!(in >> x)) throw DataError(path + ": internalField uniform: expected a number");
-    v.assign(static_cast<std::size_t>(cells), x);
-    return v;
-  }
-  std::string type;
-  long n = -1;
-  char paren = 0;
-  if (kind != "nonuniform" || !(in >> type) || type != "List<scalar>" || !(in >> n) || !(in >> paren) || paren != '(')
-    throw DataError(path + ": internalField: expected `uniform <v>` or `nonuniform List<scalar> <n> (`");
-  if (n != cells)
-    throw DataError(path + ": internalField has " + std::to_string(n) + " values, the mesh " + std::to_string(cells) +
-                    " cells");
-  v.resize(static_cast<std::size_t>(n));
-  for (long i = 0; i < n; ++i)
-    if (!(in >> v[static_cast<std::size_t>(i)]))
-      throw DataError(path + ": internalField: value " + std::to_string(i) + " of " + std::to_string(n) +
-                      " is missing or not a number");
-  if (!(in >> paren) || paren != ')') throw DataError(path + ": internalField: expected `)` after " + std::to_string(n) + " values");
-  return v;
-}
-
 BedProfile bed_profile(const std::vector<double>& eps_s, const std::array<int, 3>& cells,
                        const std::array<double, 3>& size_m, int bands) {
   const long nx = cells[0], ny = cells[1], nz = cells[2];
@@ -505,7 +475,7 @@ TfmBenchResult run_tfm_bench(const TfmScene& scene_in, const TfmBenchOptions& op
     }
   }
   if (last_t <= 0) throw DataError(dir.string() + ": no time directory written by twoPhaseEulerFoam");
-  const std::vector<double> of = read_openfoam_scalar_field(last + "/alpha.particles", r.cells);
+  const std::vector<double> of = import::read_internal_field(last + "/alpha.particles", r.cells);
   // Back to our cell order (OpenFOAM: x, our z, our y).
   const int nx = scene.cells[0], ny = scene.cells[1], nz = scene.cells[2];
   std::vector<double> ours_order(of.size());

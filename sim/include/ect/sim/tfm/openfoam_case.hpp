@@ -68,10 +68,6 @@ struct OpenFoamLog {
 // Throws DataError naming `name` if no step is found.
 OpenFoamLog parse_openfoam_log(const std::string& text, const std::string& name);
 
-// The internalField of an ASCII volScalarField file (`uniform v`, or `nonuniform List<scalar> n ( ... )`)
-// as `cells` values in OpenFOAM's cell order. Throws DataError naming the file and what was expected.
-std::vector<double> read_openfoam_scalar_field(const std::string& path, long cells);
-
 // The physics cross-check of the bench: bed height (below which 99 % of the solids volume lies) and
 // the mean solids fraction in `bands` equal horizontal bands of the domain, from a solids-fraction
 // field in our cell order (nx x ny x nz; mask ignored: box scenes only).
