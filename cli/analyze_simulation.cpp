@@ -4,6 +4,8 @@
 // this file binds the options, checks the file kinds and writes the outputs.
 #include "analyze_simulation.hpp"
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -80,7 +82,7 @@ std::vector<std::string> write_files(const fs::path& dir, const std::vector<std:
   for (const auto& [name, chart] : drawable) {
     for (const char* ext : {".png", ".svg"}) {
       const fs::path target = dir / (name + ext);
-      const fs::path tmp = dir / (name + ".tmp" + ext);
+      const fs::path tmp = dir / (name + ".tmp-" + std::to_string(::getpid()) + ext);
       if (std::string(ext) == ".png")
         plot::write_png(chart, tmp.string());
       else
@@ -114,6 +116,8 @@ int run(SK kind, const SimArgs& a) {
     throw OptionError("ect analyze " + an::to_string(kind) + ": " + a.file + " is a " + io::to_string(k) +
                       " file; " + an::to_string(kind) + " analyses simulation files (tomograms: ect analyze " +
                       kTomogramCommands + ")");
+  // SIGINT/SIGTERM or an error: a folder this run made is removed, else its temporaries in it.
+  const InterruptScope interrupt_scope(std::vector<std::string>{folder_of(a.out_dir)}, a.out_dir);
   const an::SimulationAnalysis r = an::analyse_simulation(kind, a.file, a.opt);
   write_outputs(a.out_dir, r.summary, r.tables, a.json, r.charts);
   return kExitOk;

@@ -41,6 +41,8 @@ struct AnalyzeArgs {
 };
 
 int run(K kind, const AnalyzeArgs& a) {
+  // SIGINT/SIGTERM or an error: a folder this run made is removed, else its temporaries in it.
+  const InterruptScope interrupt_scope(std::vector<std::string>{folder_of(a.out_dir)}, a.out_dir);
   // Everything is checked and analysed before the output folder is made.
   a.opt.validate();
   a.fig.validate();

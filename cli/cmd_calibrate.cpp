@@ -24,6 +24,8 @@ struct CalibrateArgs {
 
 int run(const CalibrateArgs& a) {
   namespace fs = std::filesystem;
+  // SIGINT/SIGTERM: the temporary of the output is removed, exit 128 + signal.
+  const InterruptScope interrupt_scope(std::vector<std::string>{folder_of(a.output)});
   for (const auto& in : {a.empty, a.full})
     if (fs::exists(a.output) && fs::equivalent(a.output, in))
       throw ect::Error("output " + a.output + " is an input file; refusing to overwrite an input");

@@ -74,6 +74,8 @@ char parse_delimiter(const std::string& d) {
 
 int run(const ImportArgs& a) {
   namespace fs = std::filesystem;
+  // SIGINT/SIGTERM: the temporary of the output is removed, exit 128 + signal.
+  const InterruptScope interrupt_scope(std::vector<std::string>{folder_of(a.output)});
   std::vector<std::string> inputs = a.files;
   inputs.push_back(a.sensor);
   for (const auto& in : inputs)

@@ -80,8 +80,11 @@ int run(const ReconstructArgs& a) {
                 sum.validation.passed ? "pass" : "FAIL", sum.validation.worst_plane.c_str(),
                 sum.validation.worst_statistic, sum.validation.threshold, sum.forced ? " -- forced" : "");
   for (const auto& p : sum.planes)
-    std::printf("  plane %s: %ld flagged frames, %ld pixel values outside [0,1] (K_EN), drift of packed bed %+.4f\n",
-                p.name.c_str(), p.flagged_frames, p.concentration.clamped(), p.drift_mean_normalised);
+    std::printf("  plane %s: %ld flagged frames (%ld saturated), %ld pixel values outside [0,1] (K_EN), drift of "
+                "packed bed %+.4f%s\n",
+                p.name.c_str(), p.flagged_frames, p.saturated_frames, p.concentration.clamped(),
+                p.drift_mean_normalised,
+                p.excluded_pairs.empty() ? "" : (", " + std::to_string(p.excluded_pairs.size()) + " dead pairs excluded").c_str());
   for (const auto& n : sum.notes) std::printf("  note: %s\n", n.c_str());
   std::printf("  time: %.3f s total (operator %.3f s, reconstruction %.3f s, writing %.3f s)\n", total,
               sum.seconds_setup, sum.seconds_reconstruct, sum.seconds_output);
@@ -132,6 +135,9 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
                "temperature");
   bind_preparation(bind, "preparation.", o.preparation);
   bind.flag("--force", o.force, "force", "Reconstruct even if the drift check fails or a pair is dead (constant)");
+  bind.flag("--exclude-dead", o.exclude_dead, "exclude_dead",
+            "Leave dead (constant) pairs out of their plane's reconstruction instead of refusing the run "
+            "(recorded in the tomogram's parameters)");
   bind.flag_off("--no-drift-correction", o.drift_correction, "drift_correction",
                "Use the calibration as stored (eq. 3.3, not eq. 3.7)");
   bind.value("--segment", o.segment, "segment", "Reconstruct only this segment (e.g. analysis); default: all frames");

@@ -27,6 +27,8 @@ struct SensitivityArgs {
 
 int run(const SensitivityArgs& a) {
   namespace fs = std::filesystem;
+  // SIGINT/SIGTERM: the temporary of the output is removed, exit 128 + signal.
+  const InterruptScope interrupt_scope(std::vector<std::string>{folder_of(a.output)});
   if (!a.output.empty() && fs::exists(a.output) && fs::equivalent(a.output, a.sensor))
     throw ect::Error("output " + a.output + " is the input sensor file; refusing to overwrite an input");
   const auto sensor = geometry::load_sensor(a.sensor);

@@ -121,6 +121,7 @@ int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
 
 int run(SynthArgs a) {
   namespace fs = std::filesystem;
+  const InterruptScope interrupt_scope(std::vector<std::string>{a.out_dir});  // SIGINT/SIGTERM: temporaries removed
   const bool from_sim = !a.from_sim.empty();
   for (const auto* o : from_sim ? a.bubble_only : a.sim_only)
     if (o->count() > 0)
@@ -193,6 +194,10 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   bind.value("--packed-end", o.packed_end_s, "packed_end_s", "Packed bed at the end [s]");
   bind.value("--rate", o.frame_rate_hz, "frame_rate_hz", "Frame rate [Hz]");
   bind.value("--shapes", o.bubble_shapes, "bubble_shapes", "Distinct bubble shapes solved with FD");
+  bind.scaled("--min-bubble-radius-mm", o.min_bubble_radius_m, 1e-3, "min_bubble_radius_m",
+              "Smallest bubble radius [mm]");
+  bind.scaled("--max-bubble-radius-mm", o.max_bubble_radius_m, 1e-3, "max_bubble_radius_m",
+              "Largest bubble radius [mm] (< 0.9 x the pipe's inner radius; 8-electrode lab100 sensor: e.g. 30)");
   bind.scaled("--spacing-mm", o.mesh.spacing_m, 1e-3, "mesh.spacing_m",
               "FD grid spacing for the synthetic capacitances [mm]");
   bind.value("--seed", o.seed, "seed", "Random seed");

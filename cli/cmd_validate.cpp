@@ -44,11 +44,17 @@ int run(const ValidateArgs& a) {
   } else {
     std::printf("%s: %s (criterion %s, threshold %.3g)\n", a.recording.c_str(), report.passed ? "PASS" : "FAIL",
                 calibration::to_string(report.criterion).c_str(), report.threshold);
-    for (const auto& p : report.planes)
-      std::printf("  plane %s: packed bed end - start = %+.4f (plane mean), max |pair| %.4f on %s; start offset "
-                  "vs calibration %+.4f -> %s\n",
-                  p.name.c_str(), p.plane_mean_delta, p.max_abs_delta, p.worst_pair_label.c_str(), p.start_offset,
-                  p.passed ? "pass" : "FAIL");
+    for (const auto& p : report.planes) {
+      std::printf("  plane %s: packed bed end - start = %+.4f (plane mean), max |pair| %.4f on %s -> %s; start offset "
+                  "vs calibration %+.4f (plane mean), max |pair| %.4g on %s, limit %.3g -> %s",
+                  p.name.c_str(), p.plane_mean_delta, p.max_abs_delta, p.worst_pair_label.c_str(),
+                  p.drift_passed ? "pass" : "FAIL", p.start_offset, p.max_abs_start_offset,
+                  p.start_offset_pair_label.c_str(), report.start_offset_limit, p.start_offset_passed ? "pass" : "FAIL");
+      if (p.saturated_frames > 0)
+        std::printf("; %ld packed-bed frames saturated (pairs %s) -> FAIL", p.saturated_frames, p.saturated_pairs.c_str());
+      std::printf("\n");
+    }
+    if (!report.passed) std::printf("  %s\n", report.failure_reason().c_str());
     for (const auto& n : prep.notes) std::printf("  note: %s\n", n.c_str());
   }
   return report.passed ? kExitOk : kExitValidationFailed;

@@ -6,6 +6,7 @@
 // stderr and returns a non-zero exit code (see cli/main.cpp).
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -24,18 +25,39 @@ struct Interrupted : std::runtime_error {
   explicit Interrupted(int sig) : std::runtime_error("interrupted; partial outputs removed"), signal(sig) {}
   int signal;
 };
-// While an InterruptScope lives, the first SIGINT/SIGTERM only sets a flag (a second
-// one terminates at once: SA_RESETHAND). Commands that stream outputs open a scope and
-// call throw_if_interrupted() between steps and from their progress callbacks, so that
-// the exception unwinds through the writers, which remove their temporary files.
+// What SIGINT/SIGTERM do while an InterruptScope lives: the one mechanism of every command
+// that writes outputs. Two forms:
+//  * InterruptScope{} (cooperative): the first signal only sets a flag (a second one
+//    terminates at once: SA_RESETHAND). The command calls throw_if_interrupted() between
+//    steps and from its progress callbacks, so that the exception unwinds through the
+//    writers, which remove their temporaries; main() exits with 128 + signal. For commands
+//    with such places to stop (reconstruct, dpm run, tfm run: those keep a checkpoint).
+//  * InterruptScope{dirs} (immediate): for commands whose library calls have no place to
+//    stop (sensitivity, import, calibrate, synth, analyze). The signals are blocked in every
+//    thread and a watcher thread waits for them; on the first one it removes this process's
+//    temporaries in `dirs` (the folders the command writes into; names as in
+//    ect/io/temporaries.hpp), prints one line and ends the process with 128 + signal.
+//    A complete output renamed into place before the signal stays.
 // Commands without a scope keep the default behaviour (terminate at once).
 class InterruptScope {
  public:
   InterruptScope();
+  // `output_folder` (optional): a folder the command fills. If this run creates it, it is
+  // removed on a signal and when the scope is left by an exception (no partial folder);
+  // if it existed, this process's temporaries inside it (recursively) are removed.
+  explicit InterruptScope(std::vector<std::string> dirs, std::string output_folder = "");
   ~InterruptScope();
   InterruptScope(const InterruptScope&) = delete;
   InterruptScope& operator=(const InterruptScope&) = delete;
+  struct Watcher;
+
+ private:
+  std::unique_ptr<Watcher> watcher_;
 };
+// The folder an output path is written into ("." for a bare file name).
+std::string folder_of(const std::string& path);
+// The command's name for messages ("ect sensitivity"), set by main().
+void set_command_name(std::string name);
 void throw_if_interrupted();
 
 // `setup` adds the subcommand to the app and returns the function that runs it

@@ -6,6 +6,8 @@
 #include <csignal>
 
 #include <algorithm>
+#include <atomic>
+#include <thread>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +16,7 @@
 #include "command.hpp"
 #include "options.hpp"
 #include "ect/core/error.hpp"
+#include "ect/io/temporaries.hpp"
 #include "ect/version.hpp"
 
 namespace ect::cli {
@@ -38,7 +41,75 @@ InterruptScope::InterruptScope() {
   sigaction(SIGTERM, &sa, &g_old_term);
 }
 
+struct InterruptScope::Watcher {
+  std::vector<std::string> dirs;
+  std::string folder;         // output folder, "" = none
+  bool folder_is_new = false; // created by this run: removed on a signal or an error
+  int exceptions = 0;         // std::uncaught_exceptions() when the scope began
+  sigset_t set{}, old_mask{};
+  std::atomic<bool> stop{false};
+  std::thread thread;
+};
+
+namespace {
+std::string g_command_name = "ect";
+}  // namespace
+
+void set_command_name(std::string name) { g_command_name = std::move(name); }
+
+std::string folder_of(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  return parent.empty() ? std::string(".") : parent.string();
+}
+
+// Removes what a stopped run leaves: its temporaries, and its output folder if it made it.
+void clean_up(const InterruptScope::Watcher& w);
+
+InterruptScope::InterruptScope(std::vector<std::string> dirs, std::string output_folder)
+    : watcher_(std::make_unique<Watcher>()) {
+  Watcher& w = *watcher_;
+  w.dirs = std::move(dirs);
+  w.folder = std::move(output_folder);
+  std::error_code ec;
+  w.folder_is_new = !w.folder.empty() && !std::filesystem::exists(w.folder, ec);
+  w.exceptions = std::uncaught_exceptions();
+  sigemptyset(&w.set);
+  sigaddset(&w.set, SIGINT);
+  sigaddset(&w.set, SIGTERM);
+  // Blocked here, before the library starts any thread (OpenMP): every later thread inherits
+  // the mask, so only the watcher receives the signals, and it may call any function.
+  pthread_sigmask(SIG_BLOCK, &w.set, &w.old_mask);
+  w.thread = std::thread([&w] {
+    const timespec tick{0, 100'000'000};  // how often the watcher looks at `stop`
+    while (!w.stop.load()) {
+      const int sig = sigtimedwait(&w.set, nullptr, &tick);
+      if (sig <= 0) continue;
+      clean_up(w);
+      std::fprintf(stderr, "%s: interrupted; partial outputs removed\n", g_command_name.c_str());
+      std::fflush(stderr);
+      std::_Exit(128 + sig);  // no destructors: the main thread may be inside a writer
+    }
+  });
+}
+
+void clean_up(const InterruptScope::Watcher& w) {
+  for (const auto& d : w.dirs) io::remove_temporaries_of(d, ::getpid());
+  if (w.folder.empty()) return;
+  std::error_code ec;
+  if (w.folder_is_new)
+    std::filesystem::remove_all(w.folder, ec);
+  else
+    io::remove_temporaries_of(w.folder, ::getpid(), true);
+}
+
 InterruptScope::~InterruptScope() {
+  if (watcher_) {
+    watcher_->stop = true;
+    watcher_->thread.join();
+    if (std::uncaught_exceptions() > watcher_->exceptions) clean_up(*watcher_);  // left by an error
+    pthread_sigmask(SIG_SETMASK, &watcher_->old_mask, nullptr);
+    return;
+  }
   sigaction(SIGINT, &g_old_int, nullptr);
   sigaction(SIGTERM, &g_old_term, nullptr);
 }
@@ -82,6 +153,7 @@ int main(int argc, char** argv) {
     std::cout << options_json(app) << "\n";
     return kExitOk;
   }
+  set_command_name(std::string("ect ") + (argc > 1 ? argv[1] : ""));
   try {
     try {
       app.parse(argc, argv);  // bound options convert their values here (cli/options.hpp)

@@ -102,6 +102,16 @@ void bind_preparation(Binder& b, const std::string& prefix, pipeline::RunPrepara
            "decimate (100 -> 20 Hz for N = 5) | sliding");
   b.value("--packing", o.packing_fraction, prefix + "packing_fraction",
           "Packing solids fraction alpha (0 = from the sensor file)");
+  b.value("--start-offset-limit", o.validation.start_offset_limit, prefix + "validation.start_offset_limit",
+          "Calibration check: largest |packed-start bed - 1| of any pair, normalised with the calibration as given "
+          "(a stuck channel, another sensor's calibration; inf = not judged)");
+  b.value("--saturation-span", o.saturation.span_margin, prefix + "saturation.span_margin",
+          "Saturated: a pair reading this many calibration spans (C_H - C_L) below C_L or above C_H "
+          "(normalised outside [-k, 1+k]; inf = off)");
+  b.scaled("--saturation-low-pf", o.saturation.low_f, 1e-12, prefix + "saturation.low_f",
+           "Saturated: a reading at or below this [pF] (the instrument's range; -inf = none)");
+  b.scaled("--saturation-high-pf", o.saturation.high_f, 1e-12, prefix + "saturation.high_f",
+           "Saturated: a reading at or above this [pF] (the instrument's range; inf = none)");
 }
 
 namespace {

@@ -160,3 +160,33 @@ TEST(BadInputQuality, Options) {
   n.saturation_high_f = kNaN;
   EXPECT_THROW(assess_quality(raw, n), ect::OptionError);
 }
+
+// The saturation limits of the runs (SaturationOptions): by default one calibration span
+// beyond C_L and C_H of each pair, plus the instrument's range when given.
+TEST(UnitQuality, SaturationLimitsFromTheCalibrationSpan) {
+  ect::data::PlaneCalibration plane;
+  plane.name = "P1";
+  plane.c_low = Eigen::Vector2d(1e-12, 2e-12);
+  plane.c_high = Eigen::Vector2d(1.1e-12, 2.5e-12);  // spans 0.1 pF and 0.5 pF
+  Eigen::MatrixXd raw(2, 5);
+  raw << 1.05e-12, 0.95e-12, 1.19e-12, 1.21e-12, 1.05e-12,  // frame 3: above C_H + span
+      2.2e-12, 2.2e-12, 2.2e-12, 2.2e-12, 1.4e-12;         // frame 4: below C_L - span
+  SaturationOptions s;
+  const FrameQuality q = assess_quality(raw, quality_options(s, plane));
+  EXPECT_EQ(q.frame_flags, (std::vector<unsigned char>{0, 0, 0, kFrameSaturated, kFrameSaturated}));
+  EXPECT_EQ(q.saturated_pairs, (std::vector<int>{0, 1}));
+  s.span_margin = 2.0;  // [C_L - 2 span, C_H + 2 span]
+  EXPECT_EQ(assess_quality(raw, quality_options(s, plane)).saturated_frames, 0);
+  s.span_margin = std::numeric_limits<double>::infinity();  // off
+  s.low_f = 0.96e-12;                                        // the instrument's range
+  EXPECT_EQ(assess_quality(raw, quality_options(s, plane)).frame_flags,
+            (std::vector<unsigned char>{0, kFrameSaturated, 0, 0, 0}));
+  // Per-pair limits must match the block.
+  QualityOptions wrong = quality_options(SaturationOptions{}, plane);
+  EXPECT_THROW((void)assess_quality(Eigen::MatrixXd::Zero(3, 2), wrong), ect::OptionError);
+  s.span_margin = 0.0;
+  EXPECT_THROW(s.validate(), ect::OptionError);
+  s.span_margin = 1.0;
+  s.high_f = 0.5e-12;  // below low_f
+  EXPECT_THROW(s.validate(), ect::OptionError);
+}

@@ -127,3 +127,40 @@ TEST(BadInputCalibrationCheck, MissingSegmentsAndBadOptions) {
   wrong.planes[0].name = "X";
   EXPECT_THROW(validate_calibration(run, wrong), ect::DataError);
 }
+
+// A channel stuck at 1 nF used to pass ("start offset vs calibration +1543 -> pass"): the
+// start offset was printed, not judged. Now one pair further than start_offset_limit from
+// the calibration's packed bed fails its plane, whatever the drift statistic says.
+TEST(BadInputCalibrationCheck, StuckChannelFailsTheStartOffset) {
+  const auto cal = ect_test::make_calibration(2, 33);
+  auto run = run_with(cal, 0.0, 0, 0.0);
+  const auto normal = validate_calibration(run, cal);
+  EXPECT_TRUE(normal.passed);
+  for (const auto& p : normal.planes) {
+    EXPECT_TRUE(p.start_offset_passed);
+    EXPECT_LT(p.max_abs_start_offset, 0.05);
+  }
+  run.planes[1].capacitance.row(4).setConstant(1e-9);  // pair index 4 = (1,6) of 12 electrodes
+  const auto stuck = validate_calibration(run, cal);
+  EXPECT_FALSE(stuck.passed);
+  EXPECT_TRUE(stuck.planes[0].passed);
+  EXPECT_FALSE(stuck.planes[1].passed);
+  EXPECT_TRUE(stuck.planes[1].drift_passed);  // constant: no change between start and end
+  EXPECT_FALSE(stuck.planes[1].start_offset_passed);
+  EXPECT_EQ(stuck.planes[1].start_offset_pair_label, "(1,6)");
+  EXPECT_GT(stuck.planes[1].max_abs_start_offset, kStartOffsetLimit);
+  const std::string why = stuck.failure_reason();
+  EXPECT_NE(why.find("plane P2, pair (1,6)"), std::string::npos) << why;
+  EXPECT_NE(why.find("limit 0.5"), std::string::npos) << why;
+  EXPECT_NE(nlohmann::json::parse(stuck.to_json())["planes"][1]["start_offset_passed"], true);
+  // A channel at 0 F fails as well; an offset within the limit passes.
+  run.planes[1].capacitance.row(4).setZero();
+  EXPECT_FALSE(validate_calibration(run, cal).planes[1].start_offset_passed);
+  EXPECT_TRUE(validate_calibration(run_with(cal, 0.0, 0, 0.4), cal).passed);
+  EXPECT_FALSE(validate_calibration(run_with(cal, 0.0, 0, 0.6), cal).passed);
+  ValidationOptions off;
+  off.start_offset_limit = std::numeric_limits<double>::infinity();
+  EXPECT_TRUE(validate_calibration(run_with(cal, 0.0, 0, 0.6), cal, off).passed);
+  off.start_offset_limit = 0.0;
+  EXPECT_THROW(off.validate(), ect::OptionError);
+}

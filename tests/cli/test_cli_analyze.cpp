@@ -34,14 +34,23 @@ using Result = ect::test::CommandResult;
 using ect::test::read_text;
 std::string slurp(const fs::path& p) { return read_text(p); }
 
+// Shared by the tests of this process (tomograms, outputs); removed when the process exits,
+// whichever tests ran (tests/cli/test_cli_leftovers.cpp checks it).
 fs::path scratch() {
-  static const fs::path dir = [] {
+  struct RemovedAtExit {
+    fs::path dir;
+    ~RemovedAtExit() {
+      std::error_code ec;
+      fs::remove_all(dir, ec);
+    }
+  };
+  static const RemovedAtExit scratch{[] {
     fs::path d = fs::temp_directory_path() / ("ect-cli-analyze-" + std::to_string(::getpid()));
     fs::remove_all(d);
     fs::create_directories(d);
     return d;
-  }();
-  return dir;
+  }()};
+  return scratch.dir;
 }
 
 Result run(const std::string& args) { return ect::test::run_ect(args); }
@@ -59,12 +68,6 @@ const std::vector<std::string>& tomograms() {
   }();
   return files;
 }
-
-// The scratch folder (tomograms, outputs) is removed after the last test.
-struct RemoveScratch : ::testing::Environment {
-  void TearDown() override { fs::remove_all(scratch()); }
-};
-[[maybe_unused]] const auto* const kRemoveScratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
 
 std::string inputs() { return tomograms()[0] + " " + tomograms()[1]; }
 

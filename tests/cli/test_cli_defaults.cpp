@@ -56,7 +56,7 @@ const std::string kEct = ect::test::ect_program();
 // must not show a default (flags may show "false").
 const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"calibrate", {"--empty", "--full", "--output", "--json"}},
-    {"check", {"file", "--json"}},
+    {"check", {"file", "--stale-temporaries", "--remove", "--json"}},
     // --units: required; --plane: argument of io::import_recording (default: the sensor's
     // planes); --segment: parsed into ImportOptions::segments (default: none);
     // --particles: default from the sensor file.
@@ -145,12 +145,17 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "row_scaling"] = txt(pipeline::to_string(o.row_scaling));
     t[p + "constant_gas_permittivity"] = flag(o.constant_gas_permittivity);
     t[p + "force"] = flag(o.force);
+    t[p + "exclude_dead"] = flag(o.exclude_dead);
     t[p + "drift_correction"] = flag(o.drift_correction);
     t[p + "segment"] = txt(o.segment);
     t[p + "planes"] = txt(join(o.planes));
     const auto& q = o.preparation;
     t[p + "preparation.validation.threshold"] = num(q.validation.threshold);
     t[p + "preparation.validation.criterion"] = txt(calibration::to_string(q.validation.criterion));
+    t[p + "preparation.validation.start_offset_limit"] = num(q.validation.start_offset_limit);
+    t[p + "preparation.saturation.span_margin"] = num(q.saturation.span_margin);
+    t[p + "preparation.saturation.low_f"] = num(q.saturation.low_f);
+    t[p + "preparation.saturation.high_f"] = num(q.saturation.high_f);
     t[p + "preparation.median_window"] = num(q.median_window);
     t[p + "preparation.median_mode"] = txt(calibration::to_string(q.median_mode));
     t[p + "preparation.packing_fraction"] = num(q.packing_fraction);
@@ -160,6 +165,10 @@ std::map<std::string, Expected> library_defaults() {
     const std::string p = "pipeline::RunPreparationOptions.";
     t[p + "validation.threshold"] = num(q.validation.threshold);
     t[p + "validation.criterion"] = txt(calibration::to_string(q.validation.criterion));
+    t[p + "validation.start_offset_limit"] = num(q.validation.start_offset_limit);
+    t[p + "saturation.span_margin"] = num(q.saturation.span_margin);
+    t[p + "saturation.low_f"] = num(q.saturation.low_f);
+    t[p + "saturation.high_f"] = num(q.saturation.high_f);
     t[p + "median_window"] = num(q.median_window);
     t[p + "median_mode"] = txt(calibration::to_string(q.median_mode));
     t[p + "packing_fraction"] = num(q.packing_fraction);
@@ -261,6 +270,8 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "packed_end_s"] = num(o.packed_end_s);
     t[p + "frame_rate_hz"] = num(o.frame_rate_hz);
     t[p + "bubble_shapes"] = num(o.bubble_shapes);
+    t[p + "min_bubble_radius_m"] = num(o.min_bubble_radius_m);
+    t[p + "max_bubble_radius_m"] = num(o.max_bubble_radius_m);
     t[p + "mesh.spacing_m"] = num(o.mesh.spacing_m);
     t[p + "seed"] = num(static_cast<double>(o.seed));
   }
@@ -460,6 +471,8 @@ TEST(InvariantCliDefaults, EveryOptionOfEverySubcommandShowsTheLibraryDefault) {
       ASSERT_EQ(std::sscanf(text.c_str(), "%lf", &v), 1) << text;
       if (unit == 1.0)
         EXPECT_EQ(v, e.number) << field << ": CLI shows " << text;  // shortest round-trip text: exact
+      else if (std::isinf(e.number))
+        EXPECT_EQ(v * unit, e.number) << field << ": CLI shows " << text;  // no limit: -inf or inf
       else
         EXPECT_NEAR(v * unit, e.number, 1e-12 * std::abs(e.number)) << field << ": CLI shows " << text;
     }

@@ -22,6 +22,7 @@
 #include "ect/io/calibration_file.hpp"
 #include "ect/io/recording_file.hpp"
 #include "ect/io/sensitivity_file.hpp"
+#include "ect/io/tomogram_file.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
 #include "ect/sim/synthetic_recording.hpp"
 #include "support/support.hpp"
@@ -230,4 +231,45 @@ TEST(BadInputCliAgree, BrokenGasDerivativeIsRefusedAlikeByBoth) {
     };
     EXPECT_EQ(message(v.validate.err), message(v.reconstruct.err));
   }
+}
+
+// A channel stuck at 1 nF used to pass `ect validate` (the start offset was printed, not
+// judged). It fails now, naming the pair and the limit; `ect reconstruct` refuses it (a
+// dead channel) and images the run with the pair left out under --exclude-dead.
+TEST(BadInputCliAgree, StuckChannelFailsValidateAndIsExcludedOnRequest) {
+  const auto& f = files();
+  auto rec = io::read_recording(f.pass);
+  rec.planes[0].capacitance.row(4).setConstant(1e-9);  // pair index 4 = (1,6)
+  const std::string stuck = (f.dir / "stuck.h5").string();
+  io::write_recording(stuck, rec);
+  const auto v = ect_run("validate " + stuck + " --calibration " + f.cal);
+  EXPECT_EQ(v.code, 3) << v.out << v.err;
+  EXPECT_NE(v.out.find("plane P1, pair (1,6)"), std::string::npos) << v.out;
+  EXPECT_NE(v.out.find("limit 0.5"), std::string::npos) << v.out;
+  EXPECT_EQ(ect_run("validate " + f.pass + " --calibration " + f.cal).code, 0);  // the normal run passes
+  // It is saturated as well (1 nF is far beyond C_H); with both judgements off it passes.
+  EXPECT_NE(v.out.find("packed-bed frames saturated"), std::string::npos) << v.out;
+  const auto off = ect_run("validate " + stuck + " --calibration " + f.cal +
+                           " --start-offset-limit inf --saturation-span inf");
+  EXPECT_EQ(off.code, 0) << off.out << off.err;
+
+  const std::string tomo = (f.dir / "stuck-t.h5").string();
+  const std::string common = "reconstruct " + stuck + " --sensitivity " + f.s + " --calibration " + f.cal + " -o " + tomo;
+  const auto refused = ect_run(common);
+  EXPECT_EQ(refused.code, 1) << refused.err;
+  EXPECT_NE(refused.err.find("dead (constant) pair(s) (1,6)"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("--exclude-dead"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(tomo));
+  const auto excluded = ect_run(common + " --exclude-dead --json");
+  ASSERT_EQ(excluded.code, 0) << excluded.err;
+  const auto j = nlohmann::json::parse(excluded.out);
+  EXPECT_EQ(j["planes"][0]["excluded_pairs"], nlohmann::json::array({4}));
+  EXPECT_EQ(j["planes"][1]["excluded_pairs"], nlohmann::json::array());
+  EXPECT_EQ(j["validation"]["passed"], true);  // judged without the excluded pair
+  EXPECT_EQ(j["planes"][0]["flagged_frames"], 0);
+  const auto t = io::read_tomogram(tomo);
+  EXPECT_NE(t.parameters_json.find(R"x("dead_pairs_excluded":{"P1":["(1,6)"]})x"), std::string::npos)
+      << t.parameters_json;
+  fs::remove(tomo);
+  fs::remove(stuck);
 }

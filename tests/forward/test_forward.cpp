@@ -162,3 +162,31 @@ TEST(BadInputForward, InvalidMediaAndOptions) {
     EXPECT_NE(std::string(e.what()).find("spacing_m = -1"), std::string::npos) << e.what();
   }
 }
+
+// A mesh finer than max_cells is refused at once, before any 2-D storage: 1 um on the 300 mm
+// sensor would need about 2e11 cells (hundreds of TB); the message names spacing_m, the
+// cells, the estimated memory and the bound.
+TEST(BadInputMesh, TooFineAMeshIsRefusedBeforeItIsBuilt) {
+  const auto& s = test::thesis_sensor();
+  MeshOptions m;
+  m.spacing_m = 1e-6;
+  try {
+    forward::PolarMesh mesh(s, m);
+    ADD_FAILURE() << "built";
+  } catch (const OptionError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("spacing_m = 1e-06 m"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("max_cells = 5000000"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("estimated memory"), std::string::npos) << msg;
+  }
+  // The bound is on the cells actually built: the default mesh (177 157 cells) passes a bound
+  // just above it and is refused by one just below.
+  MeshOptions d;
+  const forward::PolarMesh built(s, d);
+  d.max_cells = built.cell_count();
+  EXPECT_NO_THROW((void)forward::PolarMesh(s, d));
+  d.max_cells = built.cell_count() - 1;
+  EXPECT_THROW((void)forward::PolarMesh(s, d), OptionError);
+  d.max_cells = 0;
+  EXPECT_THROW(d.validate(), OptionError);
+}

@@ -375,3 +375,85 @@ TEST(InvariantPipeline, RunStoppedMidwayLeavesNoOutput) {
   EXPECT_TRUE(std::filesystem::is_empty(dir));
   std::filesystem::remove_all(dir);
 }
+
+// Saturation limits default to +-inf in calibration::QualityOptions; the runs judge frames
+// against the calibration span (one span beyond C_L and C_H): a pair far above C_H in a
+// few bubbling frames flags exactly those frames, which are imaged as NaN.
+TEST(BadInputPipeline, SaturatedFramesAreFlaggedAgainstTheCalibrationSpan) {
+  const auto& r = default_run();
+  data::Recording rec = r.synth.run;
+  const auto& pc = r.calibration.plane(rec.planes[0].name);
+  const long a = rec.segment(data::kSegmentAnalysis).begin + 50;
+  for (long f = a; f < a + 5; ++f) rec.planes[0].capacitance(3, f) = pc.c_high[3] + 3.0 * (pc.c_high[3] - pc.c_low[3]);
+  const auto res = pipeline::reconstruct_run(rec, world().s, r.calibration, {});
+  const auto& p1 = res.tomogram.planes[0];
+  for (long f = 0; f < p1.porosity.cols(); ++f) {
+    const bool hit = f >= a && f < a + 5;
+    EXPECT_EQ(p1.frame_flags[f], hit ? calibration::kFrameSaturated : 0) << "frame " << f;
+    EXPECT_EQ(std::isnan(p1.porosity(p1.porosity.rows() / 2 + world().sensor.grid_size / 2, f)), hit) << f;
+  }
+  EXPECT_EQ(res.summary.planes[0].saturated_frames, 5);
+  EXPECT_EQ(res.summary.planes[0].flagged_frames, 5);
+  EXPECT_EQ(res.summary.planes[1].saturated_frames, 0);
+  bool noted = false;
+  for (const auto& n : res.summary.notes) noted = noted || n.find("5 frames flagged saturated") != std::string::npos;
+  EXPECT_TRUE(noted);
+  EXPECT_NE(res.tomogram.parameters_json.find(R"("saturation":{"high_f":null,"low_f":null,"span_margin":1.0})"),
+            std::string::npos)
+      << res.tomogram.parameters_json;
+  // Without the span limit (inf) nothing is flagged; a limit of 4 spans passes these frames too.
+  pipeline::ReconstructRunOptions off;
+  off.preparation.saturation.span_margin = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(pipeline::reconstruct_run(rec, world().s, r.calibration, off).summary.planes[0].flagged_frames, 0);
+  off.preparation.saturation.span_margin = 4.0;
+  EXPECT_EQ(pipeline::reconstruct_run(rec, world().s, r.calibration, off).summary.planes[0].flagged_frames, 0);
+  // A saturated packed-bed frame fails the drift check (nothing is imaged).
+  rec.planes[1].capacitance(7, 3) = pc.c_high[7] * 10.0;
+  try {
+    (void)pipeline::reconstruct_run(rec, world().s, r.calibration, {});
+    ADD_FAILURE() << "no ValidationFailed";
+  } catch (const pipeline::ValidationFailed& e) {
+    EXPECT_NE(std::string(e.what()).find("packed-bed segments are at a saturation limit"), std::string::npos)
+        << e.what();
+    EXPECT_EQ(e.report().planes[1].saturated_frames, 1);
+  }
+}
+
+// A dead pair (0 F in every frame) is refused; --exclude-dead leaves its row out of the
+// plane's reconstruction (a reconstructor of the reduced S) and records it. Then what the
+// dead channel reads cannot matter: the image is the same, bit for bit, for a channel at 0 F
+// or stuck at 1 nF, and the other plane equals the undamaged run's.
+TEST(BadInputPipeline, ExcludedDeadPairIsLeftOutAndRecorded) {
+  const auto& r = default_run();
+  data::Recording rec = r.synth.run;
+  rec.planes[0].capacitance.row(5).setZero();  // pair index 5 = (1,7)
+  EXPECT_THROW((void)pipeline::reconstruct_run(rec, world().s, r.calibration, {}), DataError);
+  const auto clean = pipeline::reconstruct_run(r.synth.run, world().s, r.calibration, {});
+  pipeline::ReconstructRunOptions ex;
+  ex.exclude_dead = true;
+  const auto excluded = pipeline::reconstruct_run(rec, world().s, r.calibration, ex);
+  EXPECT_TRUE(excluded.summary.validation.passed);  // the pair is not judged either
+  EXPECT_EQ(excluded.summary.planes[0].excluded_pairs, std::vector<int>{5});
+  EXPECT_TRUE(excluded.summary.planes[1].excluded_pairs.empty());
+  EXPECT_EQ(excluded.summary.planes[0].flagged_frames, 0);
+  EXPECT_NE(excluded.tomogram.parameters_json.find(R"x("dead_pairs_excluded":{"P1":["(1,7)"]})x"), std::string::npos)
+      << excluded.tomogram.parameters_json;
+  data::Recording stuck = r.synth.run;
+  stuck.planes[0].capacitance.row(5).setConstant(1e-9);
+  const auto excluded_stuck = pipeline::reconstruct_run(stuck, world().s, r.calibration, ex);
+  EXPECT_EQ(excluded_stuck.summary.planes[0].flagged_frames, 0);
+  EXPECT_TRUE(excluded_stuck.tomogram.planes[0].porosity.cwiseEqual(excluded.tomogram.planes[0].porosity).count() ==
+              (excluded.tomogram.planes[0].porosity.array() == excluded.tomogram.planes[0].porosity.array()).count())
+      << "the excluded pair's readings changed the image";
+  const auto& a = excluded.tomogram.planes[0].porosity;
+  const auto& c = clean.tomogram.planes[0].porosity;
+  double diff = 0.0;
+  for (long f = 0; f < a.cols(); ++f)
+    for (long p = 0; p < a.rows(); ++p)
+      if (std::isfinite(a(p, f)) && std::isfinite(c(p, f))) diff = std::max<double>(diff, std::abs(a(p, f) - c(p, f)));
+  EXPECT_GT(diff, 0.0);  // one pair fewer: a different image
+  // The other plane uses the full S: identical to the undamaged run (NaN outside the mask in both).
+  const auto& b = excluded.tomogram.planes[1].porosity;
+  const auto& d = clean.tomogram.planes[1].porosity;
+  EXPECT_EQ((b.array() == d.array()).count(), (d.array() == d.array()).count());
+}

@@ -14,11 +14,37 @@ void QualityOptions::validate() const {
           "saturation_high_f", saturation_high_f, "> saturation_low_f = " + detail::to_text(saturation_low_f));
   require(std::isfinite(dead_tolerance_f) && dead_tolerance_f >= 0.0, "quality options", "dead_tolerance_f",
           dead_tolerance_f, "finite and >= 0 F");
+  require(pair_low_f.size() == pair_high_f.size(), "quality options", "pair_high_f size", pair_high_f.size(),
+          "= pair_low_f size " + std::to_string(pair_low_f.size()));
+}
+
+void SaturationOptions::validate() const {
+  require(!std::isnan(low_f) && low_f != std::numeric_limits<double>::infinity(), "saturation options", "low_f",
+          low_f, "a number or -inf [F]");
+  require(!std::isnan(high_f) && high_f > low_f, "saturation options", "high_f", high_f,
+          "> low_f = " + detail::to_text(low_f) + " F");
+  require(span_margin > 0.0, "saturation options", "span_margin", span_margin,
+          "> 0 (calibration spans beyond C_L and C_H; inf = no per-pair limit)");
+}
+
+QualityOptions quality_options(const SaturationOptions& s, const data::PlaneCalibration& plane) {
+  s.validate();
+  QualityOptions q;
+  q.saturation_low_f = s.low_f;
+  q.saturation_high_f = s.high_f;
+  if (std::isinf(s.span_margin)) return q;
+  const Eigen::ArrayXd span = (plane.c_high - plane.c_low).array();
+  q.pair_low_f = plane.c_low.array() - s.span_margin * span;
+  q.pair_high_f = plane.c_high.array() + s.span_margin * span;
+  return q;
 }
 
 FrameQuality assess_quality(const Eigen::Ref<const Eigen::MatrixXd>& raw, const QualityOptions& options) {
   options.validate();
   const Eigen::Index pairs = raw.rows();
+  const bool per_pair = options.pair_low_f.size() > 0;
+  require(!per_pair || options.pair_low_f.size() == pairs, "quality options", "pair_low_f size",
+          options.pair_low_f.size(), "= pairs of the block " + std::to_string(pairs));
   const Eigen::Index frames = raw.cols();
   FrameQuality q;
   q.frame_flags.assign(static_cast<std::size_t>(frames), 0);
@@ -37,7 +63,8 @@ FrameQuality assess_quality(const Eigen::Ref<const Eigen::MatrixXd>& raw, const 
         ++q.non_finite_values;
         continue;
       }
-      if (v <= options.saturation_low_f || v >= options.saturation_high_f) {
+      if (v <= options.saturation_low_f || v >= options.saturation_high_f ||
+          (per_pair && (v <= options.pair_low_f(m) || v >= options.pair_high_f(m)))) {
         flags |= kFrameSaturated;
         ++q.pair_saturated_frames[mi];
       }

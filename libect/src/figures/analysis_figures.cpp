@@ -274,18 +274,40 @@ plot::LineChart versus_pressure_chart(const ea::SeriesComparison& c, const std::
 
 // ---------------------------------------------------------------- writing
 
+namespace {
+// Each file of a figure under "<file>.tmp-<pid>" first, renamed when complete: an error or
+// a signal never leaves a partial (0-byte) PNG.
+template <class Picture>
+std::vector<std::string> write_figure_files(const Picture& p, const fs::path& stem, const FigureOptions& o) {
+  const std::string tmp = ".tmp-" + std::to_string(::getpid());
+  std::vector<std::string> files;
+  for (const char* ext : {".png", ".svg", ".csv"}) {
+    const std::string target = stem.string() + ext, staged = target + tmp;
+    try {
+      if (ext[1] == 'p')
+        plot::write_png(p, staged, o.size);
+      else if (ext[1] == 's')
+        plot::write_svg(p, staged, o.size);
+      else
+        plot::write_csv(p, staged);
+      fs::rename(staged, target);
+    } catch (...) {
+      std::error_code ec;
+      fs::remove(staged, ec);
+      throw;
+    }
+    files.push_back(target);
+  }
+  return files;
+}
+}  // namespace
+
 std::vector<std::string> write_figure(const plot::LineChart& chart, const fs::path& stem, const FigureOptions& o) {
-  plot::write_png(chart, stem.string() + ".png", o.size);
-  plot::write_svg(chart, stem.string() + ".svg", o.size);
-  plot::write_csv(chart, stem.string() + ".csv");
-  return {stem.string() + ".png", stem.string() + ".svg", stem.string() + ".csv"};
+  return write_figure_files(chart, stem, o);
 }
 
 std::vector<std::string> write_figure(const plot::Heatmap& map, const fs::path& stem, const FigureOptions& o) {
-  plot::write_png(map, stem.string() + ".png", o.size);
-  plot::write_svg(map, stem.string() + ".svg", o.size);
-  plot::write_csv(map, stem.string() + ".csv");
-  return {stem.string() + ".png", stem.string() + ".svg", stem.string() + ".csv"};
+  return write_figure_files(map, stem, o);
 }
 
 namespace {

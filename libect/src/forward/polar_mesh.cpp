@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "ect/core/error.hpp"
@@ -61,6 +62,8 @@ void MeshOptions::validate() const {
           "1 <= edge_grading <= 4");
   require(interior_spacing_factor >= 0.25 && interior_spacing_factor <= 8, "MeshOptions",
           "interior_spacing_factor", interior_spacing_factor, "0.25 <= factor <= 8");
+  require(max_cells >= 1 && max_cells <= 1'000'000'000, "MeshOptions", "max_cells", max_cells,
+          "1 <= max_cells <= 1e9 (node indices are int)");
 }
 
 PolarMesh::PolarMesh(const geometry::Sensor& s, const MeshOptions& options)
@@ -70,6 +73,20 @@ PolarMesh::PolarMesh(const geometry::Sensor& s, const MeshOptions& options)
   const double h = options.spacing_m;
   const int ref = options.refinement;
   const double tol = 1e-12;
+
+  // Mesh size bound, checked on the cell counts before any per-node or per-angle storage
+  // is allocated (a spacing of 1 um on a 300 mm sensor would ask for terabytes).
+  const auto refuse_if_too_large = [&](double cells) {
+    if (cells <= static_cast<double>(options.max_cells)) return;
+    char text[160];
+    std::snprintf(text, sizeof text, "a mesh of at most max_cells = %ld cells (this sensor: about %.3g cells, "
+                  "estimated memory %.3g GB; bound %.3g GB)", options.max_cells, cells,
+                  cells * kMeshBytesPerCell / 1e9, static_cast<double>(options.max_cells) * kMeshBytesPerCell / 1e9);
+    detail::fail_require("MeshOptions", "spacing_m", detail::to_text(h) + " m (x refinement " +
+                         std::to_string(ref) + ")", text);
+  };
+  // A lower estimate first (uniform segments), so that the 1-D grids below stay small too.
+  refuse_if_too_large(ref * std::ceil(s.screen_radius_m / h) * ref * std::ceil(kTwoPi * s.electrode_radius_m / h));
 
   // Radial grid: breakpoints at every interface and conductor radius.
   std::vector<double> rb = {0.0, s.pipe_inner_radius_m, s.pipe_outer_radius_m, s.electrode_radius_m,
@@ -122,6 +139,8 @@ PolarMesh::PolarMesh(const geometry::Sensor& s, const MeshOptions& options)
   for (double& t : theta_) t = wrap_angle(t);
   // theta_ is increasing except possibly for wrap at the end; rotate so it starts at its minimum.
   std::rotate(theta_.begin(), std::min_element(theta_.begin(), theta_.end()), theta_.end());
+
+  refuse_if_too_large(static_cast<double>(ring_count() - 1) * angular_count());
 
   const int nr = ring_count(), nt = angular_count();
   auto ring_of = [&](double radius) {

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "ect/calibration/gas.hpp"
@@ -41,6 +42,7 @@ void RunPreparationOptions::validate() const {
           "packing_fraction", packing_fraction, "0 (from the sensor file) or 0 < alpha < 1");
   require(median_window >= 1 && median_window % 2 == 1, "RunPreparationOptions", "median_window", median_window,
           "odd and >= 1 (1 = no median)");
+  saturation.validate();
 }
 
 void ReconstructRunOptions::validate() const {
@@ -73,6 +75,8 @@ std::string ReconstructRunSummary::to_json() const {
   for (const auto& p : planes) {
     j["planes"].push_back({{"name", p.name},
                            {"flagged_frames", p.flagged_frames},
+                           {"saturated_frames", p.saturated_frames},
+                           {"excluded_pairs", p.excluded_pairs},
                            {"drift_mean_normalised", p.drift_mean_normalised},
                            {"iterations_mean", p.reconstruction.iterations_mean},
                            {"diverged", p.reconstruction.diverged},
@@ -157,6 +161,42 @@ double concentration_gas_permittivity(const data::Recording& rec, bool constant_
   return calibration::gas_permittivity(recording_gas(rec), rec.conditions.pressure_pa, rec.conditions.temperature_k);
 }
 
+// Step 4: the drift check and start offsets (calibration::validate_calibration with `vo`),
+// and the packed-bed frames at a saturation limit, which make the check meaningless: any
+// fails its plane. Pairs in vo.excluded_pairs are not judged.
+calibration::ValidationReport judge_packed_beds(const data::Recording& rec, const data::Calibration& cal,
+                                                const RunPreparationOptions& options,
+                                                const calibration::ValidationOptions& vo) {
+  calibration::ValidationReport report = calibration::validate_calibration(rec, cal, vo);
+  for (std::size_t k = 0; k < rec.planes.size(); ++k) {
+    const auto& plane = rec.planes[k];
+    auto q = calibration::quality_options(options.saturation, cal.plane(plane.name));
+    if (const auto ex = vo.excluded_pairs.find(plane.name); ex != vo.excluded_pairs.end() && q.pair_low_f.size() > 0)
+      for (const int m : ex->second) {
+        q.pair_low_f(m) = -std::numeric_limits<double>::infinity();
+        q.pair_high_f(m) = std::numeric_limits<double>::infinity();
+      }
+    auto& pv = report.planes[k];
+    std::vector<int> pairs;
+    for (const char* name : {data::kSegmentPackedStart, data::kSegmentPackedEnd}) {
+      const auto& seg = rec.segment(name);
+      const auto quality = calibration::assess_quality(plane.capacitance.middleCols(seg.begin, seg.size()), q);
+      pv.saturated_frames += quality.saturated_frames;
+      pairs.insert(pairs.end(), quality.saturated_pairs.begin(), quality.saturated_pairs.end());
+    }
+    std::sort(pairs.begin(), pairs.end());
+    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+    for (std::size_t i = 0; i < pairs.size() && i < 8; ++i)
+      pv.saturated_pairs += (i ? ", " : "") + calibration::pair_label(rec.electrode_count, pairs[i]);
+    if (pairs.size() > 8) pv.saturated_pairs += ", ...";
+    if (pv.saturated_frames > 0) {
+      pv.passed = false;
+      report.passed = false;
+    }
+  }
+  return report;
+}
+
 PreparedRun prepare_run(const data::Recording& input, const data::Calibration& calibration_in,
                         const data::SensitivityMatrix* s, const RunPreparationOptions& options) {
   // 1. Consistency.
@@ -220,7 +260,7 @@ PreparedRun prepare_run(const data::Recording& input, const data::Calibration& c
 
   // 4. Drift check.
   if (rec.has_segment(data::kSegmentPackedStart) && rec.has_segment(data::kSegmentPackedEnd)) {
-    prep.validation = calibration::validate_calibration(rec, prep.calibration, options.validation);
+    prep.validation = judge_packed_beds(rec, prep.calibration, options, options.validation);
     prep.validated = true;
   } else {
     prep.notes.push_back("no packed-start/packed-end segments: drift check and drift correction skipped");
@@ -249,32 +289,6 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   const double alpha = prep.packing_fraction;
   const double p_run = rec->conditions.pressure_pa;
   sum.notes = std::move(prep.notes);
-  const bool have_segments = prep.validated;
-  if (have_segments) {
-    sum.validation = std::move(prep.validation);
-    sum.validated = true;
-    if (!sum.validation.passed && !options.force)
-      throw ValidationFailed("calibration drift check failed: plane " + sum.validation.worst_plane + " changed by " +
-                                 detail::to_text(sum.validation.worst_statistic) + " (normalised) between the packed "
-                                 "bed at the start and at the end, threshold " +
-                                 detail::to_text(options.preparation.validation.threshold) +
-                                 "; use --force to image it anyway",
-                             sum.validation);
-    sum.forced = !sum.validation.passed;
-  }
-
-  // 5. Drift-corrected calibration from the packed bed at the start.
-  std::vector<double> drift_mean(rec->planes.size(), 0.0);
-  if (options.drift_correction && have_segments) {
-    calibration::DriftOptions dopt;
-    dopt.reference = options.drift_reference;
-    const auto dc = calibration::correct_drift(*rec, cal, dopt);
-    cal = dc.calibration;
-    for (std::size_t p = 0; p < dc.planes.size(); ++p) drift_mean[p] = dc.planes[p].mean_normalised;
-    sum.notes.push_back("drift-corrected calibration (C_H from the " + calibration::to_string(dopt.reference) +
-                        " packed bed)");
-  }
-
   // Frame range.
   long f0 = 0, f1 = rec->frame_count();
   if (!options.segment.empty()) {
@@ -292,6 +306,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   // unless forced; a forced run records the pairs in the tomogram's parameters. (In
   // noise-free synthetic data the pairs do not vary: nothing is flagged.)
   nlohmann::json dead_json = nlohmann::json::object();
+  std::vector<std::vector<int>> dead_of(rec->planes.size());  // dead pairs per plane, ascending
   {
     std::vector<std::pair<long, long>> ranges = {{f0, f1}};
     if (rec->has_segment(data::kSegmentAnalysis)) {
@@ -328,6 +343,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
       }
       if (dead.empty()) continue;
       std::sort(dead.begin(), dead.end());
+      dead_of[pi] = dead;
       std::string list;
       for (int m : dead) {
         const auto& [a, b] = pairs_ab[static_cast<std::size_t>(m)];
@@ -338,11 +354,43 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
       if (first.empty())
         first = "plane " + plane.name + ": " + std::to_string(dead.size()) + " dead (constant) pair(s) " + list;
       sum.notes.push_back("plane " + plane.name + ": dead (constant) pairs " + list +
-                          (options.force ? " imaged anyway (--force)" : ""));
+                          (options.exclude_dead ? " excluded from the reconstruction (--exclude-dead)"
+                           : options.force      ? " imaged anyway (--force)"
+                                                : ""));
     }
-    if (!first.empty() && !options.force)
+    if (!first.empty() && !options.force && !options.exclude_dead)
       throw DataError("reconstruct: " + first + " while the other pairs vary: a broken or stuck channel; check the "
-                      "instrument, or use --force to image it anyway (the pairs are recorded in the tomogram)");
+                      "instrument, or use --exclude-dead to leave the pairs out, or --force to image them anyway (the "
+                      "pairs are recorded in the tomogram)");
+  }
+
+  // Dead pairs left out (exclude_dead) are not judged by the drift check either.
+  if (options.exclude_dead && prep.validated) {
+    calibration::ValidationOptions vo = options.preparation.validation;
+    for (std::size_t pi = 0; pi < rec->planes.size(); ++pi)
+      if (!dead_of[pi].empty()) vo.excluded_pairs[rec->planes[pi].name] = dead_of[pi];
+    if (!vo.excluded_pairs.empty()) prep.validation = judge_packed_beds(*rec, cal, options.preparation, vo);
+  }
+
+  const bool have_segments = prep.validated;
+  if (have_segments) {
+    sum.validation = std::move(prep.validation);
+    sum.validated = true;
+    if (!sum.validation.passed && !options.force)
+      throw ValidationFailed(sum.validation.failure_reason() + "; use --force to image it anyway", sum.validation);
+    sum.forced = !sum.validation.passed;
+  }
+
+  // 5. Drift-corrected calibration from the packed bed at the start.
+  std::vector<double> drift_mean(rec->planes.size(), 0.0);
+  if (options.drift_correction && have_segments) {
+    calibration::DriftOptions dopt;
+    dopt.reference = options.drift_reference;
+    const auto dc = calibration::correct_drift(*rec, cal, dopt);
+    cal = dc.calibration;
+    for (std::size_t p = 0; p < dc.planes.size(); ++p) drift_mean[p] = dc.planes[p].mean_normalised;
+    sum.notes.push_back("drift-corrected calibration (C_H from the " + calibration::to_string(dopt.reference) +
+                        " packed bed)");
   }
 
   // 6. Operator, built once for all planes.
@@ -355,6 +403,20 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   sum.relaxation = recon.relaxation();
   sum.relaxation_limit = recon.relaxation_limit();
   sum.sigma_max = recon.sigma_max();
+  // exclude_dead: per plane with dead pairs, a reconstructor of S without their rows, built
+  // whole from the reduced matrix (the kept rows in ascending pair order).
+  std::vector<std::vector<Eigen::Index>> kept_rows(rec->planes.size());
+  std::vector<std::unique_ptr<const reconstruct::Reconstructor>> reduced(rec->planes.size());
+  if (options.exclude_dead)
+    for (const std::size_t pi : plane_index) {
+      if (dead_of[pi].empty()) continue;
+      for (Eigen::Index r = 0; r < sm.rows(); ++r)
+        if (!std::binary_search(dead_of[pi].begin(), dead_of[pi].end(), static_cast<int>(r))) kept_rows[pi].push_back(r);
+      if (kept_rows[pi].empty())
+        throw DataError("reconstruct: plane " + rec->planes[pi].name + ": every pair is dead; nothing to image");
+      reduced[pi] = std::make_unique<const reconstruct::Reconstructor>(sm(kept_rows[pi], Eigen::all),
+                                                                        options.reconstruction);
+    }
 
   concentration::ConcentrationOptions copt;
   copt.model = options.model;
@@ -392,7 +454,13 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
                            {"median_window", options.preparation.median_window},
                            {"drift_correction", options.drift_correction && have_segments},
                            {"segment", options.segment}};
-  if (!dead_json.empty()) params["dead_pairs_forced"] = dead_json;
+  if (!dead_json.empty()) params[options.exclude_dead ? "dead_pairs_excluded" : "dead_pairs_forced"] = dead_json;
+  {
+    const auto& sat = options.preparation.saturation;
+    const auto limit = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+    params["saturation"] = {{"low_f", limit(sat.low_f)}, {"high_f", limit(sat.high_f)},
+                            {"span_margin", limit(sat.span_margin)}};
+  }
   if (!std::isfinite(recon.tikhonov_t())) params["tikhonov_t"] = nullptr;
   header.parameters_json = params.dump();
   header.provenance = std::string("libect ") + kVersion + " pipeline::reconstruct_run";
@@ -433,17 +501,51 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
     ps.name = plane.name;
     ps.drift_mean_normalised = drift_mean[plane_index[oi]];
     const auto raw = plane.capacitance.middleCols(f0, nf);
-    const auto quality = calibration::assess_quality(raw);
+    // Saturation limits from the calibration; pairs judged dead (forced or excluded) are
+    // not judged again (a channel at 0 F would flag every frame).
+    calibration::QualityOptions qopt = calibration::quality_options(options.preparation.saturation, cal.plane(plane.name));
+    for (const int d : dead_of[plane_index[oi]])
+      if (qopt.pair_low_f.size() > 0) {
+        qopt.pair_low_f(d) = -std::numeric_limits<double>::infinity();
+        qopt.pair_high_f(d) = std::numeric_limits<double>::infinity();
+      }
+    const auto quality = calibration::assess_quality(raw, qopt);
+    ps.saturated_frames = quality.saturated_frames;
+    if (quality.saturated_frames > 0) {
+      std::string list;
+      for (const int m : quality.saturated_pairs) {
+        if (list.size() > 60) {
+          list += ", ...";
+          break;
+        }
+        const auto& [a, b] = pairs[static_cast<std::size_t>(m)];
+        list += (list.empty() ? "" : ", ") + ("(" + std::to_string(a + 1) + "," + std::to_string(b + 1) + ")");
+      }
+      sum.notes.push_back("plane " + plane.name + ": " + std::to_string(quality.saturated_frames) +
+                          " frames flagged saturated (imaged as NaN), pairs " + list);
+    }
+    const reconstruct::Reconstructor& plane_recon = reduced[plane_index[oi]] ? *reduced[plane_index[oi]] : recon;
+    const std::vector<Eigen::Index>& kept = kept_rows[plane_index[oi]];
+    if (reduced[plane_index[oi]])
+      for (const int d : dead_of[plane_index[oi]]) ps.excluded_pairs.push_back(d);
+    Eigen::MatrixXd cn_kept;
     const calibration::Normaliser normaliser(cal.plane(plane.name));
     ps.reconstruction.method = options.reconstruction.method;  // what an empty run reports
     for (long b0 = 0; b0 < nf; b0 += block) {
       const long cnt = std::min(block, nf - b0);
       auto cnb = cn.leftCols(cnt);
       normaliser.apply(raw.middleCols(b0, cnt), cnb);
+      if (!kept.empty()) {
+        cn_kept = cnb(kept, Eigen::all);  // the rows of the kept pairs
+        for (const int d : dead_of[plane_index[oi]]) cnb.row(d).setZero();  // not checked below
+      }
       if (options.reconstruction.nonfinite == reconstruct::NonFinitePolicy::kReject)
         reject_nonfinite(cnb, plane.name, f0 + b0, pairs);
       if (k.cols() != cnt) k.resize(nm, cnt);  // only for a last, shorter block
-      reconstruct::append(ps.reconstruction, recon.reconstruct(cnb, k, workspace));
+      if (kept.empty())
+        reconstruct::append(ps.reconstruction, recon.reconstruct(cnb, k, workspace));
+      else
+        reconstruct::append(ps.reconstruction, plane_recon.reconstruct(cn_kept, k, workspace));
       for (long f = 0; f < cnt; ++f) {
         unsigned char fl = quality.frame_flags[static_cast<std::size_t>(b0 + f)];
         if (!std::isfinite(k.col(f).sum())) fl |= calibration::kFrameNonFinite;

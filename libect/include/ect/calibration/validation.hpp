@@ -12,8 +12,13 @@
 // Verdict: criterion plane-mean fails if |plane_mean_delta| > threshold on any plane;
 // pair-max fails if max_abs_delta > threshold on any plane. Both statistics are always
 // reported. start_offset (plane mean of packed-start normalised with the ORIGINAL
-// calibration, minus 1) shows how far the calibration drifted before the run.
+// calibration, minus 1) shows how far the calibration drifted before the run, and is
+// judged per pair: a plane also fails if any pair's packed-start bed, normalised with the
+// original calibration, is more than start_offset_limit from 1 (default 0.5: the packed
+// bed reads closer to the empty-vessel calibration than to the packed-bed one, e.g. a
+// channel stuck at 1 nF or at 0 F, or a calibration of another sensor or day).
 #include <array>
+#include <map>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -40,10 +45,18 @@ inline ValidationCriterion validation_criterion_from_string(std::string_view s) 
 // The one place this value is typed; the CLI shows it through its bound default.
 inline constexpr double kDriftThreshold = 0.05;
 
+// Largest allowed |n_start,m - 1| of any pair, n_start,m the packed-start bed normalised with
+// the calibration as given (before drift correction), in normalised units (see above).
+inline constexpr double kStartOffsetLimit = 0.5;
+
 struct ValidationOptions {
   double threshold = kDriftThreshold;  // allowed change in normalised capacitance
   ValidationCriterion criterion = ValidationCriterion::kPlaneMean;
-  void validate() const;    // 0 < threshold, finite
+  double start_offset_limit = kStartOffsetLimit;  // allowed |n_start,m - 1| per pair (inf = not judged)
+  // Pairs (0-based indices) left out of every statistic, per plane name: the dead pairs a
+  // run excludes from its reconstruction (pipeline::ReconstructRunOptions::exclude_dead).
+  std::map<std::string, std::vector<int>> excluded_pairs;
+  void validate() const;    // 0 < threshold, finite; start_offset_limit > 0
 };
 
 struct PlaneValidation {
@@ -56,8 +69,16 @@ struct PlaneValidation {
   int worst_pair = -1;          // pair index (0-based) of max_abs_delta
   std::string worst_pair_label; // "(a,b)", 1-based electrodes
   double start_offset = 0;      // drift of the packed-start bed against the original calibration
+  double max_abs_start_offset = 0;      // max_m |n_start,m - 1| (original calibration)
+  std::string start_offset_pair_label;  // "(a,b)" of max_abs_start_offset
+  bool start_offset_passed = true;      // max_abs_start_offset <= start_offset_limit
+  // Frames of the packed segments at a saturation limit (filled by pipeline::prepare_run,
+  // which knows the saturation options; any fails the plane).
+  long saturated_frames = 0;
+  std::string saturated_pairs;  // "(a,b), (c,d)": the pairs at a limit in those frames
   double statistic = 0;         // the value compared with the threshold (per criterion)
-  bool passed = true;
+  bool drift_passed = true;     // statistic <= threshold
+  bool passed = true;           // drift, start offset and saturation all pass
 };
 
 struct ValidationReport {
@@ -69,8 +90,11 @@ struct ValidationReport {
   bool passed = true;
   std::string worst_plane;      // plane with the largest statistic
   double worst_statistic = 0;
+  double start_offset_limit = kStartOffsetLimit;
   // JSON object with all fields above (criterion as its enum string).
   std::string to_json() const;
+  // Why the check failed, one sentence naming the first failing plane ("" if passed).
+  std::string failure_reason() const;
 };
 
 // Throws DataError if a packed segment is missing (naming it), the recording and the

@@ -35,8 +35,18 @@ struct MeshOptions {
   // (one-sided); p = 1 is uniform. p = 3 restores second-order convergence of the
   // inter-electrode capacitances (measured order 1.9; p = 1 gives order 1) (docs/forward-solver.md).
   double edge_grading = 3.0;
+  // Largest mesh the constructor builds (cells); a finer one is refused before anything
+  // 2-D is allocated, naming spacing_m, the cell count and the estimated memory
+  // (kMeshBytesPerCell). 5e6 cells: about 9.5 GB; 28x the default mesh of the 300 mm sensor
+  // (177 157 cells at 2.3 mm), 6.6x the finest of the convergence sweep (docs/forward-solver.md).
+  long max_cells = 5'000'000;
   void validate() const;
 };
+
+// Peak memory of `ect sensitivity` per mesh cell [bytes], measured on pvc300-12e: 293 MB at
+// 177 157 cells (2.3 mm), 1.64 GB at 907 201 cells (1 mm), i.e. 1 650-1 890 B per cell
+// (docs/reliability.md, "Mesh size bound"). Used only to state the memory a refused mesh needs.
+inline constexpr double kMeshBytesPerCell = 1900.0;
 
 enum class Region : unsigned char { kInterior = 0, kWall = 1, kGap = 2 };
 

@@ -31,6 +31,7 @@
 #include "ect/calibration/drift.hpp"
 #include "ect/calibration/gas.hpp"
 #include "ect/calibration/median.hpp"
+#include "ect/calibration/quality.hpp"
 #include "ect/calibration/validation.hpp"
 #include "ect/concentration/concentration.hpp"
 #include "ect/core/error.hpp"
@@ -95,6 +96,11 @@ struct RunPreparationOptions {
   int median_window = 1;  // 1 = off; odd N > 1 = median over N frames
   calibration::MedianMode median_mode = calibration::MedianMode::kDecimate;
   double packing_fraction = 0.0;  // alpha; 0 = from the sensor file
+  // Saturation limits (instrument range, and by default one calibration span beyond C_L and
+  // C_H per pair, calibration/quality.hpp), judged against the calibration of step 3: a
+  // packed-bed frame at a limit fails the drift check (PlaneValidation::saturated_frames);
+  // an imaged frame at a limit is flagged (kFrameSaturated) and imaged as NaN.
+  calibration::SaturationOptions saturation;
   void validate() const;  // throws OptionError naming the field
 };
 
@@ -115,6 +121,10 @@ struct ReconstructRunOptions {
   bool constant_gas_permittivity = false;
   RunPreparationOptions preparation;  // median, pressure correction, drift check, alpha
   bool force = false;                 // image a run that fails validation, or has dead (constant) pairs
+  // Dead (constant) pairs of a plane are left out of its reconstruction (their rows of S and
+  // of the measurement: a reconstructor of the reduced S) instead of refusing the run; the
+  // pairs are recorded in the tomogram's parameters ("dead_pairs_excluded").
+  bool exclude_dead = false;
   bool drift_correction = true;
   calibration::DriftReference drift_reference = calibration::DriftReference::kStart;
   std::string segment;    // "" = every frame; else only this segment
@@ -133,6 +143,8 @@ struct PlaneRunSummary {
   reconstruct::ReconstructionSummary reconstruction;
   concentration::ConcentrationSummary concentration;
   long flagged_frames = 0;
+  long saturated_frames = 0;           // of flagged_frames: a pair at a saturation limit
+  std::vector<int> excluded_pairs;     // pair indices (0-based) left out (exclude_dead)
   double drift_mean_normalised = 0.0;  // drift of the packed-start bed vs the calibration
 };
 
