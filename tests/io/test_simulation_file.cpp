@@ -134,12 +134,13 @@ void stream(const std::string& path, const SimulationFile& s, const SimulationWr
   w.finish(s.summary);
 }
 
+// (Empty data may have a null pointer, which memcmp must not get: UBSan found it.)
 bool bits_equal(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   return a.size() == b.size() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+         (a.size() == 0 || std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0);
 }
 bool bits_equal(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0);
 }
 
 // Positions, velocities and diameters bit-identical.
