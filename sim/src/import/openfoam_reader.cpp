@@ -10,6 +10,7 @@
 #include "ect/core/error.hpp"
 #include "ect/core/hash.hpp"
 #include "ect/version.hpp"
+#include "parse_number.hpp"
 
 namespace ect::sim::import {
 namespace {
@@ -23,19 +24,8 @@ std::string num_text(double v) {
   return o.str();
 }
 
-bool parse_double(const std::string& t, double& v) {
-  if (t.empty()) return false;
-  char* end = nullptr;
-  v = std::strtod(t.c_str(), &end);
-  return end == t.c_str() + t.size() && std::isfinite(v);
-}
-
-bool parse_long(const std::string& t, long& v) {
-  if (t.empty()) return false;
-  char* end = nullptr;
-  v = std::strtol(t.c_str(), &end, 10);
-  return end == t.c_str() + t.size();
-}
+using detail::parse_double;
+using detail::parse_long;
 
 // Lazy tokenizer of OpenFOAM dictionary text: punctuation ( ) { } [ ] ; as single tokens,
 // everything else split at white space and punctuation; // and /* */ comments skipped;

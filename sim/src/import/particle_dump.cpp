@@ -11,6 +11,7 @@
 #include "ect/core/hash.hpp"
 #include "ect/sim/dpm/mapping.hpp"
 #include "ect/version.hpp"
+#include "parse_number.hpp"
 
 namespace ect::sim::import {
 namespace {
@@ -36,19 +37,8 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-bool parse_double(const std::string& t, double& v) {
-  if (t.empty()) return false;
-  char* end = nullptr;
-  v = std::strtod(t.c_str(), &end);
-  return end == t.c_str() + t.size() && std::isfinite(v);
-}
-
-bool parse_long(const std::string& t, long& v) {
-  if (t.empty()) return false;
-  char* end = nullptr;
-  v = std::strtol(t.c_str(), &end, 10);
-  return end == t.c_str() + t.size();
-}
+using detail::parse_double;
+using detail::parse_long;
 
 // Line reader that names the file and line in its errors.
 class DumpReader {
