@@ -13,6 +13,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "ect/data/calibration.hpp"
 #include "ect/data/recording.hpp"
@@ -173,6 +174,18 @@ inline data::Tomogram make_tomogram(const geometry::Sensor& s, long frames, int 
 }
 
 // Opens a file read-write with the plain C API (for tests that damage files).
+// True if some message contains `needle`; all messages joined (for failure output).
+inline bool any_contains(const std::vector<std::string>& v, const std::string& needle) {
+  for (const auto& s : v)
+    if (s.find(needle) != std::string::npos) return true;
+  return false;
+}
+inline std::string joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += x + " | ";
+  return s;
+}
+
 inline h5::Id open_rw(const std::string& path) {
   h5::silence_error_stack();
   return h5::Id(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));

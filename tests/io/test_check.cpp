@@ -18,18 +18,6 @@ using namespace ect::io::test;
 
 namespace {
 
-bool any_contains(const std::vector<std::string>& v, const std::string& needle) {
-  for (const auto& s : v)
-    if (s.find(needle) != std::string::npos) return true;
-  return false;
-}
-
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += x + " | ";
-  return s;
-}
-
 }  // namespace
 
 TEST(UnitCheckFile, ValidFilesOfEveryKindPass) {

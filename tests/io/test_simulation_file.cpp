@@ -229,18 +229,6 @@ void edit_doubles(const std::string& path, const std::string& name, const std::f
   ASSERT_GE(H5Dwrite(ds.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), 0);
 }
 
-bool any_contains(const std::vector<std::string>& v, const std::string& needle) {
-  for (const auto& s : v)
-    if (s.find(needle) != std::string::npos) return true;
-  return false;
-}
-
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += x + " | ";
-  return s;
-}
-
 }  // namespace
 
 // ---- hash --------------------------------------------------------------------

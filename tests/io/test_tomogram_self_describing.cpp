@@ -21,18 +21,6 @@ using namespace ect::io::test;
 
 namespace {
 
-bool any_contains(const std::vector<std::string>& v, const std::string& needle) {
-  for (const auto& s : v)
-    if (s.find(needle) != std::string::npos) return true;
-  return false;
-}
-
-std::string joined(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += x + " | ";
-  return s;
-}
-
 // Writes a valid two-plane tomogram, changes it with `damage`, and returns the check.
 CheckReport check_after(const std::function<void(const h5::Node& root)>& damage) {
   ScratchDir dir;
