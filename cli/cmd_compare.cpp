@@ -2,6 +2,7 @@
 // measured tomogram next to a simulation), with features, distances and the
 // fluctuation figures, written to OUTDIR as JSON + CSV + PNG/SVG (docs/compare.md).
 // Thin: the comparison and its outputs live in ect::comparison (compare.hpp).
+#include <optional>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -19,6 +20,7 @@ namespace cmp = ect::comparison;
 struct CompareArgs {
   std::string tomogram, simulation, truth, out_dir;
   bool json = false;
+  std::optional<double> length_scale;  // velocity_options.length_scale (NaN default: from the truth)
   cmp::CompareOptions opt;
   figures::FigureOptions fig;
 };
@@ -31,9 +33,11 @@ std::string names(const Table& table) {
 }
 
 int run(const CompareArgs& a) {
-  a.opt.validate();
+  cmp::CompareOptions opt = a.opt;
+  if (a.length_scale) opt.velocity_options.length_scale = *a.length_scale;
+  opt.validate();
   a.fig.validate();
-  const cmp::ComparisonReport report = cmp::compare(a.tomogram, a.simulation, a.truth, a.opt);
+  const cmp::ComparisonReport report = cmp::compare(a.tomogram, a.simulation, a.truth, opt);
   std::vector<std::string> inputs = {a.tomogram, a.simulation};
   if (!a.truth.empty()) inputs.push_back(a.truth);
   const std::vector<std::string> files = cmp::write_comparison(report, a.out_dir, a.fig, inputs);
@@ -88,6 +92,12 @@ const CommandRegistrar kRegistrar("compare", [](CLI::App& app) {
           "Tomogram window begin:end [s] (--time-axis independent; default all)");
   b.choice("--non-finite", o.non_finite, analysis::non_finite_policy_from_string, "non_finite",
            "Tomogram frames with NaN/inf pixels: " + names(analysis::kNonFinitePolicyNames));
+  b.flag_off("--no-velocity", o.velocity, "velocity",
+             "Skip the twin-plane velocity against the simulated bubbles' rise velocity");
+  sub->add_option("--length-scale", a->length_scale,
+                  "Sensor length per bed length s (H0_rig/H0_bed for synth --height-map relative; default: from the "
+                  "truth's provenance)")
+      ->check(CLI::PositiveNumber);
   Binder f(sub, "figures::FigureOptions");
   f.value("--width", a->fig.size.width, "size.width", "Picture width [px]");
   f.value("--height", a->fig.size.height, "size.height", "Picture height [px]");

@@ -84,7 +84,7 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     // The particle overrides default to the preset's values (--particles).
     {"umf", {"--diameter-m", "--density", "--sphericity", "--eps-mf", "--json"}},
     // --sim, --truth: input files.
-    {"compare", {"tomogram", "--sim", "--truth", "--output-dir", "--json"}},
+    {"compare", {"tomogram", "--sim", "--truth", "--output-dir", "--length-scale", "--json"}},
     {"dpm", {}},
     // The anchors (LAMMPS, LIGGGHTS) are programs, not library options: --ranks 1, --work-dir dpm-bench.
     {"dpm bench", {"--lammps", "--liggghts", "--ranks", "--work-dir", "--json"}},
@@ -411,6 +411,7 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "features.min_prominence"] = num(o.features.min_prominence);
     t[p + "planes"] = txt(join(o.planes));
     t[p + "time_axis"] = txt(comparison::to_string(o.time_axis));
+    t[p + "velocity"] = flag(o.velocity);
     t[p + "tomogram_window"] = txt(o.tomogram_window);
     t[p + "non_finite"] = txt(analysis::to_string(o.non_finite));
   }

@@ -71,6 +71,7 @@ void write_text_atomic(const fs::path& path, const std::string& s) {
 void CompareOptions::validate() const {
   simulation.validate();
   features.validate();
+  if (velocity) velocity_options.validate();
   parse_range(tomogram_window, "compare options", "tomogram_window");
   require(time_axis == TimeAxis::kIndependent || tomogram_window.empty(), "compare options", "tomogram_window",
           "'" + tomogram_window + "'",
@@ -193,6 +194,18 @@ ComparisonReport compare(const data::Tomogram& tomo, const io::SimulationFile& s
         pc.distances.push_back({pc.pdfs[i].source, pc.pdfs[j].source, pdf_distances(pc.pdfs[i].pdf, pc.pdfs[j].pdf)});
     r.planes.push_back(std::move(pc));
   }
+  if (o.velocity) {
+    int with_height = 0;
+    if (tomo.sensor)
+      for (const auto& p : tomo.planes)
+        for (const auto& sp : tomo.sensor->planes) with_height += sp.name == p.name;
+    if (with_height < 2)
+      r.velocity_skipped = tomo.sensor ? "the tomogram has fewer than two planes"
+                                       : "the tomogram has no sensor group (plane heights; format_version 1)";
+    else
+      r.velocity = compare_velocity(tomo, first, last, sim, sel.frame_begin, sel.frame_end, truth, truth_first,
+                                    o.velocity_options);
+  }
   return r;
 }
 
@@ -291,7 +304,9 @@ nlohmann::json to_json(const ComparisonReport& r) {
         {"min_prominence", o.features.min_prominence},
         {"time_axis", to_string(o.time_axis)},
         {"tomogram_window", o.tomogram_window},
-        {"non_finite", ea::to_string(o.non_finite)}}},
+        {"non_finite", ea::to_string(o.non_finite)},
+        {"velocity", o.velocity},
+        {"length_scale", num(o.velocity_options.length_scale)}}},
       {"simulation",
        {{"window_rule", sel.window_rule},
         {"window_s", {num(sel.window_begin_s), num(sel.window_end_s)}},
@@ -314,6 +329,8 @@ nlohmann::json to_json(const ComparisonReport& r) {
        {{"frames", {r.tomogram_frame_begin, r.tomogram_frame_end}},
         {"window_s", {num(r.tomogram_window_begin_s), num(r.tomogram_window_end_s)}}}},
       {"planes", planes},
+      {"velocity", r.velocity ? to_json(*r.velocity) : nlohmann::json(nullptr)},
+      {"velocity_skipped", r.velocity_skipped},
   };
 }
 
@@ -384,6 +401,20 @@ std::string summary_text(const ComparisonReport& r) {
                     s.features.mean, s.features.fraction_above_one, fl, w1);
       os << line;
     }
+  if (r.velocity) {
+    const auto& v = *r.velocity;
+    os << "velocity " << v.lower_plane << "->" << v.upper_plane << ": tomogram "
+       << csv_number(v.tomogram.overall.velocity_m_s) << " m/s";
+    if (v.truth) os << ", truth " << csv_number(v.truth->overall.velocity_m_s) << " m/s";
+    os << "; simulated bubbles " << csv_number(v.simulation_rise_velocity_m_s) << " m/s in the bed ("
+       << v.simulation_pairs << " pairs between " << csv_number(v.bed_lower_m) << " and " << csv_number(v.bed_upper_m)
+       << " m), x s = " << csv_number(v.length_scale) << ": " << csv_number(v.simulation_rise_velocity_sensor_m_s)
+       << " m/s; ratio " << csv_number(v.ratio);
+    if (!v.note.empty()) os << " (" << v.note << ")";
+    os << "\n";
+  } else if (!r.velocity_skipped.empty()) {
+    os << "velocity skipped: " << r.velocity_skipped << "\n";
+  }
   return os.str();
 }
 

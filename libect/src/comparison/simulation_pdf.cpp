@@ -31,8 +31,8 @@ std::pair<double, double> mean_std(const std::vector<double>& v) {
   return {m, std::sqrt(s / static_cast<double>(v.size()))};
 }
 
-// Bed height h(t) from the file's series at time t (linear interpolation; a frame may lie
-// up to half a frame interval beyond the ends of the series).
+}  // namespace
+
 double file_bed_height(const io::SimulationFile& f, double t, const std::string& where) {
   const Eigen::VectorXd& ts = f.bed_height_time_s;
   const Eigen::VectorXd& hs = f.bed_height_m;
@@ -51,7 +51,6 @@ double file_bed_height(const io::SimulationFile& f, double t, const std::string&
   return hs[k - 1] + a * (hs[k] - hs[k - 1]);
 }
 
-}  // namespace
 
 Range parse_range(const std::string& s, const std::string& where, const std::string& field) {
   Range r;

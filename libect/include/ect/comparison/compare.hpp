@@ -14,6 +14,8 @@
 //     section 6.3.2, Figs. 6.13/7.5, dimensionless), with the same quantity of the
 //     simulation's slab (the mean gas fraction of its domain cells per frame);
 //   * the std of the simulation's pressure drop p_bottom - p_top [Pa] (Fig. 7.4).
+// Velocity: the tomogram's twin-plane velocity against the rise velocity of the simulated
+// bubbles between the planes (velocity_compare.hpp).
 //
 // Time axes (TimeAxis):
 //   shared       the tomogram was made from the simulation (synthetic chain): it is
@@ -30,6 +32,7 @@
 #include "ect/analysis/fluctuation.hpp"
 #include "ect/analysis/porosity_pdf.hpp"
 #include "ect/comparison/simulation_pdf.hpp"
+#include "ect/comparison/velocity_compare.hpp"
 #include "ect/data/tomogram.hpp"
 #include "ect/figures/analysis_figures.hpp"
 #include "ect/plot/chart.hpp"
@@ -51,6 +54,10 @@ struct CompareOptions {
   TimeAxis time_axis = TimeAxis::kShared;
   std::string tomogram_window;       // "begin:end" [s] on the tomogram's axis, kIndependent only; "" = all
   analysis::NonFinitePolicy non_finite = analysis::NonFinitePolicy::kSkip;
+  // Twin-plane velocity against the simulated bubbles (velocity_compare.hpp): made when the
+  // tomogram has two planes with heights; skipped with a note otherwise.
+  bool velocity = true;
+  VelocityCompareOptions velocity_options;
   void validate() const;             // throws OptionError naming the field
 };
 
@@ -79,6 +86,8 @@ struct ComparisonReport {
   SimulationPdf simulation;
   PdfFeatures simulation_features;
   PressureDropStats pressure_drop;
+  std::optional<VelocityComparison> velocity;  // see CompareOptions::velocity
+  std::string velocity_skipped;                // why there is none ("" when made or not asked for)
   long tomogram_frame_begin = 0, tomogram_frame_end = 0;  // frames of the tomogram used
   double tomogram_window_begin_s = 0.0, tomogram_window_end_s = 0.0;
   std::vector<PlaneComparison> planes;

@@ -104,6 +104,11 @@ SimulationSelection select_simulation(const io::SimulationFile& header, const Si
 double solids_bed_height(const io::SimulationGrid& grid, const Eigen::Ref<const Eigen::VectorXd>& gas_fraction,
                          double quantile);
 
+// Bed height h(t) [m] above the grid bottom from the file's /bed_height series (linear
+// interpolation; a frame may lie up to half a frame interval beyond the ends of the series).
+// DataError naming `where` without a series or outside it.
+double file_bed_height(const io::SimulationFile& file, double t, const std::string& where);
+
 struct SensitivityEntry {
   double solids_quantile = 0.0;
   double mean_bed_height_m = 0.0;
