@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -501,4 +502,55 @@ TEST(VerificationFromSimulation, LinearForwardAgreesWithFdForWeakPerturbationsOn
   // Every frame but the checks skips FD: 2 frames checked at every 2nd -> 1.
   o.linear_check_every = 2;
   EXPECT_EQ(sim::synthesize_from_simulation(strong, "lin.h5", pvc(), o).summary.linear_error.frames, 1);
+}
+
+// Resolution loss (chapter-7 hypothesis): a field of independent cell values, finer than the
+// pixels once mapped (40 x 40 cells of 0.31 mm -> 7.5 mm at the sensor against 9.4 mm pixels),
+// loses variance when averaged onto the pixels and over the electrode length's slices; its
+// mean stays.
+TEST(KnownAnswerFromSimulation, PdfVarianceFallsFromSimulationCellsToPixelTruth) {
+  BedSpec b;
+  b.nx = b.ny = 40;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.35, 0.95);
+  const long frames = 2, cells = b.nx * b.ny * b.nz;
+  std::vector<double> values(static_cast<std::size_t>(cells * frames));
+  for (double& v : values) v = u(rng);
+  const auto s = make_sim(b, frames, [&](double x, double y, double z, long f) {
+    const long ix = static_cast<long>(x / b.width * b.nx), iy = static_cast<long>(y / b.depth * b.ny),
+               iz = static_cast<long>(z / b.height * b.nz);
+    return values[static_cast<std::size_t>(f * cells + (iz * b.ny + iy) * b.nx + ix)];
+  });
+  auto o = quick_options();
+  o.noise_fraction = 0.0;
+  const auto r = sim::synthesize_from_simulation(s, "random.h5", pvc(), o);
+  ASSERT_FALSE(r.summary.slice_layers.empty());
+  auto mean_var = [](const std::vector<double>& v) {
+    double m = 0.0, q = 0.0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    for (double x : v) q += (x - m) * (x - m);
+    return std::pair{m, q / static_cast<double>(v.size())};
+  };
+  for (std::size_t p = 0; p < r.truth.planes.size(); ++p) {
+    // The simulation's cells in the plane's layers (every cell of the box maps into the pipe).
+    std::vector<double> sim_cells, pixels;
+    std::vector<long> layers = r.summary.slice_layers[p];
+    std::sort(layers.begin(), layers.end());
+    layers.erase(std::unique(layers.begin(), layers.end()), layers.end());
+    for (long f = 0; f < frames; ++f) {
+      for (long iz : layers)
+        for (long c = 0; c < b.nx * b.ny; ++c) sim_cells.push_back(s.porosity(iz * b.nx * b.ny + c, f));
+      const auto& t = r.truth.planes[p].porosity;
+      for (long px = 0; px < t.rows(); ++px)
+        if (r.truth.mask[static_cast<std::size_t>(px)]) pixels.push_back(t(px, f));
+    }
+    const auto [ms, vs] = mean_var(sim_cells);
+    const auto [mt, vt] = mean_var(pixels);
+    RecordProperty("variance_sim_" + std::to_string(p), std::to_string(vs));
+    RecordProperty("variance_truth_" + std::to_string(p), std::to_string(vt));
+    EXPECT_NEAR(vs, 0.03, 0.003);        // uniform on [0.35, 0.95]: 0.6^2 / 12
+    EXPECT_LT(vt, 0.6 * vs) << "plane " << p;
+    EXPECT_NEAR(mt, ms, 0.01) << "plane " << p;
+  }
 }
