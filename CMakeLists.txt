@@ -59,6 +59,25 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
 endif()
 add_subdirectory(studies)
 add_subdirectory(cli)
+# The interpreter of the Python package (python/): its tests (tests/CMakeLists.txt) run
+# with it and the pybind11 module libect.core (python/CMakeLists.txt) is built for it. It
+# must import h5py, numpy and pytest (Debian: python3-h5py, python3-numpy, python3-pytest,
+# installed by scripts/install-deps.sh); the pyenv or venv python3 first on PATH often
+# lacks them, so /usr/bin/python3 is tried first. pytest exits 5 when it collects no
+# test, which CTest, like any non-zero exit, counts as a failure.
+set(ECT_PYTHON "" CACHE FILEPATH "Python 3 with h5py, numpy and pytest for the Python package's tests (empty: search)")
+if(NOT ECT_PYTHON)
+  find_program(ECT_PATH_PYTHON3 python3)
+  foreach(candidate /usr/bin/python3 ${ECT_PATH_PYTHON3})
+    if(NOT ECT_PYTHON AND EXISTS ${candidate})
+      execute_process(COMMAND ${candidate} -c "import h5py, numpy, pytest" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
+      if(rc EQUAL 0)
+        set(ECT_PYTHON ${candidate})
+      endif()
+    endif()
+  endforeach()
+endif()
+add_subdirectory(python)
 if(ECT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -7,6 +7,7 @@ packages=(
   libcairo2-dev libpng-dev libssl-dev zlib1g-dev
   libgtest-dev libbenchmark-dev
   python3 python3-h5py python3-numpy python3-pytest python3-venv python3-setuptools
+  python3-dev pybind11-dev
 )
 missing=()
 for p in "${packages[@]}"; do

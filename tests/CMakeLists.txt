@@ -87,28 +87,20 @@ target_link_libraries(ect_damage_probe PRIVATE ect::ect)
 add_dependencies(test_io ect_damage_probe)
 
 # The Python package (python/): pytest runs python/tests against files that its fixtures
-# make with the built `ect` (tests/python is not a GoogleTest module). The interpreter
-# must import h5py, numpy and pytest (Debian: python3-h5py, python3-numpy, python3-pytest,
-# installed by scripts/install-deps.sh); the pyenv or venv python3 first on PATH often
-# lacks them, so /usr/bin/python3 is tried first. pytest exits 5 when it collects no
-# test, which CTest, like any non-zero exit, counts as a failure.
-set(ECT_PYTHON "" CACHE FILEPATH "Python 3 with h5py, numpy and pytest for the Python package's tests (empty: search)")
-if(NOT ECT_PYTHON)
-  find_program(ECT_PATH_PYTHON3 python3)
-  foreach(candidate /usr/bin/python3 ${ECT_PATH_PYTHON3})
-    if(NOT ECT_PYTHON AND EXISTS ${candidate})
-      execute_process(COMMAND ${candidate} -c "import h5py, numpy, pytest" RESULT_VARIABLE rc OUTPUT_QUIET ERROR_QUIET)
-      if(rc EQUAL 0)
-        set(ECT_PYTHON ${candidate})
-      endif()
-    endif()
-  endforeach()
+# make with the built `ect` (tests/python is not a GoogleTest module), with the interpreter
+# ECT_PYTHON found in the top-level CMakeLists.txt. PYTHONPATH also names the build's
+# python/ folder, where libect.core is built; when CMake builds it, ECT_CORE_EXPECTED=1
+# makes its tests fail instead of skipping if it does not import.
+if(ECT_HAVE_PYTHON_MODULE)
+  set(ect_core_expected 1)
+else()
+  set(ect_core_expected 0)
 endif()
 if(ECT_PYTHON)
   add_test(NAME CliPythonPackage
            COMMAND ${ECT_PYTHON} -m pytest -q -p no:cacheprovider ${ECT_SOURCE_DIR}/python/tests)
   set_tests_properties(CliPythonPackage PROPERTIES LABELS "cli;python" TIMEOUT 300
-    ENVIRONMENT "ECT_PROGRAM=$<TARGET_FILE:ect>;ECT_SOURCE_DIR=${ECT_SOURCE_DIR};PYTHONPATH=${ECT_SOURCE_DIR}/python;PYTHONDONTWRITEBYTECODE=1")
+    ENVIRONMENT "ECT_PROGRAM=$<TARGET_FILE:ect>;ECT_SOURCE_DIR=${ECT_SOURCE_DIR};PYTHONPATH=${ECT_SOURCE_DIR}/python:${CMAKE_BINARY_DIR}/python;ECT_CORE_EXPECTED=${ect_core_expected};PYTHONDONTWRITEBYTECODE=1")
 else()
   message(WARNING "No Python 3 with h5py, numpy and pytest: CliPythonPackage will fail "
                   "(bash scripts/install-deps.sh installs python3-h5py python3-numpy python3-pytest)")
