@@ -59,7 +59,7 @@ const std::string kEct = ect::test::ect_program();
 const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"calibrate", {"--empty", "--full", "--output", "--json"}},
     {"check", {"file", "--stale-temporaries", "--remove", "--json"}},
-    {"export", {"tomogram", "--format", "--output", "--json"}},
+    {"export", {"tomogram", "--format", "--plane", "--output", "--json"}},
     // --units: required; --plane: argument of io::import_recording (default: the sensor's
     // planes); --segment: parsed into ImportOptions::segments (default: none);
     // --particles: default from the sensor file.

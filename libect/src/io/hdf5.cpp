@@ -265,6 +265,11 @@ void Node::link(const std::string& name, const std::string& target) const {
     throw Error("file " + file_ + ": cannot link " + child_path(name) + " to " + target + write_reason());
 }
 
+void Node::external_link(const std::string& name, const std::string& file, const std::string& target) const {
+  if (H5Lcreate_external(file.c_str(), target.c_str(), id(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
+    throw Error("file " + file_ + ": cannot link " + child_path(name) + " to " + file + ":" + target + write_reason());
+}
+
 std::vector<std::string> Node::children() const {
   H5G_info_t info;
   if (H5Gget_info(id(), &info) < 0) throw_damaged(file_, path_ + ": cannot list group");

@@ -157,6 +157,10 @@ class Node {
   // A hard link `name` in this group to the existing object at absolute path
   // `target` (the same object under a second name: no copy of its data).
   void link(const std::string& name, const std::string& target) const;
+  // An external link `name` in this group to the object at absolute path `target` of the
+  // HDF5 file `file` (resolved by HDF5 when opened: a relative name relative to the
+  // folder of this file). No copy of the object's data.
+  void external_link(const std::string& name, const std::string& file, const std::string& target) const;
   // Names of the direct children, in creation order if tracked, else by name.
   std::vector<std::string> children() const;
 
