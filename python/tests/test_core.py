@@ -30,11 +30,12 @@ def sensor(core):
     return core.load_sensor(str(SENSOR))
 
 
-# `ect reconstruct` options and the same as keyword arguments of core.Reconstructor.
+# `ect reconstruct` options and the same as keyword arguments of core.Reconstructor (both
+# planes for the defaults, one plane for the others, to keep the test short).
 METHODS = [
     ([], {}),  # the defaults: Landweber towards the LBP image, float32, secant rows
-    (["--method", "tikhonov", "--precision", "float64"], {"method": "tikhonov", "precision": "float64"}),
-    (["--method", "ilbp", "--iterations", "20"], {"method": "ilbp", "iterations": 20}),
+    (["--method", "tikhonov", "--precision", "float64", "--plane", "P2"], {"method": "tikhonov", "precision": "float64"}),
+    (["--method", "ilbp", "--iterations", "20", "--plane", "P1"], {"method": "ilbp", "iterations": 20}),
 ]
 
 
