@@ -14,7 +14,7 @@ import libect
 from conftest import SENSOR, run_ect
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")  # session: set up (and skipped) before the files fixture
 def core():
     try:
         import libect.core as module
@@ -25,7 +25,7 @@ def core():
     return module
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def sensor(core):
     return core.load_sensor(str(SENSOR))
 
