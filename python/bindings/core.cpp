@@ -333,8 +333,10 @@ py::dict concentration_summary_dict(const concentration::ConcentrationSummary& s
 
 // K_EN (any shape) through the converter; float32 in -> float32 arithmetic and out (the
 // arithmetic of `ect reconstruct`, which converts float32 images), else float64.
-py::tuple convert(const concentration::ConcentrationConverter& c, const py::array& in,
+py::tuple convert(const concentration::ConcentrationConverter& c, const py::object& values,
                   concentration::ConcentrationQuantity q) {
+  const py::array in = py::array::ensure(values);  // numbers, lists: as numpy makes them
+  if (!in) throw py::type_error("concentration: expected an array of numbers");
   if (py::isinstance<py::array_t<float>>(in)) {
     const ArrayF a = ArrayF::ensure(in);
     py::array_t<float> out(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()));
@@ -644,7 +646,7 @@ PYBIND11_MODULE(core, m) {
       .def_property_readonly("moebius_parameter", &concentration::ConcentrationConverter::moebius_parameter)
       .def(
           "porosity",
-          [](const concentration::ConcentrationConverter& c, const py::array& k_en, bool with_summary) -> py::object {
+          [](const concentration::ConcentrationConverter& c, const py::object& k_en, bool with_summary) -> py::object {
             auto t = convert(c, k_en, concentration::ConcentrationQuantity::kPorosity);
             return with_summary ? py::object(t) : py::object(t[0]);
           },
@@ -652,7 +654,7 @@ PYBIND11_MODULE(core, m) {
           "Gas fraction eps = 1 - alpha X of every K_EN (any shape; float32 stays float32)")
       .def(
           "volume_fraction",
-          [](const concentration::ConcentrationConverter& c, const py::array& k_en, bool with_summary) -> py::object {
+          [](const concentration::ConcentrationConverter& c, const py::object& k_en, bool with_summary) -> py::object {
             auto t = convert(c, k_en, concentration::ConcentrationQuantity::kVolumeFraction);
             return with_summary ? py::object(t) : py::object(t[0]);
           },
