@@ -158,6 +158,9 @@ def test_concentration_and_analysis(core, sensor, files):
     assert summary == {"values": 6, "below_range": 1, "above_range": 1, "non_finite": 1, "limited": 0}
     assert conv.options["model"] == "parallel" and core.concentration_defaults()["model"] == "inverted-maxwell"
     np.testing.assert_allclose(conv.volume_fraction(np.array([0.25])), [0.25])
+    np.testing.assert_allclose(conv.porosity([0.0, 1.0]), [1.0, 0.4])  # a list is converted like numpy does
+    with pytest.raises(TypeError):
+        conv.porosity(["a"])
     inv = core.Concentration()
     x = np.linspace(0, 1, 5)
     np.testing.assert_allclose(inv.volume_fraction(inv.normalised_permittivity(x)), x, atol=1e-12)
