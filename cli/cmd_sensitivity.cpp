@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
@@ -55,8 +56,17 @@ int run(const SensitivityArgs& a) {
     pixels.push_back(grid.index(row, col));
   }
   sensitivity::SensitivitySummary summary;
-  forward::ForwardSolver solver(sensor, opt.mesh);
-  const auto s = sensitivity::build_sensitivity(solver, &summary, progress);
+  if (opt.extrapolation.enabled && !a.check.empty())
+    throw OptionError("--check with --extrapolate: the perturbation check verifies one mesh; run it without "
+                      "--extrapolate");
+  std::optional<forward::ForwardSolver> solver;  // single-mesh mode only (kept for --check)
+  data::SensitivityMatrix s;
+  if (opt.extrapolation.enabled) {
+    s = sensitivity::build_sensitivity(sensor, opt, &summary, progress);
+  } else {
+    solver.emplace(sensor, opt.mesh);
+    s = sensitivity::build_sensitivity(*solver, &summary, progress, opt.rim);
+  }
   if (tty) std::fprintf(stderr, "\r%40s\r", "");
   if (!a.output.empty()) io::write_sensitivity(a.output, s);
 
@@ -70,6 +80,15 @@ int run(const SensitivityArgs& a) {
   j["mesh"] = {{"spacing_m", opt.mesh.spacing_m}, {"refinement", opt.mesh.refinement},
                {"nodes", s.resolution.nodes}, {"rings", s.resolution.radial_nodes},
                {"angles", s.resolution.angular_nodes}};
+  const auto& xs = summary.extrapolation;
+  if (xs.used) {
+    j["mesh"]["spacing_m"] = xs.base_spacing_m / 4;
+    j["extrapolation"] = {{"base_spacing_m", xs.base_spacing_m},   {"level_nodes", xs.level_nodes},
+                          {"level_seconds", xs.level_seconds},     {"rounds", xs.rounds},
+                          {"estimated_error", xs.estimated_error}, {"worst_pair", xs.worst_pair},
+                          {"accuracy", xs.accuracy},               {"accuracy_met", xs.accuracy_met},
+                          {"correction", xs.correction}};
+  }
   j["seconds"] = {{"total", summary.total_seconds}, {"factor_empty", summary.empty_solve.factor_seconds},
                   {"factor_full", summary.full_solve.factor_seconds}, {"sensitivity", summary.sensitivity_seconds}};
   auto pair_json = [&](int a1, int b1) {
@@ -86,7 +105,7 @@ int run(const SensitivityArgs& a) {
 
   if (!a.check.empty()) {
     const sensitivity::PerturbationOptions& po = a.check_opt;
-    const auto res = sensitivity::check_perturbation(solver, s, pixels, po);
+    const auto res = sensitivity::check_perturbation(*solver, s, pixels, po);
     for (std::size_t k = 0; k < res.size(); ++k)
       j["check"].push_back({{"pixel", a.check[k]}, {"max_relative_error", res[k].max_relative_error}});
   }
@@ -96,8 +115,18 @@ int run(const SensitivityArgs& a) {
   }
   std::printf("sensor %s: %d electrodes, %d pairs, %d of %d pixels in the mask\n", sensor.name.c_str(), e,
               sensor.pair_count(), grid.mask_count(), grid.pixel_count());
-  std::printf("mesh: spacing %.2f mm x refinement %d -> %ld nodes (%ld rings x %ld angles)\n", opt.mesh.spacing_m * 1e3,
-              opt.mesh.refinement, s.resolution.nodes, s.resolution.radial_nodes, s.resolution.angular_nodes);
+  if (xs.used) {
+    std::printf("extrapolated: H = %.2f mm, meshes of %ld, %ld, %ld nodes (%.3f, %.3f, %.3f s), %d round(s)\n",
+                xs.base_spacing_m * 1e3, xs.level_nodes[0], xs.level_nodes[1], xs.level_nodes[2], xs.level_seconds[0],
+                xs.level_seconds[1], xs.level_seconds[2], xs.rounds);
+    std::printf("estimated capacitance error %.4f%% (pair %d), target %.4f%%: %s; extrapolation moved C by %.3f%%\n",
+                100 * xs.estimated_error, xs.worst_pair, 100 * xs.accuracy, xs.accuracy_met ? "met" : "NOT met",
+                100 * xs.correction);
+  } else {
+    std::printf("mesh: spacing %.2f mm x refinement %d -> %ld nodes (%ld rings x %ld angles)\n",
+                opt.mesh.spacing_m * 1e3, opt.mesh.refinement, s.resolution.nodes, s.resolution.radial_nodes,
+                s.resolution.angular_nodes);
+  }
   std::printf("time: %.3f s total (factorisations %.3f + %.3f s, field products %.3f s)\n", summary.total_seconds,
               summary.empty_solve.factor_seconds, summary.full_solve.factor_seconds, summary.sensitivity_seconds);
   for (const auto& p : j["capacitance"])
@@ -128,6 +157,13 @@ const CommandRegistrar kRegistrar("sensitivity", [](CLI::App& app) {
               "Grid spacing at the electrode radius [mm]");
   bind.value("--refinement", args->opt.mesh.refinement, "mesh.refinement",
              "Integer refinement factor of every mesh segment");
+  bind.flag("--extrapolate", args->opt.extrapolation.enabled, "extrapolation.enabled",
+            "Extrapolated mode: three meshes (H, H/2, H/4) and Richardson extrapolation with its error "
+            "estimate; --spacing-mm and --refinement are then not used");
+  bind.value("--accuracy", args->opt.extrapolation.accuracy, "extrapolation.accuracy",
+             "With --extrapolate: target of the estimated relative capacitance error (H shrinks until met)");
+  bind.scaled("--base-spacing-mm", args->opt.extrapolation.base_spacing_m, 1e-3, "extrapolation.base_spacing_m",
+              "With --extrapolate: spacing H of the coarsest mesh of the first round [mm]");
   sub->add_option("--check", args->check,
                   "Pixels ROW:COL to verify against an explicit perturbation (re-solve and difference)");
   Binder bind_check(sub, "sensitivity::PerturbationOptions");

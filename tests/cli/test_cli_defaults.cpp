@@ -265,6 +265,9 @@ std::map<std::string, Expected> library_defaults() {
     const sensitivity::SensitivityOptions o;
     t["sensitivity::SensitivityOptions.mesh.spacing_m"] = num(o.mesh.spacing_m);
     t["sensitivity::SensitivityOptions.mesh.refinement"] = num(o.mesh.refinement);
+    t["sensitivity::SensitivityOptions.extrapolation.enabled"] = flag(o.extrapolation.enabled);
+    t["sensitivity::SensitivityOptions.extrapolation.accuracy"] = num(o.extrapolation.accuracy);
+    t["sensitivity::SensitivityOptions.extrapolation.base_spacing_m"] = num(o.extrapolation.base_spacing_m);
     t["sensitivity::PerturbationOptions.delta"] = num(sensitivity::PerturbationOptions{}.delta);
   }
   {

@@ -37,12 +37,15 @@ void for_each_subsample(const PolarMesh& mesh, long c, double target, F&& f) {
   double total = 0.0;
   for (int u = 0; u < q; ++u) total += ra + (u + 0.5) * (rb - ra) / q;
   total *= q;
+  double cs[16], sn[16];  // q <= 16 (subsamples); the angles are shared by all radii
+  for (int v = 0; v < q; ++v) {
+    const double t = t0 + (v + 0.5) * dt / q;
+    cs[v] = std::cos(t);
+    sn[v] = std::sin(t);
+  }
   for (int u = 0; u < q; ++u) {
     const double r = ra + (u + 0.5) * (rb - ra) / q;
-    for (int v = 0; v < q; ++v) {
-      const double t = t0 + (v + 0.5) * dt / q;
-      f(r * std::cos(t), r * std::sin(t), r / total);
-    }
+    for (int v = 0; v < q; ++v) f(r * cs[v], r * sn[v], r / total);
   }
 }
 
@@ -355,6 +358,28 @@ Eigen::MatrixXd ForwardSolver::cell_sensitivity(const Eigen::MatrixXd& phi, long
     }
   }
   return s;
+}
+
+Eigen::MatrixXd ForwardSolver::rotated_cell_products(const Eigen::MatrixXd& phi, long count) const {
+  require(rotation_symmetric(), "ForwardSolver::rotated_cell_products", "rotation_symmetric()", "false",
+          "a mesh with the E-fold rotation symmetry");
+  require(phi.rows() == mesh_.node_count() && phi.cols() == sensor_.electrode_count,
+          "ForwardSolver::rotated_cell_products", "potential rows", phi.rows(),
+          "== node count (solve with keep_potential)");
+  const int ne = sensor_.electrode_count;
+  Eigen::MatrixXd g(ne - 1, count);
+  const auto& edges = mesh_.edges();
+#pragma omp parallel for schedule(static)
+  for (long c = 0; c < count; ++c) {
+    double acc[64] = {};  // ne - 1 <= 63 (Sensor::validate: at most 64 electrodes)
+    for (long q = mesh_.edge_begin(c); q < mesh_.edge_begin(c + 1); ++q) {
+      const auto& ed = edges[q];
+      const double d0 = ed.g * (phi(ed.a, 0) - phi(ed.b, 0));
+      for (int d = 1; d < ne; ++d) acc[d - 1] += d0 * (phi(ed.a, d) - phi(ed.b, d));
+    }
+    for (int d = 1; d < ne; ++d) g(d - 1, c) = acc[d - 1];
+  }
+  return g;
 }
 
 }  // namespace ect::forward

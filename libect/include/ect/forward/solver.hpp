@@ -85,6 +85,16 @@ class ForwardSolver {
   // [F per unit relative permittivity], M x count. Exact derivative of pair_capacitance.
   Eigen::MatrixXd cell_sensitivity(const Eigen::MatrixXd& potential, long count) const;
 
+  // Angular index shift of electrode k (rotation_symmetric() only): phi_k(i, j + shift_k) = phi_0(i, j).
+  const std::vector<int>& rotation_shift() const { return rotation_shift_; }
+  // The field products of a rotation-symmetric potential from the E-1 pairs (0, d) alone:
+  //   G(d-1, c) = phi_0^T A_c phi_d  (geometric A_c, without eps), d = 1..E-1, cells c < count,
+  // since phi_a, phi_b on cell (i, j) are phi_0, phi_{b-a} on cell (i, j - shift_a): pair (a, b) at
+  // cell (i, j) is G(b-a-1, i*Nt + (j - shift_a) mod Nt), and cell_sensitivity of that pair is
+  // -eps0 L times it (equal to round-off; test InvariantSensitivity.RotatedProductsEqualAllPairs).
+  // (E-1) x count instead of M x count values: 11 instead of 66 columns per cell on 12 electrodes.
+  Eigen::MatrixXd rotated_cell_products(const Eigen::MatrixXd& potential, long count) const;
+
   // Area-weight map from interior cells to pixels: for interior cell c, the pixels it
   // overlaps with the fraction area(c ∩ p) / area(c). Shared by pixel-image media
   // and the sensitivity integration, so the two are exact adjoints.

@@ -1,6 +1,7 @@
 #pragma once
 // Building and checking sensitivity matrices (see sensitivity_matrix.hpp for the
 // definitions and conventions).
+#include <array>
 #include <functional>
 #include <vector>
 
@@ -25,10 +26,53 @@ inline RimAttribution rim_attribution_from_string(std::string_view s) {
   return enum_from_string(kRimAttributionNames, s, "rim");
 }
 
+// Extrapolated mode (docs/forward-solver.md, "Extrapolated mode"): three builds of the same mesh
+// family at spacing H, H/2, H/4 (refinement 1, 2, 4 of base_spacing_m; grading and interior factor
+// from SensitivityOptions::mesh) combined by Richardson extrapolation with the fixed exponents of
+// the scheme,
+//   C(h) = C* + a h^2 + b h^3,
+// solved exactly through the three levels for C* (weights 1/21, -4/7, 32/21 on H, H/2, H/4). Order 2
+// is the scheme's asymptotic order (coaxial verification: 2.0); the h^3 term models the approach of
+// the observed order to 2 from below (1.62, 1.80, 1.88, 1.93 from 16 mm down to 2 mm on pvc300-12e),
+// so no order is estimated from noisy differences. The same weights combine the Maxwell matrices,
+// the pair capacitances, the gas derivative and the raw pixel sensitivities; `normalised` is then
+// formed from the extrapolated values as in the single build.
+// Error estimate of C*: |C* - C2| / |C*|, C2 the two-level order-2 extrapolation of H/2 and H/4,
+// i.e. the size of the h^3 correction; the largest over pairs and both states is reported. Against
+// a stored FreeFem++ P2 reference it bounds the true error (tests/sensitivity). If it is above
+// `accuracy`, H shrinks by 0.9 (accuracy / estimate)^(1/3) (the estimate scales with h^3) and the
+// three levels are built again, at most max_rounds times in all.
+struct ExtrapolationOptions {
+  bool enabled = false;
+  double base_spacing_m = 14e-3;  // H [m]; 14 mm: estimate 0.089 % on pvc300-12e in one round
+  double accuracy = 1e-3;         // target of the estimated relative capacitance error
+  int max_rounds = 3;
+  void validate() const;
+};
+
 struct SensitivityOptions {
   forward::MeshOptions mesh;
   RimAttribution rim = RimAttribution::kNearest;
-  void validate() const { mesh.validate(); }
+  ExtrapolationOptions extrapolation;
+  void validate() const {
+    mesh.validate();
+    extrapolation.validate();
+  }
+};
+
+// What the extrapolated mode did (SensitivitySummary::extrapolation).
+struct ExtrapolationSummary {
+  bool used = false;
+  int rounds = 0;
+  double base_spacing_m = 0.0;               // H of the last round
+  std::array<long, 3> level_nodes{};          // nodes of the H, H/2, H/4 meshes of the last round
+  std::array<double, 3> level_seconds{};      // build time of each level of the last round
+  double estimated_error = 0.0;  // max over pairs and states of |C* - C2| / |C*| (see ExtrapolationOptions)
+  int worst_pair = -1;           // pair index of estimated_error
+  double accuracy = 0.0;         // the target
+  bool accuracy_met = false;     // estimated_error <= accuracy
+  double correction = 0.0;       // max over pairs and states of |C* - C(H/4)| / |C*|: what extrapolation moved
+  Eigen::VectorXd pair_error_empty, pair_error_full;  // the estimate of each pair, sensor pair order
 };
 
 struct SensitivitySummary {
@@ -45,12 +89,15 @@ struct SensitivitySummary {
   // Fraction of each pair's raw sensitivity that falls in rim pixels outside the mask
   // (the largest over pairs): what the 812-pixel image cannot see.
   double max_unmasked_fraction = 0.0;
+  ExtrapolationSummary extrapolation;  // used = false for a single build
 };
 
 // Progress callback: fraction done in [0, 1] and a stage name.
 using ProgressFn = std::function<void(double, const char*)>;
 
-// Solves the empty and the full sensor and integrates the field products per pixel.
+// Solves the empty and the full sensor and integrates the field products per pixel; with
+// options.extrapolation.enabled, the extrapolated mode above (options.mesh.spacing_m and
+// refinement are then not used; the file's resolution names the finest level).
 data::SensitivityMatrix build_sensitivity(const geometry::Sensor& sensor, const SensitivityOptions& options,
                                     SensitivitySummary* summary = nullptr, const ProgressFn& progress = {});
 
