@@ -21,3 +21,7 @@ if(TARGET ect_sim)
   target_link_libraries(bench_dpm PRIVATE ect_sim)
   target_compile_options(bench_dpm PRIVATE ${ECT_WARNINGS})
 endif()
+# Accuracy of `ect sensitivity` against the FreeFem++ anchor (scripts/bench-sensitivity-anchor.sh).
+add_executable(fem_compare fem_compare.cpp)
+target_link_libraries(fem_compare PRIVATE ect::ect)
+target_compile_options(fem_compare PRIVATE ${ECT_WARNINGS})
