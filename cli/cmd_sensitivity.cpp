@@ -127,7 +127,8 @@ int run(const SensitivityArgs& a) {
                 opt.mesh.spacing_m * 1e3, opt.mesh.refinement, s.resolution.nodes, s.resolution.radial_nodes,
                 s.resolution.angular_nodes);
   }
-  std::printf("time: %.3f s total (factorisations %.3f + %.3f s, field products %.3f s)\n", summary.total_seconds,
+  std::printf("time: %.3f s total (%sfactorisations %.3f + %.3f s, field products %.3f s)\n", summary.total_seconds,
+              xs.used ? "finest mesh: " : "",
               summary.empty_solve.factor_seconds, summary.full_solve.factor_seconds, summary.sensitivity_seconds);
   for (const auto& p : j["capacitance"])
     std::printf("C(%s): empty %.4f fF, full %.4f fF\n", p["pair"].get<std::string>().c_str(),

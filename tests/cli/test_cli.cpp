@@ -55,6 +55,32 @@ TEST(InvariantCli, SensitivityFileEqualsLibraryResult) {
   EXPECT_EQ(file.sensor.source_sha256, lib.sensor.source_sha256);
 }
 
+// The extrapolated mode: the file equals the library's result, the JSON carries the error estimate,
+// and --check (which verifies one mesh) is refused before anything is written.
+TEST(InvariantCli, ExtrapolatedSensitivityFileEqualsLibraryAndReportsItsEstimate) {
+  const std::string out = (scratch() / "sx.h5").string();
+  const std::string sensor = kSrc + "/sensors/pvc300-12e.toml";
+  const auto r = run("sensitivity " + sensor + " --extrapolate --base-spacing-mm 24 --accuracy 0.05 --json -o " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"estimated_error\""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"accuracy_met\": true"), std::string::npos) << r.out;
+  const auto file = ect::io::read_sensitivity(out);
+  ect::sensitivity::SensitivityOptions opt;
+  opt.extrapolation.enabled = true;
+  opt.extrapolation.base_spacing_m = 24e-3;
+  opt.extrapolation.accuracy = 0.05;
+  const auto lib = ect::sensitivity::build_sensitivity(ect::geometry::load_sensor(sensor), opt);
+  EXPECT_EQ((file.pair_empty - lib.pair_empty).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((file.raw - lib.raw).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(file.resolution.refinement, 4);  // the finest level
+  EXPECT_DOUBLE_EQ(file.resolution.spacing_m, 24e-3);
+  const std::string refused = (scratch() / "sc.h5").string();
+  const auto c = run("sensitivity " + sensor + " --extrapolate --check 16:16 -o " + refused);
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("--check with --extrapolate"), std::string::npos) << c.err;
+  EXPECT_FALSE(fs::exists(refused));
+}
+
 TEST(InvariantCli, MainJobPassesAndDriftedRunIsRefused) {
   const fs::path d = scratch();
   const std::string s = (d / "s.h5").string();
