@@ -52,7 +52,7 @@ plot::LineChart line_chart(const an::ChartSpec& c) {
     p.x = s.x;
     p.y = s.y;
     p.style = s.markers ? plot::SeriesStyle::kMarkers : plot::SeriesStyle::kLine;
-    p.marker_size = 4.0;
+    p.marker_size = 2.5;
     if (s.colour >= 0) p.colour = plot::palette(s.colour);
     chart.series.push_back(std::move(p));
   }

@@ -18,6 +18,7 @@
 
 #include "analyze_simulation.hpp"
 #include "command.hpp"
+#include "figure_options.hpp"
 #include "options.hpp"
 #include "ect/analysis/analyze.hpp"
 #include "ect/core/error.hpp"
@@ -143,8 +144,7 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
     b.value("--slice-s", o.slice_s, "slice_s", "Duration of the slice-versus-time picture [s]");
   }
   Binder f(sub, "figures::FigureOptions");
-  f.value("--width", a.fig.size.width, "size.width", "Picture width [px]");
-  f.value("--height", a.fig.size.height, "size.height", "Picture height [px]");
+  add_figure_options(f, a.fig, pdf, pictures || velocity);
   sub->add_flag("--json", a.json, "Print the JSON summary on stdout");
 }
 

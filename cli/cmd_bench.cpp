@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "figure_options.hpp"
 #include "options.hpp"
 #include "ect/studies/method_study.hpp"
 #include "ect/studies/study_output.hpp"
@@ -34,6 +35,7 @@ struct BenchArgs {
   const CLI::Option* timing_seconds = nullptr;
   bool no_report = false;
   std::string command;
+  studies::StudyWriteOptions write;  // colour_map bound to --colour-map
 };
 
 int run(const BenchArgs& a) {
@@ -50,7 +52,7 @@ int run(const BenchArgs& a) {
     if (tty) std::fprintf(stderr, "\r[%3.0f%%] %-70.70s", 100.0 * f, stage.c_str());
   });
   if (tty) std::fprintf(stderr, "\n");
-  studies::StudyWriteOptions w;
+  studies::StudyWriteOptions w = a.write;
   w.output_dir = a.out_dir;
   w.command = a.command;
   // The method description the report links: docs/ beside the sensor directory (both at
@@ -106,7 +108,11 @@ const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
   a->timing_seconds = b.value("--timing-seconds", a->given.timing_seconds, "timing_seconds",
                               "Minimum wall time per speed measurement [s] (--quick: " +
                                   number_text(quick.timing_seconds) + ")");
-  return std::function<int()>([a] {
+  Binder wb(sub, "studies::StudyWriteOptions");
+  const CLI::Option* colour_map =
+      wb.choice("--colour-map", a->write.colour_map, plot::colour_map_from_string, "colour_map",
+                "Colour map of the image grids: " + colour_map_names() + " (grey: gas white, solids black)");
+  return std::function<int()>([a, colour_map] {
     // The command line (as parsed), quoted in the report.
     a->command = "ect bench";
     if (a->quick) a->command += " --quick";
@@ -120,6 +126,7 @@ const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
       for (int t : a->given.thread_counts) a->command += " " + std::to_string(t);
     }
     if (a->timing_seconds->count()) a->command += " --timing-seconds " + number_text(a->given.timing_seconds);
+    if (colour_map->count()) a->command += " --colour-map " + plot::to_string(a->write.colour_map);
     return run(*a);
   });
 });

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "figure_options.hpp"
 #include "options.hpp"
 #include "ect/comparison/compare.hpp"
 
@@ -89,8 +90,7 @@ const CommandRegistrar kRegistrar("compare", [](CLI::App& app) {
   b.choice("--non-finite", o.non_finite, analysis::non_finite_policy_from_string, "non_finite",
            "Tomogram frames with NaN/inf pixels: " + names(analysis::kNonFinitePolicyNames));
   Binder f(sub, "figures::FigureOptions");
-  f.value("--width", a->fig.size.width, "size.width", "Picture width [px]");
-  f.value("--height", a->fig.size.height, "size.height", "Picture height [px]");
+  add_figure_options(f, a->fig, true, false);
   sub->add_flag("--json", a->json, "Print the JSON summary on stdout");
   return std::function<int()>([a] { return run(*a); });
 });

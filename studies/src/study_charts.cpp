@@ -14,9 +14,12 @@ using text::percent;
 
 namespace {
 
+// Two journal columns wide (17 cm x 11 cm): the study charts carry many series.
+constexpr plot::Size kStudyChartSize{17.0 * plot::kPointsPerCm, 11.0 * plot::kPointsPerCm, 300.0};
+
 void write_chart(const plot::LineChart& chart, const std::string& stem, std::vector<std::string>& written) {
-  plot::write_png(chart, stem + ".png", {900, 620});
-  plot::write_svg(chart, stem + ".svg", {900, 620});
+  plot::write_png(chart, stem + ".png", kStudyChartSize);
+  plot::write_svg(chart, stem + ".svg", kStudyChartSize);
   plot::write_csv(chart, stem + ".csv");
   for (const char* ext : {".png", ".svg", ".csv"}) written.push_back(stem + ext);
 }
@@ -40,8 +43,7 @@ plot::LineChart pareto_chart(const StudyResult& r, const std::string& case_name,
     }
   if (std::isfinite(lo) && hi > lo) {
     c.y.min = 0.0;
-    // 40% headroom: the legend sits in the top right corner, above the data.
-    c.y.max = 1.4 * std::min(hi * 1.05, 2.5 * lo);
+    c.y.max = std::min(hi * 1.05, 2.5 * lo);
   }
   // One series per family, so that the product forms (+prior) are told apart from the
   // textbook forms of the same method.
@@ -62,7 +64,7 @@ plot::LineChart pareto_chart(const StudyResult& r, const std::string& case_name,
   front.label = "Pareto front";
   front.style = plot::SeriesStyle::kLineMarkers;
   front.colour = plot::Colour{0, 0, 0, 1};
-  front.marker_size = 3;
+  front.marker_size = 2.0;
   std::vector<std::pair<double, double>> pts;
   for (const auto& p : r.points)
     if (p.case_name == case_name && p.noise == level && (truncated ? p.pareto_truncated : p.pareto))
@@ -93,18 +95,18 @@ plot::LineChart semiconvergence_chart(const StudyResult& r, const std::string& c
   minima.label = "minimum";
   minima.style = plot::SeriesStyle::kMarkers;
   minima.colour = plot::Colour{0, 0, 0, 1};
-  minima.marker_size = 9;
+  minima.marker_size = 5.0;
   stops.label = "discrepancy-principle stop";
   stops.style = plot::SeriesStyle::kMarkers;
   stops.colour = plot::Colour{0.85, 0.1, 0.1, 1};
-  stops.marker_size = 9;
+  stops.marker_size = 5.0;
   int colour = 0;
   for (double level : r.options.noise_levels) {
     plot::Series s;
     s.label = "noise " + percent(level);
     s.style = plot::SeriesStyle::kLineMarkers;
     s.colour = plot::palette(colour++);
-    s.marker_size = 4;
+    s.marker_size = 2.5;
     std::vector<std::pair<double, double>> pts;
     for (const auto& p : r.points)
       if (p.case_name == case_name && p.noise == level && p.setting.family() == family &&
@@ -149,7 +151,8 @@ plot::LineChart linearity_chart(const StudyResult& r) {
     mx.label = sensor + " max |error| (worst phantom)";
     mx.style = plot::SeriesStyle::kLine;
     mx.colour = col;
-    mx.line_width = 0.8;
+    mx.line_width = 0.6;
+    mx.dash = plot::dash_pattern(1);
     for (const auto& [k, v] : text::linearity_curve(r, sensor, &LinearityPoint::rms_error, false)) {
       mean.x.push_back(k);
       mean.y.push_back(v);
@@ -168,7 +171,8 @@ plot::LineChart linearity_chart(const StudyResult& r) {
       plot::Series s;
       s.label = "noise " + percent(level);
       s.colour = plot::Colour{0.5, 0.5, 0.5, 1};
-      s.line_width = 0.8;
+      s.line_width = 0.6;
+      s.dash = plot::dash_pattern(2);
       s.x = {xmin, xmax};
       s.y = {level, level};
       c.series.push_back(s);
@@ -191,6 +195,7 @@ plot::LineChart linearity_image_chart(const StudyResult& r) {
     lin.label = sensor + " S K data";
     lin.style = plot::SeriesStyle::kLine;
     lin.colour = col;
+    lin.dash = plot::dash_pattern(1);
     for (const auto& [k, v] : text::linearity_curve(r, sensor, &LinearityPoint::image_error_fd, false)) {
       fd.x.push_back(k);
       fd.y.push_back(v);
@@ -217,7 +222,8 @@ std::string grid_figure(const std::string& case_name, double level) {
   return "grid-" + case_name + "-" + text::noise_tag(level);
 }
 
-std::vector<std::string> write_study_figures(const StudyResult& r, const std::string& figures_dir) {
+std::vector<std::string> write_study_figures(const StudyResult& r, const std::string& figures_dir,
+                                             plot::ColourMap colour_map) {
   namespace fs = std::filesystem;
   std::vector<std::string> written;
   const fs::path figs(figures_dir);
@@ -227,7 +233,7 @@ std::vector<std::string> write_study_figures(const StudyResult& r, const std::st
         const auto chart = pareto_chart(r, c.name, level, truncated);
         if (!chart.series.empty()) write_chart(chart, (figs / pareto_figure(c.name, level, truncated)).string(), written);
       }
-      write_grid_figure(r, c.name, level, (figs / grid_figure(c.name, level)).string(), written);
+      write_grid_figure(r, c.name, level, (figs / grid_figure(c.name, level)).string(), written, colour_map);
     }
     for (const auto& f : text::iterative_families(r)) {
       const auto chart = semiconvergence_chart(r, c.name, f);

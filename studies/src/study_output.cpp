@@ -17,7 +17,7 @@ std::vector<std::string> write_study(const StudyResult& r, const StudyWriteOptio
   const fs::path dir(o.output_dir), figs = dir / "figures";
   fs::create_directories(figs);
   std::vector<std::string> written = write_study_tables(r, dir.string());
-  const auto figures = write_study_figures(r, figs.string());
+  const auto figures = write_study_figures(r, figs.string(), o.colour_map);
   written.insert(written.end(), figures.begin(), figures.end());
   if (!o.report_path.empty()) {
     const fs::path report(o.report_path);

@@ -42,6 +42,7 @@
 #include "ect/sim/synthetic_recording.hpp"
 #if __has_include("ect/studies/method_study.hpp")  // `ect bench` is built with the studies module
 #include "ect/studies/method_study.hpp"
+#include "ect/studies/study_output.hpp"
 #include "support/support.hpp"
 #define ECT_TEST_HAS_STUDIES 1
 #endif
@@ -395,6 +396,9 @@ std::map<std::string, Expected> library_defaults() {
     const figures::FigureOptions f;
     t["figures::FigureOptions.size.width"] = num(f.size.width);
     t["figures::FigureOptions.size.height"] = num(f.size.height);
+    t["figures::FigureOptions.size.dpi"] = num(f.size.dpi);
+    t["figures::FigureOptions.colour_map"] = txt(plot::to_string(f.colour_map));
+    t["figures::FigureOptions.log_pdf"] = flag(f.log_pdf);
   }
   {
     const comparison::CompareOptions o;
@@ -433,6 +437,8 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "noise_realisations"] = num(o.noise_realisations);
     t[p + "thread_counts"] = nums(o.thread_counts);
     t[p + "timing_seconds"] = num(o.timing_seconds);
+    const studies::StudyWriteOptions w;
+    t["studies::StudyWriteOptions.colour_map"] = txt(plot::to_string(w.colour_map));
   }
 #endif
   return t;

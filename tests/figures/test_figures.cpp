@@ -78,8 +78,8 @@ TEST(UnitFigures, RunChartsCarryTheResults) {
   const auto ccf = ef::ccf_chart(run, v, ea::CcfKind::kNormalised);
   ASSERT_EQ(ccf.series.size(), 2u);  // CCF and the fitted peak
   EXPECT_EQ(ccf.series[0].y.size(), 101u);
-  EXPECT_EQ(ccf.series[0].marker_size, 3.0);
-  EXPECT_EQ(ccf.series[1].marker_size, 10.0);
+  EXPECT_EQ(ccf.series[0].marker_size, 1.5);
+  EXPECT_EQ(ccf.series[1].marker_size, 5.0);
   EXPECT_DOUBLE_EQ(ccf.series[1].x[0], v.overall.peak_lag / 100.0);
   EXPECT_EQ(ccf.y.label, "normalised CCF [-]");
   EXPECT_EQ(ef::ccf_chart(run, v, ea::CcfKind::kRaw).series[0].y[7], v.overall.raw[7]);
@@ -89,7 +89,7 @@ TEST(UnitFigures, RunChartsCarryTheResults) {
   flat.overall.peak_lag = std::numeric_limits<double>::quiet_NaN();
   const auto nopeak = ef::ccf_chart(run, flat, ea::CcfKind::kNormalised);
   ASSERT_EQ(nopeak.series.size(), 1u);
-  EXPECT_EQ(nopeak.series[0].marker_size, 3.0);
+  EXPECT_EQ(nopeak.series[0].marker_size, 1.5);
 }
 
 TEST(UnitFigures, FrameAndSliceHeatmapsShowTheTomogramPixels) {
@@ -115,7 +115,7 @@ TEST(InvariantFigures, WriteAnalysisWritesDecodablePicturesOfTheAskedSize) {
   const auto rep = report(ea::AnalysisKind::kAll);
   const fs::path dir = scratch("all");
   ef::FigureOptions fo;
-  fo.size = {640, 480};
+  fo.size = {640, 480, 72};  // 1 px per point
   const auto files = ef::write_analysis(rep, dir, fo);
   for (const auto& f : files) EXPECT_TRUE(fs::exists(f)) << f;
   const std::vector<std::string> expected_run = {"pdf.png", "pdf.svg", "pdf.csv", "radial.png", "fluctuation.csv",
@@ -164,9 +164,10 @@ TEST(InvariantFigures, EachKindWritesOnlyItsOwnOutputs) {
   EXPECT_TRUE(fs::exists(dir / "series" / "table_P1.csv"));
   EXPECT_FALSE(fs::exists(dir / "series" / "pdf_P1.png"));
   EXPECT_EQ(files.size(), 2u * 3 + 2);
+  // Default: one journal column, 8.5 cm x 6.5 cm at 300 dpi.
   const auto img = ect::plot::read_png((dir / "one" / "spectrum.png").string());
-  EXPECT_EQ(img.width, 800);
-  EXPECT_EQ(img.height, 600);
+  EXPECT_EQ(img.width, 1004);
+  EXPECT_EQ(img.height, 768);
   fs::remove_all(dir);
 
   ea::AnalyzeOptions o;
@@ -181,13 +182,86 @@ TEST(InvariantFigures, EachKindWritesOnlyItsOwnOutputs) {
 
 TEST(BadInputFigures, PictureSizeOutsidePlotLimitsIsRefusedBeforeWriting) {
   ef::FigureOptions fo;
-  fo.size.width = 50;
+  fo.size.width = 50;  // [pt]: 1.76 cm
   const fs::path dir = scratch("bad");
   try {
     ef::write_analysis(report(ea::AnalysisKind::kPdf), dir, fo);
     FAIL() << "no OptionError";
   } catch (const ect::OptionError& e) {
-    EXPECT_NE(std::string(e.what()).find("width = 50 violates in [100, 20000] px"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("width [cm] = 1.76"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("in [2, 100] cm"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(dir));
+}
+
+TEST(UnitFigures, OneRunVersusPressureIsALabelledMarkerNotALoneDot) {
+  ea::AnalyzeOptions o;
+  o.plane_spacing_m = 0.05;
+  o.pressures_bar = {1};
+  const auto one = ea::analyse(ea::AnalysisKind::kFluctuation, o, {"one.h5"}, [](const ea::RunSpec&) { return tomo(); });
+  const auto c = ef::versus_pressure_chart(one.series[0], "porosity fluctuation", "std [-]",
+                                           [](const ea::SeriesRow& r) { return r.std_porosity; });
+  ASSERT_EQ(c.series.size(), 1u);
+  EXPECT_EQ(c.series[0].style, ect::plot::SeriesStyle::kMarkers);
+  EXPECT_TRUE(c.series[0].label_points);
+  const auto two = ef::versus_pressure_chart(report(ea::AnalysisKind::kFluctuation).series[0], "porosity fluctuation",
+                                             "std [-]", [](const ea::SeriesRow& r) { return r.std_porosity; });
+  EXPECT_EQ(two.series[0].style, ect::plot::SeriesStyle::kLineMarkers);
+  EXPECT_FALSE(two.series[0].label_points);
+}
+
+TEST(UnitFigures, PdfChartsHaveDistinctDashesAndALogOption) {
+  const auto rep = report(ea::AnalysisKind::kPdf);
+  const auto c = ef::pdf_chart(rep.runs[0]);
+  ASSERT_EQ(c.series.size(), 2u);
+  EXPECT_NE(c.series[0].dash, c.series[1].dash);
+  EXPECT_FALSE(c.y.log);
+  EXPECT_TRUE(ef::pdf_chart(rep.runs[0], true).y.log);
+  const auto s = ef::series_pdf_chart(rep.series[0], true);
+  EXPECT_TRUE(s.y.log);
+  EXPECT_NE(s.series[0].dash, s.series[1].dash);
+  const fs::path dir = scratch("logpdf");
+  ef::FigureOptions fo;
+  fo.log_pdf = true;
+  fo.size = {300, 220, 72};
+  EXPECT_NO_THROW(ef::write_analysis(rep, dir, fo));
+  EXPECT_NE(slurp(dir / "one" / "pdf.svg").find("10\u207b"), std::string::npos);  // 10^-n ticks
+  fs::remove_all(dir);
+}
+
+TEST(UnitFigures, FramesCarryThePipeCircleAndTheSensorsElectrodes) {
+  auto rep = report(ea::AnalysisKind::kAll);
+  const auto& run = rep.runs[0];
+  const auto bare = ef::frame_heatmap(run, run.pictures[0], ef::image_axes(rep));
+  ASSERT_TRUE(bare.circle_radius);
+  EXPECT_DOUBLE_EQ(*bare.circle_radius, 1.0);  // units of R
+  for (int k = 0; k < 12; ++k) rep.electrode_angles_rad.push_back(k * 2 * 3.141592653589793 / 12);
+  rep.electrode_span_rad = 0.4;
+  rep.pipe_radius_m = 0.15;
+  const auto frame = ef::frame_heatmap(run, run.pictures[0], ef::image_axes(rep));
+  ASSERT_EQ(frame.electrodes.size(), 12u);
+  EXPECT_EQ(frame.electrodes[0].label, "1");
+  EXPECT_EQ(frame.electrodes[11].label, "12");
+  EXPECT_DOUBLE_EQ(frame.electrodes[3].angle_rad, rep.electrode_angles_rad[3]);
+  EXPECT_DOUBLE_EQ(*frame.circle_radius, 0.15);
+  EXPECT_GT(frame.margin, 0.0);
+  // The frame's colour range is the packed-bed range; what lies outside is counted for the triangles.
+  EXPECT_DOUBLE_EQ(frame.value_min, 0.4);
+  EXPECT_DOUBLE_EQ(frame.value_max, 1.0);
+  const auto o = ect::plot::outside_range(frame);
+  long expected_above = 0;
+  for (std::size_t i = 0; i < frame.values.size(); ++i) expected_above += frame.mask[i] && frame.values[i] > 1.0;
+  EXPECT_EQ(o.above, expected_above);
+  // The chosen colour map reaches the written pictures.
+  const fs::path dir = scratch("viridis");
+  ef::FigureOptions fo;
+  fo.colour_map = ect::plot::ColourMap::kViridis;
+  fo.size = {300, 240, 72};
+  ef::write_analysis(rep, dir, fo);
+  const auto img = ect::plot::read_png((dir / "one" / "frame_P1.png").string());
+  const auto l = ect::plot::heatmap_layout(frame, fo.size);
+  const auto top = img.at(static_cast<int>(l.colour_bar.x + 4), static_cast<int>(l.colour_bar.y + 1));
+  EXPECT_NEAR(top.r, 0.99, 0.03);  // viridis yellow, not white
+  EXPECT_LT(top.b, 0.3);
+  fs::remove_all(dir);
 }

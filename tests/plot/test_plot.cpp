@@ -1,5 +1,6 @@
-// Plot module: files are produced with the requested size, heat maps put the
-// colour-bar extremes and the cells where the layout says.
+// Plot module: files are produced with the requested size (points, PNG at the dpi asked),
+// heat maps put the colour-bar extremes and the cells where the layout says, colour maps,
+// extend triangles, tick labels, SVG text and legend placement.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -78,14 +79,14 @@ TEST(UnitPlot, LineChartPngSvgCsvAreWritten) {
   const auto c = two_series_chart();
   const fs::path png = out_dir() / "pdf.png", svg = out_dir() / "pdf.svg", csv = out_dir() / "pdf.csv";
   fs::remove(png);
-  ep::write_png(c, png.string(), {640, 480});
-  ep::write_svg(c, svg.string(), {640, 480});
+  ep::write_png(c, png.string(), {640, 480, 72});
+  ep::write_svg(c, svg.string(), {640, 480, 72});
   ep::write_csv(c, csv.string());
   const ep::RgbaImage img = ep::read_png(png.string());
   EXPECT_EQ(img.width, 640);
   EXPECT_EQ(img.height, 480);
   // Something other than white was drawn inside the plot area (the curves).
-  const ep::Rect a = ep::chart_plot_area(c, {640, 480});
+  const ep::Rect a = ep::chart_plot_area(c, {640, 480, 72});
   int coloured = 0;
   for (int y = static_cast<int>(a.y) + 2; y < a.y + a.height - 2; ++y)
     for (int x = static_cast<int>(a.x) + 2; x < a.x + a.width - 2; ++x) {
@@ -101,7 +102,7 @@ TEST(UnitPlot, LineChartPngSvgCsvAreWritten) {
   const std::string s = slurp(svg);
   EXPECT_GT(s.size(), 1000u);
   EXPECT_NE(s.find("<svg"), std::string::npos);
-  EXPECT_NE(s.find("width=\"640"), std::string::npos);
+  EXPECT_NE(s.find("width=\"640pt\""), std::string::npos) << s.substr(0, 300);
   const std::string t = slurp(csv);
   EXPECT_EQ(std::count(t.begin(), t.end(), '\n'), 1 + 2 * 121);
   EXPECT_EQ(t.rfind("series,porosity [-],probability density [-]\n", 0), 0u) << t.substr(0, 80);
@@ -114,10 +115,10 @@ TEST(UnitPlot, LogAxisSkipsNonPositiveValues) {
   c.y.log = true;
   c.series.push_back({"P1", {0, 1, 2, 3, 4}, {0.0, 1e-3, 1e-5, -1.0, 1e-2}});
   const fs::path png = out_dir() / "log.png";
-  EXPECT_NO_THROW(ep::write_png(c, png.string(), {400, 300}));
+  EXPECT_NO_THROW(ep::write_png(c, png.string(), {400, 300, 72}));
   EXPECT_EQ(ep::read_png(png.string()).width, 400);
   c.series[0].y = {0.0, -1.0, 0.0, -2.0, 0.0};
-  EXPECT_THROW(ep::write_png(c, png.string(), {400, 300}), ect::OptionError);
+  EXPECT_THROW(ep::write_png(c, png.string(), {400, 300, 72}), ect::OptionError);
 }
 
 TEST(UnitPlot, NiceTicks) {
@@ -136,7 +137,7 @@ TEST(UnitPlot, NiceTicks) {
 
 TEST(VerificationHeatmap, ColourBarEndsAndCellOrientation) {
   const ep::Heatmap m = frame_map();
-  const ep::Size size{700, 560};
+  const ep::Size size{700, 560, 72};
   const fs::path png = out_dir() / "frame.png";
   ep::write_png(m, png.string(), size);
   ep::write_svg(m, (out_dir() / "frame.svg").string(), size);
@@ -179,10 +180,10 @@ TEST(UnitHeatmap, SliceVersusTimeFillsTheArea) {
   m.y_min = -0.15;
   m.y_max = 0.15;
   m.equal_aspect = false;
-  const auto l = ep::heatmap_layout(m, {900, 400});
+  const auto l = ep::heatmap_layout(m, {900, 400, 72});
   EXPECT_GT(l.image.width, 2 * l.image.height);
   const fs::path png = out_dir() / "slice.png";
-  ep::write_png(m, png.string(), {900, 400});
+  ep::write_png(m, png.string(), {900, 400, 72});
   EXPECT_EQ(ep::read_png(png.string()).width, 900);
 }
 
@@ -206,6 +207,7 @@ TEST(BadInputPlot, MismatchedSeriesBadSizesAndUnwritablePaths) {
   EXPECT_THROW(ep::write_svg(good, "/nonexistent-dir/x.svg"), ect::Error);
   EXPECT_THROW(ep::write_csv(good, "/nonexistent-dir/x.csv"), ect::Error);
   EXPECT_THROW(ep::write_png(good, (out_dir() / "tiny.png").string(), {10, 10}), ect::OptionError);
+  EXPECT_THROW(ep::write_png(good, (out_dir() / "huge.png").string(), {5000, 100, 600}), ect::OptionError);  // 41667 px
   ep::Heatmap m = frame_map();
   m.values.pop_back();
   EXPECT_THROW(ep::write_png(m, (out_dir() / "bad-map.png").string()), ect::OptionError);

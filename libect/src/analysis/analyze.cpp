@@ -267,10 +267,21 @@ AnalysisReport analyse(AnalysisKind kind, const AnalyzeOptions& options, const s
   AnalysisReport report;
   report.kind = kind;
   report.options = options;
-  if (sensor) report.pipe_radius_m = sensor->pipe_inner_radius_m;
+  auto electrodes = [&](const geometry::Sensor& s) {
+    report.electrode_angles_rad.clear();
+    for (int k = 0; k < s.electrode_count; ++k) report.electrode_angles_rad.push_back(s.electrode_angle(k));
+    report.electrode_span_rad = s.electrode_span_rad;
+  };
+  if (sensor) {
+    report.pipe_radius_m = sensor->pipe_inner_radius_m;
+    electrodes(*sensor);
+  }
   for (const auto& spec : specs) {
     const data::Tomogram tomo = load(spec);
-    if (!report.pipe_radius_m && tomo.sensor) report.pipe_radius_m = tomo.sensor->pipe_inner_radius_m;
+    if (!report.pipe_radius_m && tomo.sensor) {
+      report.pipe_radius_m = tomo.sensor->pipe_inner_radius_m;
+      electrodes(*tomo.sensor);
+    }
     report.runs.push_back(analyse_tomogram(tomo, spec, kind, options, sensor, report.notes));
   }
   // Planes analysed in every run, in the first run's order.

@@ -395,6 +395,7 @@ plot::LineChart pdf_overlay_chart(const PlaneComparison& p) {
   for (const auto& s : p.pdfs) {
     plot::Series se;
     se.label = s.source;
+    se.dash = plot::dash_pattern(static_cast<int>(c.series.size()));
     for (int k = 0; k < s.pdf.bin_count(); ++k) {
       se.x.push_back(s.pdf.bin_centre(k));
       se.y.push_back(s.pdf.density[k]);
@@ -433,7 +434,9 @@ std::vector<std::string> write_comparison(const ComparisonReport& r, const fs::p
     // The plot module writes in place: write under a temporary stem, then rename.
     const fs::path tmp = dir / (".tmp-" + std::to_string(::getpid()) + "-" + stems[i].filename().string());
     try {
-      figures::write_figure(pdf_overlay_chart(r.planes[i]), tmp, fig);
+      plot::LineChart chart = pdf_overlay_chart(r.planes[i]);
+      chart.y.log = fig.log_pdf;
+      figures::write_figure(chart, tmp, fig);
     } catch (...) {
       std::error_code ec;
       for (const char* ext : {".png", ".svg", ".csv"}) fs::remove(tmp.string() + ext, ec);

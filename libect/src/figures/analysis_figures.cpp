@@ -50,8 +50,15 @@ void write_text_atomic(const fs::path& path, const std::string& text) {
 }  // namespace
 
 void FigureOptions::validate() const {
-  require(size.width >= 100 && size.width <= 20000, "figure options", "width", size.width, "in [100, 20000] px");
-  require(size.height >= 100 && size.height <= 20000, "figure options", "height", size.height, "in [100, 20000] px");
+  const double cm = plot::kPointsPerCm;
+  require(size.width >= 2 * cm && size.width <= 100 * cm, "figure options", "width [cm]", size.width / cm,
+          "in [2, 100] cm");
+  require(size.height >= 2 * cm && size.height <= 100 * cm, "figure options", "height [cm]", size.height / cm,
+          "in [2, 100] cm");
+  require(size.dpi >= 72 && size.dpi <= 1200, "figure options", "dpi", size.dpi, "in [72, 1200]");
+  const plot::PixelSize px = plot::png_pixels(size);
+  require(px.width <= 20000 && px.height <= 20000, "figure options", "PNG pixels", std::max(px.width, px.height),
+          "<= 20000 per side (size [cm] / 2.54 x dpi)");
 }
 
 ImageAxes image_axes(const std::optional<double>& pipe_radius_m) {
@@ -63,14 +70,35 @@ ImageAxes image_axes(const std::optional<double>& pipe_radius_m) {
   return a;
 }
 
+ImageAxes image_axes(const ea::AnalysisReport& report) {
+  ImageAxes a = image_axes(report.pipe_radius_m);
+  a.electrode_angles_rad = report.electrode_angles_rad;
+  a.electrode_span_rad = report.electrode_span_rad;
+  return a;
+}
+
+namespace {
+// The pipe circle and the electrodes over a tomogram picture.
+void add_pipe(plot::Heatmap& m, const ImageAxes& g) {
+  m.circle_radius = g.radius;
+  for (std::size_t k = 0; k < g.electrode_angles_rad.size(); ++k)
+    m.electrodes.push_back({g.electrode_angles_rad[k], g.electrode_span_rad, std::to_string(k + 1)});
+  m.margin = m.electrodes.empty() ? 0.03 : 0.25;  // room for the electrode numbers
+}
+}  // namespace
+
 // ---------------------------------------------------------------- one run
 
-plot::LineChart pdf_chart(const ea::RunReport& run) {
+plot::LineChart pdf_chart(const ea::RunReport& run, bool log_density) {
   plot::LineChart c;
   c.title = run.spec.label + ": porosity PDF";
   c.x.label = "porosity [-]";
   c.y.label = "probability density [-]";
-  for (const auto& p : run.analysis.pdfs) c.series.push_back(make_series(p.plane, to_std(p.centres()), to_std(p.density)));
+  c.y.log = log_density;
+  for (const auto& p : run.analysis.pdfs) {
+    c.series.push_back(make_series(p.plane, to_std(p.centres()), to_std(p.density)));
+    c.series.back().dash = plot::dash_pattern(static_cast<int>(c.series.size()) - 1);
+  }
   return c;
 }
 
@@ -82,7 +110,10 @@ plot::LineChart radial_chart(const ea::RunReport& run, int ring_count) {
   c.x.min = 0.0;
   c.x.max = 1.0;
   for (const auto& r : run.analysis.radial)
+  {
     c.series.push_back(make_series(r.plane, to_std(r.mean_radius), to_std(r.porosity), plot::SeriesStyle::kLineMarkers));
+    c.series.back().dash = plot::dash_pattern(static_cast<int>(c.series.size()) - 1);
+  }
   return c;
 }
 
@@ -92,8 +123,10 @@ plot::LineChart spectrum_chart(const ea::RunReport& run, ea::Quantity quantity) 
   c.x.label = "frequency [Hz]";
   c.y.label = "one-sided PSD [1/Hz]";
   c.y.log = true;
-  for (const auto& s : run.analysis.spectra)
+  for (const auto& s : run.analysis.spectra) {
     c.series.push_back(make_series(s.plane, to_std(s.spectrum.frequency_hz), to_std(s.spectrum.psd)));
+    c.series.back().dash = plot::dash_pattern(static_cast<int>(c.series.size()) - 1);
+  }
   return c;
 }
 
@@ -108,12 +141,12 @@ plot::LineChart ccf_chart(const ea::RunReport& run, const ea::VelocityAnalysis& 
   c.y.label = norm ? "normalised CCF [-]" : "CCF (eq. 6.1) [-]";
   c.series.push_back(make_series(norm ? "normalised CCF" : "CCF", to_std(lag_s), to_std(norm ? o.normalised : o.raw),
                                  plot::SeriesStyle::kLineMarkers));
-  c.series.back().marker_size = 3.0;
+  c.series.back().marker_size = 1.5;
   if (std::isfinite(o.peak_lag)) {
     c.series.push_back(make_series("fitted peak (" + ea::to_string(o.fit_used) + ", " + csv_number(o.peak_lag) +
                                        " frames)",
                                    {o.peak_lag / v.frame_rate_hz}, {o.peak_value}, plot::SeriesStyle::kMarkers));
-    c.series.back().marker_size = 10.0;
+    c.series.back().marker_size = 5.0;
   }
   return c;
 }
@@ -174,8 +207,7 @@ plot::Heatmap velocity_pixels_heatmap(const ea::RunReport& run, const ea::Veloci
       hi = std::max(hi, v.regions[k].velocity_m_s);
     }
   m.mask = run.mask;
-  m.colour_map = plot::ColourMap::kDiverging;
-  m.background = {0.85, 0.85, 0.85, 1.0};  // grey: the diverging map uses blue
+  // The colour range follows the data (a unit range when no pixel is valid or all are equal).
   m.value_min = std::isfinite(lo) ? lo : 0.0;
   m.value_max = std::isfinite(hi) && hi > m.value_min ? hi : m.value_min + 1.0;
   m.x_min = m.y_min = -g.radius;
@@ -183,6 +215,7 @@ plot::Heatmap velocity_pixels_heatmap(const ea::RunReport& run, const ea::Veloci
   m.x.label = g.axis("x");
   m.y.label = g.axis("y");
   m.colour_bar_label = "bubble velocity [m/s]";
+  add_pipe(m, g);
   return m;
 }
 
@@ -200,6 +233,7 @@ plot::Heatmap frame_heatmap(const ea::RunReport& run, const ea::PlanePicture& pi
   m.x.label = g.axis("x");
   m.y.label = g.axis("y");
   m.colour_bar_label = "porosity [-]";
+  add_pipe(m, g);
   return m;
 }
 
@@ -235,13 +269,16 @@ plot::Heatmap slice_heatmap(const ea::RunReport& run, const ea::PlanePicture& pi
 
 // ---------------------------------------------------------------- series
 
-plot::LineChart series_pdf_chart(const ea::SeriesComparison& c) {
+plot::LineChart series_pdf_chart(const ea::SeriesComparison& c, bool log_density) {
   plot::LineChart ch;
   ch.title = "porosity PDF, plane " + c.plane;
   ch.x.label = "porosity [-]";
   ch.y.label = "probability density [-]";
-  for (std::size_t k = 0; k < c.labels.size(); ++k)
+  ch.y.log = log_density;
+  for (std::size_t k = 0; k < c.labels.size(); ++k) {
     ch.series.push_back(make_series(c.labels[k], to_std(c.pdf_centres), to_std(c.pdf_density.col(k))));
+    ch.series.back().dash = plot::dash_pattern(static_cast<int>(k));
+  }
   return ch;
 }
 
@@ -252,9 +289,11 @@ plot::LineChart series_radial_chart(const ea::SeriesComparison& c) {
   ch.y.label = "time-averaged porosity [-]";
   ch.x.min = 0.0;
   ch.x.max = 1.0;
-  for (std::size_t k = 0; k < c.labels.size(); ++k)
+  for (std::size_t k = 0; k < c.labels.size(); ++k) {
     ch.series.push_back(make_series(c.labels[k], to_std(c.radial_radius.col(k)), to_std(c.radial_porosity.col(k)),
                                     plot::SeriesStyle::kLineMarkers));
+    ch.series.back().dash = plot::dash_pattern(static_cast<int>(k));
+  }
   return ch;
 }
 
@@ -268,6 +307,12 @@ plot::LineChart versus_pressure_chart(const ea::SeriesComparison& c, const std::
   ch.y.label = y_label;
   plot::Series s = make_series(c.plane, bar, {}, plot::SeriesStyle::kLineMarkers);
   for (const auto& r : c.rows) s.y.push_back(value(r));
+  const auto finite = std::count_if(s.y.begin(), s.y.end(), [](double y) { return std::isfinite(y); });
+  if (finite == 1) {  // one run: a labelled marker, no line to nowhere
+    s.style = plot::SeriesStyle::kMarkers;
+    s.marker_size = 5.0;
+    s.label_points = true;
+  }
   ch.series.push_back(s);
   return ch;
 }
@@ -330,9 +375,14 @@ void write_run(const ea::AnalysisReport& report, const ea::RunReport& run, const
   using K = ea::AnalysisKind;
   const K kind = report.kind;
   const ea::AnalyzeOptions& opt = report.options;
-  const ImageAxes axes = image_axes(report.pipe_radius_m);
+  const ImageAxes axes = image_axes(report);
+  const FigureOptions& fo = out.options;
+  auto coloured = [&](plot::Heatmap m) {
+    m.colour_map = fo.colour_map;
+    return m;
+  };
   fs::create_directories(dir);
-  if (ea::includes(kind, K::kPdf)) out.figure(pdf_chart(run), dir / "pdf");
+  if (ea::includes(kind, K::kPdf)) out.figure(pdf_chart(run, fo.log_pdf), dir / "pdf");
   if (ea::includes(kind, K::kRadial)) out.figure(radial_chart(run, opt.rings), dir / "radial");
   if (ea::includes(kind, K::kFluctuation) || ea::includes(kind, K::kPdf))
     out.text(ea::fluctuation_csv(run.analysis.fluctuation), dir / "fluctuation.csv");
@@ -346,12 +396,12 @@ void write_run(const ea::AnalysisReport& report, const ea::RunReport& run, const
       const plot::LineChart c = velocity_rings_chart(run, v);
       if (any_finite(c.series.front().y)) out.figure(c, dir / "velocity_rings");
     } else if (v.region == ea::CcfRegion::kPixel) {
-      out.figure(velocity_pixels_heatmap(run, v, axes), dir / "velocity_pixels");
+      out.figure(coloured(velocity_pixels_heatmap(run, v, axes)), dir / "velocity_pixels");
     }
   }
   for (const auto& pic : run.pictures) {
-    out.figure(frame_heatmap(run, pic, axes), dir / ("frame_" + ea::file_label(pic.plane)));
-    out.figure(slice_heatmap(run, pic, axes), dir / ("slice_" + ea::file_label(pic.plane)));
+    out.figure(coloured(frame_heatmap(run, pic, axes)), dir / ("frame_" + ea::file_label(pic.plane)));
+    out.figure(coloured(slice_heatmap(run, pic, axes)), dir / ("slice_" + ea::file_label(pic.plane)));
   }
 }
 
@@ -362,7 +412,7 @@ void write_series(const ea::AnalysisReport& report, const fs::path& dir, Writer&
   const std::string first_plane = report.series.empty() ? "" : report.series.front().plane;
   for (const auto& c : report.series) {
     const std::string fp = ea::file_label(c.plane);
-    if (ea::includes(kind, K::kPdf)) out.figure(series_pdf_chart(c), dir / ("pdf_" + fp));
+    if (ea::includes(kind, K::kPdf)) out.figure(series_pdf_chart(c, out.options.log_pdf), dir / ("pdf_" + fp));
     if (ea::includes(kind, K::kRadial)) out.figure(series_radial_chart(c), dir / ("radial_" + fp));
     auto versus = [&](const std::string& title, const std::string& ylabel, double (*value)(const ea::SeriesRow&),
                       const std::string& stem) {

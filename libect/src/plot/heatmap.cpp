@@ -4,8 +4,11 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <limits>
 #include <numbers>
+#include <sstream>
 
+#include "colour_tables.hpp"
 #include "ect/core/error.hpp"
 #include "render.hpp"
 
@@ -13,14 +16,39 @@ namespace ect::plot {
 
 using detail_plot::Scale;
 
+namespace {
+
+Colour from_table(const std::array<std::array<float, 3>, 256>& table, double t) {
+  const double x = t * 255.0;
+  const int i = std::min(254, static_cast<int>(x));
+  const double f = x - i;
+  const auto& a = table[i];
+  const auto& b = table[i + 1];
+  return {a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * (b[2] - a[2]), 1};
+}
+
+}  // namespace
+
 Colour map_colour(ColourMap map, double t) {
   t = std::isfinite(t) ? std::clamp(t, 0.0, 1.0) : 0.0;
-  if (map == ColourMap::kGrey) return {t, t, t, 1};
+  switch (map) {
+    case ColourMap::kGrey: return {t, t, t, 1};
+    case ColourMap::kViridis: return from_table(detail_plot::kViridis, t);
+    case ColourMap::kCividis: return from_table(detail_plot::kCividis, t);
+    case ColourMap::kDiverging: break;
+  }
   // Diverging: blue (t = 0) -> white (t = 0.5) -> red (t = 1), linear in RGB.
   const Colour blue{0.23, 0.30, 0.75, 1}, red{0.70, 0.02, 0.15, 1};
   const Colour& end = t < 0.5 ? blue : red;
   const double a = t < 0.5 ? 1.0 - 2.0 * t : 2.0 * t - 1.0;  // 0 at white, 1 at the end colour
   return {1 + a * (end.r - 1), 1 + a * (end.g - 1), 1 + a * (end.b - 1), 1};
+}
+
+double lightness(const Colour& c) {
+  // sRGB -> linear -> relative luminance Y -> CIE L* (CIE 15:2004).
+  auto lin = [](double u) { return u <= 0.04045 ? u / 12.92 : std::pow((u + 0.055) / 1.055, 2.4); };
+  const double y = 0.2126 * lin(c.r) + 0.7152 * lin(c.g) + 0.0722 * lin(c.b);
+  return y > 216.0 / 24389.0 ? 116.0 * std::cbrt(y) - 16.0 : y * 24389.0 / 27.0;
 }
 
 void Heatmap::validate() const {
@@ -37,35 +65,55 @@ void Heatmap::validate() const {
           "< x_max = " + detail::to_text(x_max));
   require(std::isfinite(y_min) && std::isfinite(y_max) && y_min < y_max, at, "y_min", y_min,
           "< y_max = " + detail::to_text(y_max));
-}
-
-HeatmapLayout heatmap_layout(const Heatmap& map, Size size) {
-  const double left = 84, right = 130, top = map.title.empty() ? 20 : 40, bottom = 62;
-  double w = std::max(10.0, size.width - left - right), h = std::max(10.0, size.height - top - bottom);
-  double x = left, y = top;
-  if (map.equal_aspect) {
-    const double aspect = (map.x_max - map.x_min) / (map.y_max - map.y_min);  // width / height in data units
-    if (w / h > aspect) {
-      const double nw = h * aspect;
-      x += 0.5 * (w - nw);
-      w = nw;
-    } else {
-      const double nh = w / aspect;
-      y += 0.5 * (h - nh);
-      h = nh;
-    }
-  }
-  // Whole pixels keep the colour-bar ends exactly where the layout says.
-  HeatmapLayout l;
-  l.image = {std::round(x), std::round(y), std::round(w), std::round(h)};
-  l.colour_bar = {l.image.x + l.image.width + 20, l.image.y, 20, l.image.height};
-  return l;
+  require(margin >= 0.0 && margin <= 1.0, at, "margin", margin, "in [0, 1]");
+  if (circle_radius) require(*circle_radius > 0, at, "circle_radius", *circle_radius, "> 0");
+  require(electrodes.empty() || circle_radius.has_value(), at, "electrodes", electrodes.size(),
+          "== 0 without circle_radius (the electrodes sit on the pipe circle)");
 }
 
 namespace {
 
+// The one colour scale of every heat map and grid.
+struct ColourScale {
+  double min = 0, max = 1;
+  ColourMap map = ColourMap::kGrey;
+  bool reversed = false;
+  Colour background;
+  Colour of_t(double t) const { return map_colour(map, reversed ? 1.0 - t : t); }
+  Colour of(double v) const { return of_t((v - min) / (max - min)); }
+};
+
+ColourScale scale_of(const Heatmap& m) { return {m.value_min, m.value_max, m.colour_map, m.reversed, m.background}; }
+
+template <class Visit>
+void for_each_shown(const std::vector<double>& values, const std::vector<unsigned char>& mask, Visit&& visit) {
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if ((mask.empty() || mask[i]) && std::isfinite(values[i])) visit(values[i]);
+}
+
+void count_outside(const std::vector<double>& values, const std::vector<unsigned char>& mask, double lo, double hi,
+                   OutsideRange& o) {
+  for_each_shown(values, mask, [&](double v) {
+    o.below += v < lo;
+    o.above += v > hi;
+  });
+}
+
+constexpr double kBarWidth = 8.0;     // colour bar [pt]
+constexpr double kTriangle = 7.0;     // extend triangle height [pt]
+constexpr double kBarGap = 6.0;       // between the picture and the colour bar [pt]
+
+// Width right of the bar taken by its tick labels and label.
+double bar_band(double lo, double hi) {
+  detail_plot::Measure m;
+  double widest = 0.0;
+  for (const auto& s : tick_labels(nice_ticks(lo, hi, false, 5), false))
+    widest = std::max(widest, detail_plot::text_width(m.cr, s, detail_plot::kTickFont));
+  return kBarWidth + 2.0 + detail_plot::kTickLength + widest + 3.0 + 1.17 * detail_plot::kLabelFont + 3.0;
+}
+
 // Paints a cols x rows ARGB image (fill(r, c) -> Colour) into `dst` with
-// nearest-neighbour scaling, so cells stay sharp squares.
+// nearest-neighbour scaling, so cells stay sharp squares (one embedded image in SVG).
 template <class Fill>
 void paint_cells(cairo_t* cr, int rows, int cols, const Rect& dst, Fill&& fill) {
   cairo_surface_t* img = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, cols, rows);
@@ -93,45 +141,158 @@ void paint_cells(cairo_t* cr, int rows, int cols, const Rect& dst, Fill&& fill) 
   cairo_surface_destroy(img);
 }
 
-void draw_heatmap(cairo_t* cr, const Heatmap& m, Size size) {
-  const HeatmapLayout l = heatmap_layout(m, size);
-  Scale sx{m.x_min, m.x_max, false, l.image.x, l.image.x + l.image.width};
-  Scale sy{m.y_min, m.y_max, false, l.image.y + l.image.height, l.image.y};
-  detail_plot::draw_text(cr, m.title, 0.5 * size.width, 10, 0.5, 0.0, detail_plot::kTitleFont, 0.0, true);
-  detail_plot::draw_axes(cr, l.image, sx, sy, m.x, m.y);
-  const double span = m.value_max - m.value_min;
-  paint_cells(cr, m.rows, m.cols, l.image, [&](int r, int c) {
-    const std::size_t i = static_cast<std::size_t>(r) * m.cols + c;
-    const double v = m.values[i];
-    if ((!m.mask.empty() && !m.mask[i]) || std::isnan(v)) return m.background;
-    return map_colour(m.colour_map, (v - m.value_min) / span);
+// The cells of one map: masked and NaN cells in the background colour.
+void paint_map(cairo_t* cr, const std::vector<double>& values, const std::vector<unsigned char>& mask, int rows,
+               int cols, const Rect& dst, const ColourScale& s) {
+  paint_cells(cr, rows, cols, dst, [&](int r, int c) {
+    const std::size_t i = static_cast<std::size_t>(r) * cols + c;
+    const double v = values[i];
+    if ((!mask.empty() && !mask[i]) || std::isnan(v)) return s.background;
+    return s.of(v);
   });
-  // Colour bar: 256 levels, top row = value_max, bottom row = value_min.
+}
+
+// Colour bar in `bar` (min at the bottom edge, max at the top), extend triangles beyond its
+// ends where values lie outside, ticks and labels to the right.
+void draw_colour_bar(cairo_t* cr, const Rect& bar, const ColourScale& s, const std::string& label,
+                     const OutsideRange& outside) {
   constexpr int kLevels = 256;
-  paint_cells(cr, kLevels, 1, l.colour_bar,
-              [&](int r, int) { return map_colour(m.colour_map, 1.0 - static_cast<double>(r) / (kLevels - 1)); });
+  paint_cells(cr, kLevels, 1, bar, [&](int r, int) { return s.of_t(1.0 - static_cast<double>(r) / (kLevels - 1)); });
+  const double cx = bar.x + 0.5 * bar.width;
+  auto triangle = [&](double base_y, double tip_y, double t) {
+    cairo_move_to(cr, bar.x, base_y);
+    cairo_line_to(cr, bar.x + bar.width, base_y);
+    cairo_line_to(cr, cx, tip_y);
+    cairo_close_path(cr);
+    detail_plot::set_colour(cr, s.of_t(t));
+    cairo_fill_preserve(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_line_width(cr, detail_plot::kFrameWidth);
+    cairo_stroke(cr);
+  };
+  if (outside.above > 0) triangle(bar.y, bar.y - kTriangle, 1.0);
+  if (outside.below > 0) triangle(bar.y + bar.height, bar.y + bar.height + kTriangle, 0.0);
   cairo_set_source_rgb(cr, 0, 0, 0);
-  cairo_set_line_width(cr, 1.0);
-  cairo_rectangle(cr, l.image.x + 0.5, l.image.y + 0.5, l.image.width, l.image.height);
-  cairo_rectangle(cr, l.colour_bar.x - 0.5, l.colour_bar.y - 0.5, l.colour_bar.width + 1, l.colour_bar.height + 1);
-  Scale sb{m.value_min, m.value_max, false, l.colour_bar.y + l.colour_bar.height, l.colour_bar.y};
-  const auto ticks = nice_ticks(m.value_min, m.value_max, false, 6);
-  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 0.0;
-  const double bx = l.colour_bar.x + l.colour_bar.width;
+  cairo_set_line_width(cr, detail_plot::kFrameWidth);
+  cairo_rectangle(cr, bar.x, bar.y, bar.width, bar.height);
+  Scale sb{s.min, s.max, false, bar.y + bar.height, bar.y};
+  const auto ticks = nice_ticks(s.min, s.max, false, 5);
+  const auto text = tick_labels(ticks, false);
+  const double bx = bar.x + bar.width;
   for (double v : ticks) {
-    const double py = std::round(sb.map(v)) + 0.5;
-    cairo_move_to(cr, bx, py);
-    cairo_line_to(cr, bx + 4, py);
+    cairo_move_to(cr, bx, sb.map(v));
+    cairo_line_to(cr, bx + detail_plot::kTickLength, sb.map(v));
   }
   cairo_stroke(cr);
   double widest = 0.0;
-  for (double v : ticks) {
-    const std::string s = detail_plot::tick_label(v, step);
-    widest = std::max(widest, detail_plot::text_width(cr, s, detail_plot::kTickFont));
-    detail_plot::draw_text(cr, s, bx + 7, sb.map(v), 0.0, 0.5, detail_plot::kTickFont);
+  for (std::size_t i = 0; i < ticks.size(); ++i) {
+    widest = std::max(widest, detail_plot::text_width(cr, text[i], detail_plot::kTickFont));
+    detail_plot::draw_text(cr, text[i], bx + detail_plot::kTickLength + 2.0, sb.map(ticks[i]), 0.0, 0.5,
+                           detail_plot::kTickFont);
   }
-  detail_plot::draw_text(cr, m.colour_bar_label, bx + 7 + widest + 8, l.colour_bar.y + 0.5 * l.colour_bar.height,
+  detail_plot::draw_text(cr, label, bx + detail_plot::kTickLength + 2.0 + widest + 3.0, bar.y + 0.5 * bar.height,
                          0.5, 0.0, detail_plot::kLabelFont, -0.5 * std::numbers::pi);
+}
+
+}  // namespace
+
+OutsideRange outside_range(const Heatmap& m) {
+  OutsideRange o;
+  count_outside(m.values, m.mask, m.value_min, m.value_max, o);
+  return o;
+}
+
+std::optional<std::pair<double, double>> data_range(const Heatmap& m) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for_each_shown(m.values, m.mask, [&](double v) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  });
+  if (!std::isfinite(lo)) return std::nullopt;
+  return std::make_pair(lo, hi);
+}
+
+HeatmapLayout heatmap_layout(const Heatmap& map, Size size) {
+  const double mx = map.margin * (map.x_max - map.x_min), my = map.margin * (map.y_max - map.y_min);
+  const auto yt = tick_labels(nice_ticks(map.y_min - my, map.y_max + my, false), false);
+  const double left = detail_plot::y_axis_band(yt) + 2.0;
+  const double right = kBarGap + bar_band(map.value_min, map.value_max) + 2.0;
+  const double top = detail_plot::title_band(map.title, size.width) + 2.0;
+  const double bottom = detail_plot::x_axis_band() + 2.0;
+  double w = std::max(10.0, size.width - left - right), h = std::max(10.0, size.height - top - bottom);
+  double x = left, y = top;
+  if (map.equal_aspect) {
+    const double aspect = (map.x_max - map.x_min + 2 * mx) / (map.y_max - map.y_min + 2 * my);  // width / height
+    if (w / h > aspect) {
+      const double nw = h * aspect;
+      x += 0.5 * (w - nw);
+      w = nw;
+    } else {
+      const double nh = w / aspect;
+      y += 0.5 * (h - nh);
+      h = nh;
+    }
+  }
+  HeatmapLayout l;
+  l.axes = {x, y, w, h};
+  const double fx = map.margin / (1.0 + 2.0 * map.margin);
+  l.image = {x + fx * w, y + fx * h, w * (1.0 - 2.0 * fx), h * (1.0 - 2.0 * fx)};
+  // The bar leaves room for the extend triangles at both ends.
+  const double tri = std::min(kTriangle + 1.0, 0.2 * h);
+  l.colour_bar = {l.axes.x + l.axes.width + kBarGap, l.axes.y + tri, kBarWidth, std::max(4.0, h - 2 * tri)};
+  return l;
+}
+
+namespace {
+
+void draw_overlay(cairo_t* cr, const Heatmap& m, const Scale& sx, const Scale& sy) {
+  if (!m.circle_radius) return;
+  const double cx = sx.map(0.0), cy = sy.map(0.0);
+  const double r = std::abs(sx.map(*m.circle_radius) - cx);
+  cairo_set_source_rgb(cr, 0.15, 0.15, 0.15);
+  cairo_set_line_width(cr, 0.8);
+  cairo_new_sub_path(cr);
+  cairo_arc(cr, cx, cy, r, 0, 2 * std::numbers::pi);
+  cairo_stroke(cr);
+  // Electrodes: arcs just outside the wall; the picture's y is down, so data angle a is -a.
+  const double re = r + 2.5;
+  cairo_set_source_rgb(cr, 0.72, 0.45, 0.20);  // copper
+  cairo_set_line_width(cr, 2.4);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
+  for (const auto& e : m.electrodes) {
+    const double half = std::max(0.5 * e.span_rad, 1.0 / re);  // at least ~2 pt long
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, cx, cy, re, -e.angle_rad - half, -e.angle_rad + half);
+    cairo_stroke(cr);
+  }
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  const double rl = re + 1.2 + 0.75 * detail_plot::kTickFont;
+  for (const auto& e : m.electrodes)
+    detail_plot::draw_text(cr, e.label, cx + rl * std::cos(e.angle_rad), cy - rl * std::sin(e.angle_rad), 0.5, 0.5,
+                           detail_plot::kTickFont);
+}
+
+void draw_heatmap(cairo_t* cr, const Heatmap& m, Size size) {
+  const HeatmapLayout l = heatmap_layout(m, size);
+  const double mx = m.margin * (m.x_max - m.x_min), my = m.margin * (m.y_max - m.y_min);
+  Scale sx{m.x_min - mx, m.x_max + mx, false, l.axes.x, l.axes.x + l.axes.width};
+  Scale sy{m.y_min - my, m.y_max + my, false, l.axes.y + l.axes.height, l.axes.y};
+  detail_plot::draw_title(cr, m.title, size.width);
+  detail_plot::draw_axes(cr, l.axes, sx, sy, m.x, m.y);
+  if (m.margin > 0) {  // no grid lines under the margin around the cells
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_rectangle(cr, l.axes.x + 0.5 * detail_plot::kFrameWidth, l.axes.y + 0.5 * detail_plot::kFrameWidth,
+                    l.axes.width - detail_plot::kFrameWidth, l.axes.height - detail_plot::kFrameWidth);
+    cairo_fill(cr);
+  }
+  const ColourScale s = scale_of(m);
+  paint_map(cr, m.values, m.mask, m.rows, m.cols, l.image, s);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_set_line_width(cr, detail_plot::kFrameWidth);
+  cairo_rectangle(cr, l.axes.x, l.axes.y, l.axes.width, l.axes.height);
+  cairo_stroke(cr);
+  draw_overlay(cr, m, sx, sy);
+  draw_colour_bar(cr, l.colour_bar, s, m.colour_bar_label, outside_range(m));
 }
 
 }  // namespace
@@ -165,6 +326,138 @@ void write_csv(const Heatmap& map, const std::string& path) {
     out << "\n";
   }
   if (!out) throw Error(path + ": write failed");
+}
+
+// ---------------------------------------------------------------- grids of panels
+
+void HeatmapGrid::validate() const {
+  const std::string at = "heat-map grid '" + title + "'";
+  require(panel_rows >= 1, at, "panel_rows", panel_rows, ">= 1");
+  require(panel_cols >= 1, at, "panel_cols", panel_cols, ">= 1");
+  require(cell_rows >= 1, at, "cell_rows", cell_rows, ">= 1");
+  require(cell_cols >= 1, at, "cell_cols", cell_cols, ">= 1");
+  const std::size_t np = static_cast<std::size_t>(panel_rows) * panel_cols;
+  require(panels.size() == np, at, "panels size", panels.size(), "== panel_rows * panel_cols = " + std::to_string(np));
+  require(row_titles.size() == static_cast<std::size_t>(panel_rows), at, "row_titles size", row_titles.size(),
+          "== panel_rows = " + std::to_string(panel_rows));
+  require(column_titles.size() == static_cast<std::size_t>(panel_cols), at, "column_titles size",
+          column_titles.size(), "== panel_cols = " + std::to_string(panel_cols));
+  const std::size_t nc = static_cast<std::size_t>(cell_rows) * cell_cols;
+  for (const auto& p : panels)
+    if (p) {
+      require(p->values.size() == nc, at, "panel values size", p->values.size(),
+              "== cell_rows * cell_cols = " + std::to_string(nc));
+      require(p->mask.empty() || p->mask.size() == nc, at, "panel mask size", p->mask.size(),
+              "== cell_rows * cell_cols = " + std::to_string(nc) + " or 0");
+    }
+  require(std::isfinite(value_min) && std::isfinite(value_max) && value_min < value_max, at, "value_min", value_min,
+          "< value_max = " + detail::to_text(value_max));
+  require(panel_size >= 10.0 && panel_size <= 1000.0, at, "panel_size", panel_size, "in [10, 1000] pt");
+}
+
+namespace {
+
+std::vector<std::string> lines_of(const std::string& s) {
+  std::vector<std::string> out;
+  std::istringstream in(s);
+  for (std::string line; std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
+struct GridLayout {
+  double margin = 6.0, line = 1.17 * detail_plot::kLabelFont;
+  double header = 0, column_width = 0, row_title = 0, caption = 0, bar_x = 0;
+  double width = 0, height = 0;
+  double row_height() const { return row_title + panel + caption; }
+  double panel = 0;
+};
+
+GridLayout grid_layout(const HeatmapGrid& g) {
+  detail_plot::Measure m;
+  GridLayout L;
+  L.panel = g.panel_size;
+  std::size_t caption_lines = 0;
+  double widest = g.panel_size;
+  for (const auto& p : g.panels)
+    if (p) {
+      const auto lines = lines_of(p->caption);
+      caption_lines = std::max(caption_lines, lines.size());
+      for (const auto& s : lines) widest = std::max(widest, detail_plot::text_width(m.cr, s, detail_plot::kTickFont));
+    }
+  for (const auto& s : g.column_titles)
+    widest = std::max(widest, detail_plot::text_width(m.cr, s, detail_plot::kLabelFont));
+  L.column_width = widest + 8.0;
+  const auto sub = lines_of(g.subtitle);
+  L.header = (g.title.empty() ? 0.0 : 1.17 * detail_plot::kTitleFont + 2.0) + L.line * sub.size() + 4.0 + L.line;
+  L.row_title = L.line + 1.0;
+  L.caption = caption_lines ? 2.0 + L.line * caption_lines + 2.0 : 4.0;
+  L.bar_x = L.margin + g.panel_cols * L.column_width + 4.0;
+  double w = L.bar_x + bar_band(g.value_min, g.value_max) + L.margin;
+  w = std::max(w, 2 * L.margin + detail_plot::text_width(m.cr, g.title, detail_plot::kTitleFont, true));
+  for (const auto& s : sub) w = std::max(w, 2 * L.margin + detail_plot::text_width(m.cr, s, detail_plot::kLabelFont));
+  L.width = std::ceil(w);
+  L.height = std::ceil(2 * L.margin + L.header + g.panel_rows * L.row_height());
+  return L;
+}
+
+void draw_grid(cairo_t* cr, const HeatmapGrid& g) {
+  const GridLayout L = grid_layout(g);
+  double y = L.margin;
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  if (!g.title.empty()) {
+    detail_plot::draw_text(cr, g.title, L.margin, y, 0.0, 0.0, detail_plot::kTitleFont, 0.0, true);
+    y += 1.17 * detail_plot::kTitleFont + 2.0;
+  }
+  for (const auto& s : lines_of(g.subtitle)) {
+    detail_plot::draw_text(cr, s, L.margin, y, 0.0, 0.0, detail_plot::kLabelFont);
+    y += L.line;
+  }
+  y += 4.0;
+  for (int j = 0; j < g.panel_cols; ++j)
+    detail_plot::draw_text(cr, g.column_titles[j], L.margin + j * L.column_width, y, 0.0, 0.0,
+                           detail_plot::kLabelFont);
+  const double top = L.margin + L.header;
+  ColourScale s{g.value_min, g.value_max, g.colour_map, g.reversed, g.background};
+  OutsideRange outside;
+  for (int i = 0; i < g.panel_rows; ++i) {
+    const double y0 = top + i * L.row_height();
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    detail_plot::draw_text(cr, g.row_titles[i], L.margin, y0, 0.0, 0.0, detail_plot::kLabelFont, 0.0, true);
+    for (int j = 0; j < g.panel_cols; ++j) {
+      const auto& p = g.panels[static_cast<std::size_t>(i) * g.panel_cols + j];
+      if (!p) continue;
+      const Rect dst{L.margin + j * L.column_width, y0 + L.row_title, L.panel, L.panel};
+      paint_map(cr, p->values, p->mask, g.cell_rows, g.cell_cols, dst, s);
+      count_outside(p->values, p->mask, g.value_min, g.value_max, outside);
+      cairo_set_source_rgb(cr, 0, 0, 0);
+      double cy = dst.y + dst.height + 2.0;
+      for (const auto& line : lines_of(p->caption)) {
+        detail_plot::draw_text(cr, line, dst.x, cy, 0.0, 0.0, detail_plot::kTickFont);
+        cy += L.line;
+      }
+    }
+  }
+  const double bar_h = std::min(g.panel_rows * L.row_height(), 2.0 * L.panel);
+  draw_colour_bar(cr, {L.bar_x, top + L.row_title + kTriangle + 1.0, kBarWidth, bar_h - 2 * (kTriangle + 1.0)}, s,
+                  g.colour_bar_label, outside);
+}
+
+}  // namespace
+
+Size grid_size(const HeatmapGrid& grid, double dpi) {
+  grid.validate();
+  const GridLayout L = grid_layout(grid);
+  return {L.width, L.height, dpi};
+}
+
+void write_png(const HeatmapGrid& grid, const std::string& path, double dpi) {
+  const Size size = grid_size(grid, dpi);
+  detail_plot::render_png(path, size, [&](cairo_t* cr) { draw_grid(cr, grid); });
+}
+
+void write_svg(const HeatmapGrid& grid, const std::string& path) {
+  const Size size = grid_size(grid, 300.0);
+  detail_plot::render_svg(path, size, [&](cairo_t* cr) { draw_grid(cr, grid); });
 }
 
 }  // namespace ect::plot

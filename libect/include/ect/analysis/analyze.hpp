@@ -169,6 +169,10 @@ struct AnalysisReport {
   AnalysisKind kind = AnalysisKind::kAll;
   AnalyzeOptions options;
   std::optional<double> pipe_radius_m;  // from the sensor: picture axes in metres, else in units of R
+  // Electrodes of the sensor (the given one, else the tomogram's; empty if neither): centre of
+  // electrode k+1 counter-clockwise from +x, and the angular width, for the pictures.
+  std::vector<double> electrode_angles_rad;
+  double electrode_span_rad = 0.0;
   std::vector<RunReport> runs;
   std::vector<SeriesComparison> series;  // one per plane analysed in every run
   std::vector<std::string> notes;

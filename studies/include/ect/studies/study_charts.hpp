@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "ect/plot/chart.hpp"
+#include "ect/plot/heatmap.hpp"
 #include "ect/studies/method_study.hpp"
 
 namespace ect::studies {
@@ -26,10 +27,14 @@ std::string pareto_figure(const std::string& case_name, double level, bool trunc
 std::string semiconvergence_figure(const std::string& case_name, const std::string& family);
 std::string grid_figure(const std::string& case_name, double level);
 
-// The image grid of a case and noise level as <stem>.png and <stem>.svg (nothing if the
-// result has no panels for it); appends the paths written.
+// The image grid of a case and noise level (rows: truth and the settings, columns: the
+// phantoms), K_EN on [0, 1] in the toolkit's grey convention (gas light: reversed map).
+plot::HeatmapGrid grid_picture(const StudyResult& r, const std::string& case_name, double level,
+                               plot::ColourMap colour_map = plot::ColourMap::kGrey);
+// The image grid as <stem>.png (300 dpi) and <stem>.svg (nothing if the result has no
+// panels for it); appends the paths written.
 void write_grid_figure(const StudyResult& r, const std::string& case_name, double level, const std::string& stem,
-                       std::vector<std::string>& written);
+                       std::vector<std::string>& written, plot::ColourMap colour_map = plot::ColourMap::kGrey);
 
 // Writes every figure into `figures_dir` (which must exist):
 //   pareto-<case>-noise-<l>pct.{png,svg,csv}             accuracy vs frames/s, Pareto front
@@ -38,6 +43,8 @@ void write_grid_figure(const StudyResult& r, const std::string& case_name, doubl
 //   grid-<case>-noise-<l>pct.{png,svg}                   methods x phantoms (thesis Fig. 3.10)
 //   linearity.{png,svg,csv}, linearity-image.{png,svg,csv}  S K error / image error vs contrast
 // Returns the paths written.
-std::vector<std::string> write_study_figures(const StudyResult& r, const std::string& figures_dir);
+// `colour_map`: that of the image grids.
+std::vector<std::string> write_study_figures(const StudyResult& r, const std::string& figures_dir,
+                                             plot::ColourMap colour_map = plot::ColourMap::kGrey);
 
 }  // namespace ect::studies

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "ect/plot/heatmap.hpp"
 #include "ect/studies/method_study.hpp"
 
 namespace ect::studies {
@@ -15,6 +16,7 @@ struct StudyWriteOptions {
   // docs/method-study.md (any path valid from the working directory; "" or a missing
   // file = the report names it without a link).
   std::string method_doc;
+  plot::ColourMap colour_map = plot::ColourMap::kGrey;  // of the image grids
 };
 
 // Writes the tables into output_dir, the figures into output_dir/figures (directories
