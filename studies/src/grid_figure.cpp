@@ -47,6 +47,7 @@ plot::HeatmapGrid grid_picture(const StudyResult& r, const std::string& case_nam
   g.value_max = 1.0;
   g.reversed = true;
   g.colour_map = colour_map;
+  g.background = plot::no_data_colour(colour_map);
   g.colour_bar_label = "K_EN [-]";
   g.panel_size = 56.0;
   return g;

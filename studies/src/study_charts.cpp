@@ -105,6 +105,7 @@ plot::LineChart semiconvergence_chart(const StudyResult& r, const std::string& c
     plot::Series s;
     s.label = "noise " + percent(level);
     s.style = plot::SeriesStyle::kLineMarkers;
+    s.dash = plot::dash_pattern(colour);
     s.colour = plot::palette(colour++);
     s.marker_size = 2.5;
     std::vector<std::pair<double, double>> pts;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 
@@ -83,7 +84,7 @@ void add_pipe(plot::Heatmap& m, const ImageAxes& g) {
   m.circle_radius = g.radius;
   for (std::size_t k = 0; k < g.electrode_angles_rad.size(); ++k)
     m.electrodes.push_back({g.electrode_angles_rad[k], g.electrode_span_rad, std::to_string(k + 1)});
-  m.margin = m.electrodes.empty() ? 0.03 : 0.25;  // room for the electrode numbers
+  m.margin = m.electrodes.empty() ? 0.03 : 0.17;  // room for the electrode numbers (0.34 R)
 }
 }  // namespace
 
@@ -143,8 +144,9 @@ plot::LineChart ccf_chart(const ea::RunReport& run, const ea::VelocityAnalysis& 
                                  plot::SeriesStyle::kLineMarkers));
   c.series.back().marker_size = 1.5;
   if (std::isfinite(o.peak_lag)) {
-    c.series.push_back(make_series("fitted peak (" + ea::to_string(o.fit_used) + ", " + csv_number(o.peak_lag) +
-                                       " frames)",
+    char lag[32];
+    std::snprintf(lag, sizeof lag, "%.3g", o.peak_lag);
+    c.series.push_back(make_series("fitted peak (" + ea::to_string(o.fit_used) + ", " + lag + " frames)",
                                    {o.peak_lag / v.frame_rate_hz}, {o.peak_value}, plot::SeriesStyle::kMarkers));
     c.series.back().marker_size = 5.0;
   }
@@ -312,6 +314,12 @@ plot::LineChart versus_pressure_chart(const ea::SeriesComparison& c, const std::
     s.style = plot::SeriesStyle::kMarkers;
     s.marker_size = 5.0;
     s.label_points = true;
+    // From zero: the one value's size reads off the axis (the quantities here are >= 0).
+    for (double y : s.y)
+      if (std::isfinite(y) && y > 0) {
+        ch.y.min = 0.0;
+        ch.y.max = 1.25 * y;  // room for the legend above the marker
+      }
   }
   ch.series.push_back(s);
   return ch;
@@ -379,6 +387,7 @@ void write_run(const ea::AnalysisReport& report, const ea::RunReport& run, const
   const FigureOptions& fo = out.options;
   auto coloured = [&](plot::Heatmap m) {
     m.colour_map = fo.colour_map;
+    m.background = plot::no_data_colour(fo.colour_map);
     return m;
   };
   fs::create_directories(dir);

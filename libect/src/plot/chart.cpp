@@ -222,15 +222,16 @@ ChartLayout chart_layout(const LineChart& c, Size size) {
   ChartLayout l;
   axis_range(c, true, l.x_lo, l.x_hi);
   axis_range(c, false, l.y_lo, l.y_hi);
-  const auto yt = tick_labels(nice_ticks(l.y_lo, l.y_hi, c.y.log), c.y.log);
-  const auto xt = tick_labels(nice_ticks(l.x_lo, l.x_hi, c.x.log), c.x.log);
+  const double top = detail_plot::title_band(c.title, size.width);
+  const double bottom = detail_plot::x_axis_band() + 2.0;
+  const auto yt = tick_labels(detail_plot::axis_ticks(l.y_lo, l.y_hi, c.y.log, size.height - top - bottom, false),
+                              c.y.log);
+  const auto xt = tick_labels(detail_plot::axis_ticks(l.x_lo, l.x_hi, c.x.log, 0.8 * size.width, true), c.x.log);
   detail_plot::Measure m;
   // Room right of the plot area for half of the last x tick label.
   const double right = std::max(6.0, 0.5 * (xt.empty() ? 0.0 : detail_plot::text_width(m.cr, xt.back(),
                                                                                         detail_plot::kTickFont)) + 2.0);
   const double left = detail_plot::y_axis_band(yt) + 2.0;
-  const double top = detail_plot::title_band(c.title, size.width);
-  const double bottom = detail_plot::x_axis_band() + 2.0;
   l.plot = {left, top, std::max(10.0, size.width - left - right), std::max(10.0, size.height - top - bottom)};
 
   const std::vector<std::size_t> shown = legend_entries(c);

@@ -44,6 +44,16 @@ Colour map_colour(ColourMap map, double t) {
   return {1 + a * (end.r - 1), 1 + a * (end.g - 1), 1 + a * (end.b - 1), 1};
 }
 
+Colour no_data_colour(ColourMap map) {
+  switch (map) {
+    case ColourMap::kGrey: return {0.72, 0.78, 0.86, 1.0};
+    case ColourMap::kCividis: return {0.96, 0.78, 0.84, 1.0};
+    case ColourMap::kViridis:
+    case ColourMap::kDiverging: break;
+  }
+  return {0.84, 0.84, 0.84, 1.0};
+}
+
 double lightness(const Colour& c) {
   // sRGB -> linear -> relative luminance Y -> CIE L* (CIE 15:2004).
   auto lin = [](double u) { return u <= 0.04045 ? u / 12.92 : std::pow((u + 0.055) / 1.055, 2.4); };
@@ -214,11 +224,12 @@ std::optional<std::pair<double, double>> data_range(const Heatmap& m) {
 
 HeatmapLayout heatmap_layout(const Heatmap& map, Size size) {
   const double mx = map.margin * (map.x_max - map.x_min), my = map.margin * (map.y_max - map.y_min);
-  const auto yt = tick_labels(nice_ticks(map.y_min - my, map.y_max + my, false), false);
-  const double left = detail_plot::y_axis_band(yt) + 2.0;
-  const double right = kBarGap + bar_band(map.value_min, map.value_max) + 2.0;
   const double top = detail_plot::title_band(map.title, size.width) + 2.0;
   const double bottom = detail_plot::x_axis_band() + 2.0;
+  const auto yt = tick_labels(
+      detail_plot::axis_ticks(map.y_min - my, map.y_max + my, false, size.height - top - bottom, false), false);
+  const double left = detail_plot::y_axis_band(yt) + 2.0;
+  const double right = kBarGap + bar_band(map.value_min, map.value_max) + 2.0;
   double w = std::max(10.0, size.width - left - right), h = std::max(10.0, size.height - top - bottom);
   double x = left, y = top;
   if (map.equal_aspect) {
@@ -286,7 +297,15 @@ void draw_heatmap(cairo_t* cr, const Heatmap& m, Size size) {
     cairo_fill(cr);
   }
   const ColourScale s = scale_of(m);
+  cairo_save(cr);
+  if (m.circle_radius) {  // a tomogram: the cells inside the pipe, the page around it
+    cairo_new_sub_path(cr);
+    cairo_arc(cr, sx.map(0.0), sy.map(0.0), std::abs(sx.map(*m.circle_radius) - sx.map(0.0)), 0,
+              2 * std::numbers::pi);
+    cairo_clip(cr);
+  }
   paint_map(cr, m.values, m.mask, m.rows, m.cols, l.image, s);
+  cairo_restore(cr);
   cairo_set_source_rgb(cr, 0, 0, 0);
   cairo_set_line_width(cr, detail_plot::kFrameWidth);
   cairo_rectangle(cr, l.axes.x, l.axes.y, l.axes.width, l.axes.height);
@@ -388,8 +407,8 @@ GridLayout grid_layout(const HeatmapGrid& g) {
     widest = std::max(widest, detail_plot::text_width(m.cr, s, detail_plot::kLabelFont));
   L.column_width = widest + 8.0;
   const auto sub = lines_of(g.subtitle);
-  L.header = (g.title.empty() ? 0.0 : 1.17 * detail_plot::kTitleFont + 2.0) + L.line * sub.size() + 4.0 + L.line;
-  L.row_title = L.line + 1.0;
+  L.header = (g.title.empty() ? 0.0 : 1.17 * detail_plot::kTitleFont + 2.0) + L.line * sub.size() + 4.0 + L.line + 3.0;
+  L.row_title = L.line + 3.0;
   L.caption = caption_lines ? 2.0 + L.line * caption_lines + 2.0 : 4.0;
   L.bar_x = L.margin + g.panel_cols * L.column_width + 4.0;
   double w = L.bar_x + bar_band(g.value_min, g.value_max) + L.margin;
@@ -429,6 +448,11 @@ void draw_grid(cairo_t* cr, const HeatmapGrid& g) {
       const Rect dst{L.margin + j * L.column_width, y0 + L.row_title, L.panel, L.panel};
       paint_map(cr, p->values, p->mask, g.cell_rows, g.cell_cols, dst, s);
       count_outside(p->values, p->mask, g.value_min, g.value_max, outside);
+      // A thin frame: a panel at the white end of the map stays visible on the page.
+      cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
+      cairo_set_line_width(cr, detail_plot::kGridWidth);
+      cairo_rectangle(cr, dst.x, dst.y, dst.width, dst.height);
+      cairo_stroke(cr);
       cairo_set_source_rgb(cr, 0, 0, 0);
       double cy = dst.y + dst.height + 2.0;
       for (const auto& line : lines_of(p->caption)) {

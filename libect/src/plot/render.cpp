@@ -279,9 +279,28 @@ double y_axis_band(const std::vector<std::string>& tick_text) {
   return kTickLength + 2.0 + widest + 3.0 + 1.17 * kLabelFont + 2.0;
 }
 
+std::vector<double> axis_ticks(double lo, double hi, bool log, double length, bool horizontal) {
+  Measure m;
+  std::vector<double> t;
+  for (int target = 6; target >= 2; --target) {
+    t = nice_ticks(lo, hi, log, target);
+    if (t.size() <= 2) return t;
+    double need = 0.0;
+    if (horizontal) {
+      double widest = 0.0;
+      for (const auto& s : tick_labels(t, log)) widest = std::max(widest, text_width(m.cr, s, kTickFont));
+      need = t.size() * (widest + 5.0);
+    } else {
+      need = t.size() * 1.6 * 1.17 * kTickFont;
+    }
+    if (need <= length) return t;
+  }
+  return t;
+}
+
 void draw_axes(cairo_t* cr, const Rect& area, const Scale& sx, const Scale& sy, const Axis& ax, const Axis& ay) {
-  const auto xt = nice_ticks(sx.lo, sx.hi, sx.log);
-  const auto yt = nice_ticks(sy.lo, sy.hi, sy.log);
+  const auto xt = axis_ticks(sx.lo, sx.hi, sx.log, area.width, true);
+  const auto yt = axis_ticks(sy.lo, sy.hi, sy.log, area.height, false);
   const auto xs = tick_labels(xt, sx.log), ys = tick_labels(yt, sy.log);
   // Grid.
   cairo_set_line_width(cr, kGridWidth);

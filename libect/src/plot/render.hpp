@@ -56,6 +56,9 @@ struct Measure {
   Measure& operator=(const Measure&) = delete;
 };
 
+// nice_ticks with as many ticks (6 at most) as leave room between their labels along an axis
+// `length` points long (horizontal: label widths; vertical: label heights).
+std::vector<double> axis_ticks(double lo, double hi, bool log, double length, bool horizontal);
 // Draws the frame, ticks, tick labels and axis labels of a plot area.
 void draw_axes(cairo_t* cr, const Rect& area, const Scale& sx, const Scale& sy, const Axis& ax, const Axis& ay);
 // Height below the plot area taken by tick labels and the axis label.

@@ -58,6 +58,9 @@ inline ColourMap colour_map_from_string(std::string_view s) {
 
 // Colour of t in [0, 1] (clamped; NaN -> 0) under the map.
 Colour map_colour(ColourMap map, double t);
+// The colour of NaN and masked cells that lies on none of the map's colours: light steel
+// blue beside grey, light grey beside viridis and diverging, light pink beside cividis.
+Colour no_data_colour(ColourMap map);
 // CIE L* (D65 white) of an sRGB colour, in [0, 100]: the lightness the maps are judged by.
 double lightness(const Colour& c);
 
