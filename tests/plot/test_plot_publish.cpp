@@ -24,8 +24,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// One folder per test: ctest runs the tests of this file as parallel processes.
 fs::path out_dir() {
-  static const fs::path d = ect::test::fresh_output_dir("plot-publish");
+  static fs::path d;
+  static std::string test;
+  const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  if (name != test) {
+    test = name;
+    d = ect::test::fresh_output_dir("plot-publish-" + name);
+  }
   return d;
 }
 
