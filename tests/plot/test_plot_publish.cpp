@@ -307,6 +307,7 @@ TEST(VerificationHeatmap, PipeCircleAndElectrodesAreDrawnAtTheirAngles) {
   EXPECT_GT(distance(img.at(static_cast<int>((cx - r - 2.5) * f), static_cast<int>(cy * f)), copper), 0.3);
   EXPECT_LT(ep::lightness(img.at(static_cast<int>((cx - r) * f), static_cast<int>(cy * f))), 40.0);
   const std::string svg = slurp(out_dir() / "electrodes.svg");
+  EXPECT_NE(svg.find("<image image-rendering=\"optimizeSpeed\""), std::string::npos);  // cells not smoothed
   EXPECT_NE(svg.find(">1</text>"), std::string::npos);
   EXPECT_NE(svg.find(">2</text>"), std::string::npos);
   m.circle_radius.reset();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <numbers>
@@ -126,24 +127,30 @@ double bar_band(double lo, double hi) {
 // nearest-neighbour scaling, so cells stay sharp squares (one embedded image in SVG).
 template <class Fill>
 void paint_cells(cairo_t* cr, int rows, int cols, const Rect& dst, Fill&& fill) {
-  cairo_surface_t* img = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, cols, rows);
+  // In SVG each cell is k x k image pixels: viewers that smooth scaled images (and ignore
+  // image-rendering) then blur only the outer 1/k of a cell's edge.
+  const int k = detail_plot::rendering_svg() ? std::clamp(1024 / std::max(rows, cols), 1, 16) : 1;
+  cairo_surface_t* img = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, cols * k, rows * k);
   cairo_surface_flush(img);
   unsigned char* data = cairo_image_surface_get_data(img);
   const int stride = cairo_image_surface_get_stride(img);
   for (int r = 0; r < rows; ++r) {
-    auto* px = reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(r) * stride);
+    auto* px = reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(r) * k * stride);
     for (int c = 0; c < cols; ++c) {
       const Colour col = fill(r, c);
       auto byte = [](double v) { return static_cast<std::uint32_t>(std::lround(std::clamp(v, 0.0, 1.0) * 255.0)); };
-      px[c] = 0xFF000000u | (byte(col.r) << 16) | (byte(col.g) << 8) | byte(col.b);  // opaque, native-endian ARGB
+      const std::uint32_t argb = 0xFF000000u | (byte(col.r) << 16) | (byte(col.g) << 8) | byte(col.b);  // opaque
+      for (int j = 0; j < k; ++j) px[c * k + j] = argb;
     }
+    for (int i = 1; i < k; ++i)  // repeat the row
+      std::memcpy(data + (static_cast<std::ptrdiff_t>(r) * k + i) * stride, px, static_cast<std::size_t>(cols) * k * 4);
   }
   cairo_surface_mark_dirty(img);
   cairo_save(cr);
   cairo_rectangle(cr, dst.x, dst.y, dst.width, dst.height);
   cairo_clip(cr);
   cairo_translate(cr, dst.x, dst.y);
-  cairo_scale(cr, dst.width / cols, dst.height / rows);
+  cairo_scale(cr, dst.width / (cols * k), dst.height / (rows * k));
   cairo_set_source_surface(cr, img, 0, 0);
   cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_NEAREST);
   cairo_paint(cr);

@@ -169,6 +169,8 @@ std::string fixed(double v) {
 }
 }  // namespace
 
+bool rendering_svg() { return g_svg_text != nullptr; }
+
 double Scale::map(double v) const {
   if (log) {
     const double a = std::log10(lo), b = std::log10(hi);
@@ -455,6 +457,9 @@ void render_svg(const std::string& path, Size size, const std::function<void(cai
   for (const auto& t : text) block += t + "\n";
   block += "</g>\n";
   svg.insert(end, block);
+  // Cells stay sharp squares in viewers too (cairo paints them with a nearest-neighbour filter).
+  for (std::size_t at = svg.find("<image "); at != std::string::npos; at = svg.find("<image ", at + 7))
+    svg.insert(at + 7, "image-rendering=\"optimizeSpeed\" style=\"image-rendering:pixelated\" ");
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << svg;
   if (!out) throw Error(path + ": cannot write SVG (write failed)");

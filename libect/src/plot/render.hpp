@@ -41,6 +41,8 @@ void set_colour(cairo_t* cr, const Colour& c);
 void draw_text(cairo_t* cr, const std::string& text, double x, double y, double ax, double ay, double size,
                double angle = 0.0, bool bold = false);
 double text_width(cairo_t* cr, const std::string& text, double size, bool bold = false);
+// True while render_svg draws.
+bool rendering_svg();
 // Text broken at spaces into lines no wider than `width` (a word longer than that stays whole).
 std::vector<std::string> wrap_text(cairo_t* cr, const std::string& text, double size, double width, bool bold);
 // The title of a picture, wrapped to its width: band height [pt] above the content, and drawing.
