@@ -125,12 +125,13 @@ TEST(CliAnalyze, EachSubcommandsJsonEqualsTheLibraryCall) {
 
 TEST(CliAnalyze, HelpOfEachSubcommandListsOnlyItsOwnOptions) {
   const std::vector<std::string> common = {"--output-dir", "--plane", "--window", "--label", "--pressure-bar",
-                                           "--non-finite", "--width", "--height", "--json"};
-  const std::vector<std::string> pdf = {"--bin-width"};
+                                           "--non-finite", "--width-cm", "--height-cm", "--dpi", "--json"};
+  const std::vector<std::string> pdf = {"--bin-width", "--log-pdf"};
   const std::vector<std::string> radial = {"--rings"};
   const std::vector<std::string> velocity = {"--rings", "--max-lag", "--peak-fit", "--peak-on", "--min-strength",
                                              "--min-coefficient", "--sliding-s", "--sliding-step-s", "--region",
-                                             "--lower-plane", "--upper-plane", "--sensor", "--plane-spacing-m"};
+                                             "--lower-plane", "--upper-plane", "--sensor", "--plane-spacing-m",
+                                             "--colour-map"};  // the velocity-per-pixel map
   const std::vector<std::string> spectrum = {"--segment-length", "--quantity"};
   const std::vector<std::string> pictures = {"--frame-s", "--slice-s"};
   std::vector<std::string> every;
@@ -161,7 +162,8 @@ TEST(CliAnalyze, HelpOfEachSubcommandListsOnlyItsOwnOptions) {
   const auto all = run("analyze all --help").out;
   for (const std::string s : {"--bin-width FLOAT=0.01", "--rings INT=14", "--max-lag INT=50", "--peak-fit TEXT=parabolic ",
                               "--peak-on TEXT=normalised ", "--region TEXT=plane ", "--segment-length INT=512",
-                              "--quantity TEXT=permittivity\n", "--non-finite TEXT=skip ", "--slice-s FLOAT=10", "--width INT=800", "--height INT=600",
+                              "--quantity TEXT=permittivity\n", "--non-finite TEXT=skip ", "--slice-s FLOAT=10", "--width-cm FLOAT=8.5", "--height-cm FLOAT=6.5",
+                              "--dpi FLOAT=300", "--colour-map TEXT=grey ",
                               "--min-coefficient FLOAT=0.1"})
     EXPECT_NE(all.find(s), std::string::npos) << s << "\n" << all;
   EXPECT_EQ(ea::to_string(d.peak_fit), "parabolic");
@@ -180,7 +182,8 @@ TEST(BadInputCliAnalyze, BadValuesLeaveNoOutputFolder) {
       {"all " + inputs() + " --window 30-90", "window = '30-90'"},
       {"all " + inputs() + " --window 30:90", "contains no frame"},
       {"all " + inputs() + " --frame-s 99", "frame_s = 99"},
-      {"all " + inputs() + " --width 10", "width = 10"},
+      {"all " + inputs() + " --width-cm 1", "width [cm] = 1 violates in [2, 100] cm"},
+      {"all " + inputs() + " --dpi 10", "dpi = 10 violates in [72, 1200]"},
       {"fluctuation " + inputs() + " --label one", "labels count = 1"},
       {"velocity " + inputs(), "plane spacing"},
       {"velocity " + inputs() + " --plane-spacing-m 0.05 --sliding-s 0.5", "sliding_length = 50"},
