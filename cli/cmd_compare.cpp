@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "figure_options.hpp"
 #include "options.hpp"
 #include "ect/comparison/compare.hpp"
 
@@ -99,8 +100,7 @@ const CommandRegistrar kRegistrar("compare", [](CLI::App& app) {
                   "truth's provenance)")
       ->check(CLI::PositiveNumber);
   Binder f(sub, "figures::FigureOptions");
-  f.value("--width", a->fig.size.width, "size.width", "Picture width [px]");
-  f.value("--height", a->fig.size.height, "size.height", "Picture height [px]");
+  add_figure_options(f, a->fig, true, false);
   sub->add_flag("--json", a->json, "Print the JSON summary on stdout");
   return std::function<int()>([a] { return run(*a); });
 });
