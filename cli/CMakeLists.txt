@@ -1,4 +1,11 @@
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# The progress reporter (cli/progress.hpp) is a library of its own so that tests/cli can
+# test its formatting and throttling directly.
+list(FILTER cli_srcs EXCLUDE REGEX "/progress\\.cpp$")
+add_library(ect_cli_progress STATIC progress.cpp)
+target_include_directories(ect_cli_progress PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ect_cli_progress PUBLIC ect::ect CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_options(ect_cli_progress PRIVATE ${ECT_WARNINGS})
 # `ect bench` is the method study (studies/): without it (no plot module) the
 # subcommand is left out.
 if(NOT TARGET ect_studies)
@@ -9,7 +16,7 @@ if(NOT TARGET ect_comparison)
   list(FILTER cli_srcs EXCLUDE REGEX "/cmd_compare\\.cpp$")
 endif()
 add_executable(ect ${cli_srcs})
-target_link_libraries(ect PRIVATE ect::ect CLI11::CLI11)
+target_link_libraries(ect PRIVATE ect::ect CLI11::CLI11 ect_cli_progress)
 if(TARGET ect_sim)
   target_link_libraries(ect PRIVATE ect_sim)
 endif()

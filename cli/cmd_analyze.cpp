@@ -19,6 +19,7 @@
 #include "analyze_simulation.hpp"
 #include "command.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "ect/analysis/analyze.hpp"
 #include "ect/core/error.hpp"
 #include "ect/figures/analysis_figures.hpp"
@@ -39,6 +40,7 @@ struct AnalyzeArgs {
   bool json = false;
   ea::AnalyzeOptions opt;
   figures::FigureOptions fig;
+  ProgressArgs progress;
 };
 
 int run(K kind, const AnalyzeArgs& a) {
@@ -52,20 +54,39 @@ int run(K kind, const AnalyzeArgs& a) {
   if (simulation && !a.opt.segment.empty())
     throw OptionError("analyze: --segment " + a.opt.segment + " names a segment of a tomogram; simulation files have "
                       "none (use --window)");
-  if (simulation)
-    return kind == K::kAll ? analyze_simulation_all(a.tomograms, a.opt.labels, a.opt.window, a.out_dir, a.json)
-                           : analyze_simulation_pdf(a.tomograms, a.opt.labels, a.opt.window, a.opt.bin_width,
-                                                    a.out_dir, a.json);
+  ProgressReporter reporter(a.progress);
+  if (simulation) {
+    reporter.update(0.0, "simulation analyses");  // no finer progress there
+    const int code = kind == K::kAll
+                         ? analyze_simulation_all(a.tomograms, a.opt.labels, a.opt.window, a.out_dir, a.json)
+                         : analyze_simulation_pdf(a.tomograms, a.opt.labels, a.opt.window, a.opt.bin_width,
+                                                  a.out_dir, a.json);
+    if (code == kExitOk) reporter.finish();
+    return code;
+  }
   std::optional<geometry::Sensor> sensor;
   if (!a.sensor.empty()) sensor = geometry::load_sensor(a.sensor);
+  // Progress per run: the library loads each run just before analysing it; the runs share
+  // 90 % of the bar equally, the charts and tables the rest.
+  const double runs = static_cast<double>(a.tomograms.size());
+  long loaded = 0;
   const ea::AnalysisReport report = ea::analyse(
-      kind, a.opt, a.tomograms, [](const ea::RunSpec& s) { return io::read_tomogram(s.file); },
+      kind, a.opt, a.tomograms,
+      [&](const ea::RunSpec& s) {
+        reporter.update(0.9 * static_cast<double>(loaded) / runs, "run " + std::to_string(loaded + 1) + " of " +
+                                                                      std::to_string(a.tomograms.size()) + ": " +
+                                                                      s.label);
+        ++loaded;
+        return io::read_tomogram(s.file);
+      },
       sensor ? &*sensor : nullptr);
+  reporter.update(0.9, "charts and tables");
   const fs::path out_dir = a.out_dir;
   const std::vector<std::string> files = figures::write_analysis(report, out_dir, a.fig);
   nlohmann::json j = ea::to_json(report);
   j["files"] = files;
   write_text_file_atomic((out_dir / "analysis.json").string(), j.dump(2) + "\n");
+  reporter.finish();
   if (a.json) {
     std::cout << j.dump(2) << "\n";
     return kExitOk;
@@ -146,6 +167,7 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
   f.value("--width", a.fig.size.width, "size.width", "Picture width [px]");
   f.value("--height", a.fig.size.height, "size.height", "Picture height [px]");
   sub->add_flag("--json", a.json, "Print the JSON summary on stdout");
+  add_progress_options(sub, a.progress);
 }
 
 const CommandRegistrar kRegistrar("analyze", [](CLI::App& app) {

@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "ect/studies/method_study.hpp"
 #include "ect/studies/study_output.hpp"
 
@@ -34,6 +35,7 @@ struct BenchArgs {
   const CLI::Option* timing_seconds = nullptr;
   bool no_report = false;
   std::string command;
+  ProgressArgs progress;
 };
 
 int run(const BenchArgs& a) {
@@ -42,14 +44,11 @@ int run(const BenchArgs& a) {
   if (a.realisations->count()) opt.noise_realisations = a.given.noise_realisations;
   if (a.threads->count()) opt.thread_counts = a.given.thread_counts;
   if (a.timing_seconds->count()) opt.timing_seconds = a.given.timing_seconds;
-  const bool tty = stderr_is_terminal();
-  std::string last_stage;
-  const auto result = studies::run_method_study(opt, [&](double f, const std::string& stage) {
-    if (stage == last_stage) return;
-    last_stage = stage;
-    if (tty) std::fprintf(stderr, "\r[%3.0f%%] %-70.70s", 100.0 * f, stage.c_str());
-  });
-  if (tty) std::fprintf(stderr, "\n");
+  ProgressReporter reporter(a.progress);
+  // The study fills 95 % of the bar, the files (charts, report) the rest.
+  const auto result = studies::run_method_study(
+      opt, [&](double f, const std::string& stage) { reporter.update(0.95 * f, stage); });
+  reporter.update(0.95, "writing the study");
   studies::StudyWriteOptions w;
   w.output_dir = a.out_dir;
   w.command = a.command;
@@ -63,6 +62,7 @@ int run(const BenchArgs& a) {
       w.report_path = (fs::path(a.out_dir) / "reconstruction.md").string();
   }
   const auto files = studies::write_study(result, w);
+  reporter.finish();
   std::cout << "method study: " << result.cases.size() << " cases, " << result.points.size() << " settings x noise, "
             << result.total_seconds << " s; wrote " << files.size() << " files under " << a.out_dir << "\n";
   if (!w.report_path.empty()) std::cout << "report: " << w.report_path << "\n";
@@ -106,6 +106,7 @@ const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
   a->timing_seconds = b.value("--timing-seconds", a->given.timing_seconds, "timing_seconds",
                               "Minimum wall time per speed measurement [s] (--quick: " +
                                   number_text(quick.timing_seconds) + ")");
+  add_progress_options(sub, a->progress);
   return std::function<int()>([a] {
     // The command line (as parsed), quoted in the report.
     a->command = "ect bench";

@@ -6,11 +6,14 @@
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "command.hpp"
 #include "options.hpp"
 #include "ect/core/error.hpp"
+#include "ect/io/calibration_file.hpp"
 #include "ect/io/importer.hpp"
+#include "ect/io/layout_importer.hpp"
 #include "ect/io/recording_file.hpp"
 
 namespace ect::cli {
@@ -25,7 +28,11 @@ struct ImportArgs {
   std::string particles;  // default: the sensor's particle_name
   io::ImportOptions opt;  // library defaults, bound to the options below
   std::string output;
+  std::string layout;           // --layout: one file, its columns named by a layout file
+  std::string normalised_with;  // calibration the values of a normalised export were normalised with
   bool json = false;
+  const CLI::App* command = nullptr;
+  bool given(const char* option) const { return command->count(option) > 0; }
 };
 
 // "NAME:BEGIN:END" -> half-open frame range [BEGIN, END).
@@ -78,13 +85,15 @@ int run(const ImportArgs& a) {
   const InterruptScope interrupt_scope(std::vector<std::string>{folder_of(a.output)});
   std::vector<std::string> inputs = a.files;
   inputs.push_back(a.sensor);
+  if (!a.layout.empty()) inputs.push_back(a.layout);
+  if (!a.normalised_with.empty()) inputs.push_back(a.normalised_with);
   for (const auto& in : inputs)
     if (fs::exists(a.output) && fs::exists(in) && fs::equivalent(a.output, in))
       throw Error("output " + a.output + " is the input " + in + "; refusing to overwrite an input");
 
   const auto sensor = geometry::load_sensor(a.sensor);
   io::ImportOptions opt = a.opt;
-  opt.unit = io::capacitance_unit_from_string(a.units);
+  if (!a.units.empty()) opt.unit = io::capacitance_unit_from_string(a.units);
   for (const auto& s : a.segments) opt.segments.push_back(parse_segment(s));
   const auto& c = opt.conditions;
   require(c.pressure_pa > 0.0, "--pressure-bar", "pressure", c.pressure_pa / 1e5, "> 0 (absolute pressure)");
@@ -93,7 +102,26 @@ int run(const ImportArgs& a) {
           ">= 0 (0 = unknown)");
   opt.conditions.particles = a.particles.empty() ? sensor.particle_name : a.particles;
 
-  const data::Recording rec = io::import_recording(a.files, a.planes, sensor, opt);
+  data::Recording rec;
+  if (!a.layout.empty()) {
+    // The layout names the file's columns, planes, units and separators.
+    if (a.files.size() != 1)
+      throw OptionError("import: --layout reads one file (its planes are named by the layout), got " +
+                        std::to_string(a.files.size()));
+    for (const char* o : {"--units", "--plane", "--delimiter", "--decimal", "--header", "--time-column",
+                          "--ignore-column", "--importer"})
+      if (a.given(o))
+        throw OptionError(std::string("import: ") + o + " does not apply with --layout (the layout file says it)");
+    const auto layout = io::load_import_layout(a.layout);
+    std::optional<data::Calibration> cal;
+    if (!a.normalised_with.empty()) cal = io::read_calibration(a.normalised_with);
+    rec = io::import_with_layout(a.files.front(), layout, sensor, opt, cal ? &*cal : nullptr);
+  } else {
+    if (!a.normalised_with.empty())
+      throw OptionError("import: --normalised-with needs --layout with normalised = true (data-schema/csv-import.md)");
+    if (a.units.empty()) throw OptionError("import: --units is required (F, pF or fF) unless --layout is given");
+    rec = io::import_recording(a.files, a.planes, sensor, opt);
+  }
   io::write_recording(a.output, rec);
 
   if (a.json) {
@@ -126,11 +154,13 @@ const CommandRegistrar kRegistrar("import", [](CLI::App& app) {
   auto* sub = app.add_subcommand("import",
                                  "Import capacitance exports (one CSV/TSV file per plane, one frame per row, "
                                  "pairs in the order (1,2),(1,3)..(E-1,E)) into a recording file");
-  sub->add_option("files", args->files, "Input files, one per plane")->required()->check(CLI::ExistingFile);
+  args->command = sub;
+  sub->add_option("files", args->files, "Input files, one per plane (one file with --layout)")->required()->check(CLI::ExistingFile);
   sub->add_option("--sensor", args->sensor, "Sensor file (TOML, data-schema/sensor.md)")->required()
       ->check(CLI::ExistingFile);
-  sub->add_option("--units", args->units, "Unit of the capacitance values: F, pF or fF")->required()
-      ->check(CLI::IsMember({"F", "pF", "fF"}));
+  auto* units = sub->add_option("--units", args->units,
+                                "Unit of the capacitance values: F, pF or fF (required without --layout)")
+                    ->check(CLI::IsMember({"F", "pF", "fF"}));
   auto& o = args->opt;
   Binder bind(sub, "io::ImportOptions");
   bind.value("--rate", o.rate_hz, "rate_hz", "Frame rate [Hz]; 0 = from the time column, else 100");
@@ -155,6 +185,28 @@ const CommandRegistrar kRegistrar("import", [](CLI::App& app) {
               [](const std::string& v) { return io::detect_from_string(v, "--time-column"); }, "time_column",
               "First column is time [s]: auto (header 'time'/'t', or E(E-1)/2+1 columns)|yes|no");
   bind.value("--importer", o.importer, "importer", "File layout (registered importer name)");
+  bind.custom<char>("--decimal", o.decimal,
+                    [](const std::string& d) {
+                      if (d == "point" || d == ".") return '.';
+                      if (d == "comma" || d == ",") return ',';
+                      throw OptionError("--decimal = '" + d + "' is not one of point|comma");
+                    },
+                    [](const char& d) { return std::string(d == ',' ? "comma" : "point"); }, "decimal",
+                    "Decimal separator: point|comma (1,234e-12; then the delimiter is not comma)");
+  bind.value("--ignore-column", o.ignore_columns, "ignore_columns",
+             "Header-named column that is not capacitance data (a frame counter, a status), repeatable");
+  auto* layout = sub->add_option("--layout", args->layout,
+                                 "Layout file (TOML, data-schema/csv-import.md): which columns of the one input "
+                                 "file are which plane and pair, the time column, units, separators")
+                     ->check(CLI::ExistingFile);
+  sub->add_option("--normalised-with", args->normalised_with,
+                  "The values are normalised (layout normalised = true): calibration file they were normalised "
+                  "with, to restore C = C_L + lambda (C_H - C_L)")
+      ->check(CLI::ExistingFile);
+  // --units is required unless a layout gives the units; a missing one is a parse error (exit 2).
+  sub->final_callback([units, layout] {
+    if (units->count() == 0 && layout->count() == 0) throw CLI::RequiredError("--units");
+  });
   sub->add_option("-o,--output", args->output, "Output recording file (HDF5)")->required();
   sub->add_flag("--json", args->json, "Print a machine-readable JSON summary");
   return std::function<int()>([args] { return run(*args); });

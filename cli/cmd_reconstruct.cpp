@@ -8,6 +8,7 @@
 
 #include "command.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "ect/core/error.hpp"
 #include "ect/core/hash.hpp"
 #include "ect/io/calibration_file.hpp"
@@ -25,6 +26,7 @@ struct ReconstructArgs {
   pipeline::ReconstructRunOptions opt;  // library defaults, bound to the options below
   io::TomogramWriteOptions write;
   bool json = false;
+  ProgressArgs progress;
 };
 
 int run(const ReconstructArgs& a) {
@@ -42,15 +44,16 @@ int run(const ReconstructArgs& a) {
   const io::TomogramWriteOptions wopt = a.write;
   wopt.validate();
 
+  ProgressReporter reporter(a.progress);
   throw_if_interrupted();
+  reporter.update(0.0, "reading inputs");
   const auto rec = io::read_recording(a.recording);
   const auto s = io::read_sensitivity(a.sensitivity);
   const auto cal = io::read_calibration(a.calibration);
   throw_if_interrupted();
-  const bool tty = stderr_is_terminal();
-  auto progress = [tty](double f) {
+  auto progress = [&reporter](double f) {
     throw_if_interrupted();  // Ctrl-C: the writer's destructor removes its temporary
-    if (tty) std::fprintf(stderr, "\r[%3.0f%%] reconstructing", 100 * f), std::fflush(stderr);
+    reporter.update(f, "reconstructing");
   };
   pipeline::ReconstructRunSummary sum;
   try {
@@ -58,12 +61,12 @@ int run(const ReconstructArgs& a) {
     io::TomogramWriter writer(a.output, wopt);
     sum = pipeline::reconstruct_run(rec, s, cal, opt, writer, progress);
   } catch (const pipeline::ValidationFailed& e) {
-    if (tty) std::fprintf(stderr, "\r%40s\r", "");
+    reporter.clear();
     if (a.json) std::cout << e.report().to_json() << "\n";
     std::cerr << "ect reconstruct: " << e.what() << "\n";
     return kExitValidationFailed;
   }
-  if (tty) std::fprintf(stderr, "\r%40s\r", "");
+  reporter.finish();
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (a.json) {
     auto j = nlohmann::json::parse(sum.to_json());
@@ -154,6 +157,7 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
                "Image datasets: fast (shuffle + deflate 1, RLE) | small (deflate 6) | none");
   write.value("--write-threads", a->write.threads, "threads", "Threads compressing the output (0 = all cores)");
   sub->add_flag("--json", a->json, "Print a machine-readable JSON summary");
+  add_progress_options(sub, a->progress);
   return std::function<int()>([a] { return run(*a); });
 });
 

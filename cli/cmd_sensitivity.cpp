@@ -9,6 +9,7 @@
 
 #include "command.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "ect/core/error.hpp"
 #include "ect/io/sensitivity_file.hpp"
 #include "ect/sensitivity/sensitivity.hpp"
@@ -23,6 +24,7 @@ struct SensitivityArgs {
   sensitivity::PerturbationOptions check_opt;
   std::vector<std::string> check;
   bool json = false;
+  ProgressArgs progress;
 };
 
 int run(const SensitivityArgs& a) {
@@ -34,9 +36,11 @@ int run(const SensitivityArgs& a) {
   const auto sensor = geometry::load_sensor(a.sensor);
   const sensitivity::SensitivityOptions& opt = a.opt;
   opt.validate();
-  const bool tty = stderr_is_terminal();
-  auto progress = [tty](double f, const char* stage) {
-    if (tty) std::fprintf(stderr, "\r[%3.0f%%] %-24s", 100 * f, stage), std::fflush(stderr);
+  // The library's stages fill 95 % of the bar; writing and the check follow, and
+  // reporter.finish() reports "done".
+  ProgressReporter reporter(a.progress);
+  auto progress = [&reporter](double f, const char* stage) {
+    if (std::string_view(stage) != "done") reporter.update(0.95 * f, stage);
   };
   // --check pixels parsed before anything is computed or written.
   geometry::PixelGrid grid(sensor);
@@ -55,10 +59,13 @@ int run(const SensitivityArgs& a) {
     pixels.push_back(grid.index(row, col));
   }
   sensitivity::SensitivitySummary summary;
+  reporter.update(0.0, "mesh");
   forward::ForwardSolver solver(sensor, opt.mesh);
   const auto s = sensitivity::build_sensitivity(solver, &summary, progress);
-  if (tty) std::fprintf(stderr, "\r%40s\r", "");
-  if (!a.output.empty()) io::write_sensitivity(a.output, s);
+  if (!a.output.empty()) {
+    reporter.update(0.95, "writing");
+    io::write_sensitivity(a.output, s);
+  }
 
   nlohmann::json j;
   j["sensor"] = sensor.name;
@@ -86,10 +93,12 @@ int run(const SensitivityArgs& a) {
 
   if (!a.check.empty()) {
     const sensitivity::PerturbationOptions& po = a.check_opt;
+    reporter.update(0.97, "perturbation check");
     const auto res = sensitivity::check_perturbation(solver, s, pixels, po);
     for (std::size_t k = 0; k < res.size(); ++k)
       j["check"].push_back({{"pixel", a.check[k]}, {"max_relative_error", res[k].max_relative_error}});
   }
+  reporter.finish();
   if (a.json) {
     std::cout << j.dump(2) << "\n";
     return kExitOk;
@@ -133,6 +142,7 @@ const CommandRegistrar kRegistrar("sensitivity", [](CLI::App& app) {
   Binder bind_check(sub, "sensitivity::PerturbationOptions");
   bind_check.value("--check-delta", args->check_opt.delta, "delta", "Permittivity step of the perturbation check");
   sub->add_flag("--json", args->json, "Print a machine-readable JSON summary");
+  add_progress_options(sub, args->progress);
   return std::function<int()>([args] { return run(*args); });
 });
 

@@ -11,6 +11,7 @@
 
 #include "command.hpp"
 #include "options.hpp"
+#include "progress.hpp"
 #include "ect/core/error.hpp"
 #include "ect/io/recording_file.hpp"
 #include "ect/io/tomogram_file.hpp"
@@ -68,6 +69,7 @@ struct SynthArgs {
   std::string sensitivity;       // --forward linear: S from this file (else built)
   std::vector<CLI::Option*> bubble_only, sim_only;  // options of one mode, refused in the other
   bool json = false;
+  ProgressArgs progress;
 };
 
 int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
@@ -78,7 +80,11 @@ int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
     opt.sensitivity = std::make_shared<const data::SensitivityMatrix>(io::read_sensitivity(a.sensitivity));
   }
   const auto format = sim::import::resolve_simulation_format(a.from_sim, a.import_opt.format);
+  // The synthesis from a simulation reports no progress of its own: two stages only.
+  ProgressReporter reporter(a.progress);
+  reporter.update(0.0, "synthesizing from the simulation");
   const auto r = sim::import::synthesize_from_source(a.from_sim, a.import_opt, sensor, opt);
+  reporter.update(0.95, "writing");
   fs::create_directories(a.out_dir);
   const fs::path dir(a.out_dir);
   const std::string run_path = (dir / "run.h5").string(), empty_path = (dir / "empty.h5").string(),
@@ -127,6 +133,7 @@ int run_from_sim(const SynthArgs& a, const geometry::Sensor& sensor) {
   j["provenance"] = s.provenance;
   j["files"] = {run_path, empty_path, full_path, truth_path, json_path};
   write_text_file_atomic(json_path, j.dump(1) + "\n");
+  reporter.finish();
   if (a.json) {
     std::cout << j.dump(2) << "\n";
   } else {
@@ -152,7 +159,12 @@ int run(SynthArgs a) {
       throw OptionError("synth: " + o->get_name() + (from_sim ? " does not apply with --from-sim" : " needs --from-sim"));
   const auto sensor = geometry::load_sensor(a.sensor);
   if (from_sim) return run_from_sim(a, sensor);
-  const auto r = sim::make_synthetic_run(sensor, a.opt);
+  ProgressReporter reporter(a.progress);
+  // The synthesis fills 95 % of the bar, writing the files the rest.
+  const auto r = sim::make_synthetic_run(sensor, a.opt, [&reporter](double f, const char* stage) {
+    if (std::string_view(stage) != "done") reporter.update(0.95 * f, stage);
+  });
+  reporter.update(0.95, "writing");
   fs::create_directories(a.out_dir);
   const std::string run_path = (fs::path(a.out_dir) / "run.h5").string();
   const std::string empty_path = (fs::path(a.out_dir) / "empty.h5").string();
@@ -179,6 +191,7 @@ int run(SynthArgs a) {
   for (const auto& b : r.bubbles)
     truth["bubbles"].push_back({{"x_m", b.x_m}, {"y_m", b.y_m}, {"radius_m", b.radius_m}, {"t0_s", b.t0_s}});
   write_text_file_atomic((fs::path(a.out_dir) / "truth.json").string(), truth.dump(1) + "\n");
+  reporter.finish();
   if (a.json) {
     nlohmann::json j = truth;
     j.erase("bubbles");
@@ -327,6 +340,7 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   so.push_back(ib.value("--foam-frame-interval", im.openfoam.frame_interval_s, "openfoam.frame_interval_s",
                         "OpenFOAM case: frame interval when there is one time directory [s]"));
   sub->add_flag("--json", a->json, "Print a JSON summary");
+  add_progress_options(sub, a->progress);
   return std::function<int()>([a] { return run(*a); });
 });
 

@@ -63,6 +63,7 @@ foreach(dir IN LISTS test_dirs)
         ECT_SOURCE_DIR="${ECT_SOURCE_DIR}" ECT_BINARY_DIR="${CMAKE_BINARY_DIR}")
       if(mod STREQUAL "cli")
         add_dependencies(test_${mod} ect)
+        target_link_libraries(test_${mod} PRIVATE ect_cli_progress)  # cli/progress.hpp
       endif()
       if(mod STREQUAL "io")
         # The io tests reach below the public API (the private RAII layer over HDF5).

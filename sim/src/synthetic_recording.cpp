@@ -52,8 +52,12 @@ void SyntheticRunOptions::validate(const geometry::Sensor& sensor) const {
   mesh.validate();
 }
 
-SyntheticRun make_synthetic_run(const geometry::Sensor& sensor, const SyntheticRunOptions& opt) {
+SyntheticRun make_synthetic_run(const geometry::Sensor& sensor, const SyntheticRunOptions& opt,
+                                const SyntheticProgressFn& progress) {
   opt.validate(sensor);
+  // Shares of the overall fraction: the FD solves take nearly all the time.
+  constexpr double kSolvesStart = 0.02, kFramesStart = 0.95;
+  if (progress) progress(0.0, "mesh");
   const auto t_start = std::chrono::steady_clock::now();
   std::vector<std::string> plane_names = opt.planes;
   if (plane_names.empty()) plane_names = {sensor.planes[0].name, sensor.planes[1].name};
@@ -113,7 +117,11 @@ SyntheticRun make_synthetic_run(const geometry::Sensor& sensor, const SyntheticR
                             }),
                             eps_gp));
     }
-  const auto sols = solver.solve_batch(media, false);
+  if (progress) progress(kSolvesStart, "FD solves");
+  const auto sols = solver.solve_batch(media, false, [&](long done, long total) {
+    if (progress) progress(kSolvesStart + (kFramesStart - kSolvesStart) * static_cast<double>(done) / total, "FD solves");
+  });
+  if (progress) progress(kFramesStart, "frames");
   const int npair = sensor.pair_count();
   const Eigen::VectorXd c_empty = sols[0].pair_capacitance, c_full = sols[1].pair_capacitance;
   const Eigen::VectorXd dc = c_full - c_empty;
@@ -250,6 +258,7 @@ SyntheticRun make_synthetic_run(const geometry::Sensor& sensor, const SyntheticR
   out.plane_spacing_m = span;
   out.fd_solves = static_cast<long>(media.size());
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  if (progress) progress(1.0, "done");
   return out;
 }
 

@@ -63,19 +63,22 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     // --units: required; --plane: argument of io::import_recording (default: the sensor's
     // planes); --segment: parsed into ImportOptions::segments (default: none);
     // --particles: default from the sensor file.
-    {"import", {"files", "--sensor", "--units", "--plane", "--segment", "--particles", "--output", "--json"}},
-    {"reconstruct", {"recording", "--sensitivity", "--calibration", "--output", "--json"}},
-    {"sensitivity", {"sensor", "--output", "--check", "--json"}},  // --check: pixels to verify, none by default
-    {"synth", {"--sensor", "--output-dir", "--from-sim", "--json", "--sensitivity"}},
+    // --layout, --normalised-with: input files (data-schema/csv-import.md).
+    {"import", {"files", "--sensor", "--units", "--plane", "--segment", "--particles", "--output", "--json", "--layout",
+                "--normalised-with"}},
+    // --progress, --quiet: the CLI's progress reporter (cli/progress.hpp), no library field.
+    {"reconstruct", {"recording", "--sensitivity", "--calibration", "--output", "--json", "--progress", "--quiet"}},
+    {"sensitivity", {"sensor", "--output", "--check", "--json", "--progress", "--quiet"}},  // --check: pixels to verify, none by default
+    {"synth", {"--sensor", "--output-dir", "--from-sim", "--json", "--sensitivity", "--progress", "--quiet"}},
     {"validate", {"recording", "--calibration", "--sensitivity", "--json"}},
     // --sensor: plane spacing and pipe radius come from the sensor file.
     {"analyze", {}},
-    {"analyze all", {"tomograms", "--output-dir", "--sensor", "--json"}},
-    {"analyze fluctuation", {"tomograms", "--output-dir", "--json"}},
-    {"analyze pdf", {"tomograms", "--output-dir", "--json"}},
-    {"analyze radial", {"tomograms", "--output-dir", "--json"}},
-    {"analyze spectrum", {"tomograms", "--output-dir", "--json"}},
-    {"analyze velocity", {"tomograms", "--output-dir", "--sensor", "--json"}},
+    {"analyze all", {"tomograms", "--output-dir", "--sensor", "--json", "--progress", "--quiet"}},
+    {"analyze fluctuation", {"tomograms", "--output-dir", "--json", "--progress", "--quiet"}},
+    {"analyze pdf", {"tomograms", "--output-dir", "--json", "--progress", "--quiet"}},
+    {"analyze radial", {"tomograms", "--output-dir", "--json", "--progress", "--quiet"}},
+    {"analyze spectrum", {"tomograms", "--output-dir", "--json", "--progress", "--quiet"}},
+    {"analyze velocity", {"tomograms", "--output-dir", "--sensor", "--json", "--progress", "--quiet"}},
     // Simulation analyses: the input file (positional `run`) and the outputs.
     {"analyze bubbles", {"run", "--output-dir", "--json"}},
     {"analyze pressure", {"run", "--output-dir", "--json"}},
@@ -99,7 +102,7 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
     {"tfm bench", {"--case", "--scene", "--json"}},
 #ifdef ECT_TEST_HAS_STUDIES
     // --quick selects studies::quick_study_options() instead of the full form.
-    {"bench", {"--quick", "--output-dir", "--report", "--no-report", "--sensor-dir"}},
+    {"bench", {"--quick", "--output-dir", "--report", "--no-report", "--sensor-dir", "--progress", "--quiet"}},
 #endif
 };
 
@@ -350,6 +353,8 @@ std::map<std::string, Expected> library_defaults() {
     t[p + "header"] = txt(io::to_string(o.header));
     t[p + "time_column"] = txt(io::to_string(o.time_column));
     t[p + "importer"] = txt(o.importer);
+    t[p + "decimal"] = txt(o.decimal == ',' ? "comma" : "point");  // the CLI names the separator
+    t[p + "ignore_columns"] = txt(join(o.ignore_columns));
   }
   {
     const sim::analytics::SimulationAnalysisOptions o;

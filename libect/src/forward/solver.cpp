@@ -187,10 +187,11 @@ ForwardSolution ForwardSolver::solve_cells(const Eigen::VectorXd& eps, bool keep
 }
 
 std::vector<ForwardSolution> ForwardSolver::solve_batch(const std::vector<Eigen::VectorXd>& cell_eps,
-                                                        bool keep_potential) const {
+                                                        bool keep_potential, const MapDoneFn& map_done) const {
   std::vector<ForwardSolution> out(cell_eps.size());
   const long n = static_cast<long>(cell_eps.size());
   std::exception_ptr failure;
+  long done = 0;
 #pragma omp parallel
   {
     Factor factor;  // one symbolic analysis per thread, reused for all its maps
@@ -198,6 +199,18 @@ std::vector<ForwardSolution> ForwardSolver::solve_batch(const std::vector<Eigen:
     for (long k = 0; k < n; ++k) {
       try {
         out[k] = solve_with(cell_eps[k], keep_potential, true, factor);
+        if (map_done) {
+          std::exception_ptr callback_failure;  // no exception may leave the critical block
+#pragma omp critical(ect_solve_batch_progress)
+          {
+            try {
+              map_done(++done, n);
+            } catch (...) {
+              callback_failure = std::current_exception();
+            }
+          }
+          if (callback_failure) std::rethrow_exception(callback_failure);
+        }
       } catch (...) {
 #pragma omp critical
         failure = std::current_exception();

@@ -45,6 +45,9 @@ void ImportOptions::validate() const {
   require(pair_count >= 0, "import", "pair_count", pair_count, ">= 0");
   require(delimiter == '\0' || delimiter == '\t' || delimiter == ';' || delimiter == ',' || delimiter == ' ',
           "import", "delimiter", std::string(1, delimiter), "one of tab, ';', ',', ' ' or auto-detect");
+  require(decimal == '.' || decimal == ',', "import", "decimal", std::string(1, decimal), "'.' or ','");
+  require(!(decimal == ',' && delimiter == ','), "import", "decimal", std::string(1, decimal),
+          "a decimal comma needs another delimiter (semicolon, tab or space)");
 }
 
 void register_importer(std::shared_ptr<const CapacitanceImporter> importer) {
@@ -100,7 +103,29 @@ data::Recording import_recording(const std::vector<std::string>& files, const st
   const auto importer = find_importer(options.importer);
   ImportOptions opts = options;
   opts.pair_count = sensor.pair_count();
+  std::vector<std::pair<std::string, ImportedPlane>> planes;
+  std::string sources;
+  for (std::size_t i = 0; i < files.size(); ++i) {
+    planes.emplace_back(names[i], importer->read(files[i], opts));
+    sources += (sources.empty() ? "" : ", ") + files[i] + " (sha256 " + sha256_file_hex(files[i]) + ")";
+  }
+  std::string what = "importer " + importer->name() + ", units " + to_string(options.unit);
+  std::vector<std::string> ignored;
+  for (const auto& [n, p] : planes)
+    for (const auto& c : p.ignored)
+      if (std::find(ignored.begin(), ignored.end(), c) == ignored.end()) ignored.push_back(c);
+  if (!ignored.empty()) {
+    what += ", ignored columns";
+    for (const auto& c : ignored) what += " '" + c + "'";
+  }
+  return assemble_recording(std::move(planes), files, sensor, options, what, sources);
+}
 
+data::Recording assemble_recording(std::vector<std::pair<std::string, ImportedPlane>> planes,
+                                   const std::vector<std::string>& files, const geometry::Sensor& sensor,
+                                   const ImportOptions& options, const std::string& importer,
+                                   const std::string& sources) {
+  if (planes.empty() || planes.size() != files.size()) throw Error("assemble_recording: one file per plane");
   data::Recording rec;
   rec.sensor_name = sensor.name;
   rec.sensor_sha256 = sensor.source_sha256;
@@ -111,10 +136,13 @@ data::Recording import_recording(const std::vector<std::string>& files, const st
 
   Eigen::VectorXd time;
   std::string time_file;
-  std::string sources;
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    ImportedPlane plane = importer->read(files[i], opts);
-    if (plane.capacitance.cols() == 0) throw DataError("import: file " + files[i] + " has no frames");
+  for (std::size_t i = 0; i < planes.size(); ++i) {
+    ImportedPlane& plane = planes[i].second;
+    const std::string& what = files[i];
+    if (plane.capacitance.cols() == 0) throw DataError("import: file " + what + " has no frames");
+    if (plane.capacitance.rows() != sensor.pair_count())
+      throw DataError("import: file " + what + " has " + std::to_string(plane.capacitance.rows()) +
+                      " pairs, sensor " + sensor.name + " has " + std::to_string(sensor.pair_count()));
     // Inter-electrode capacitances are positive; a negative one is an export with the
     // opposite sign convention or a broken channel, never a reading to image.
     for (Eigen::Index k = 0; k < plane.capacitance.cols(); ++k)
@@ -123,13 +151,13 @@ data::Recording import_recording(const std::vector<std::string>& files, const st
           int a = 1, b = 2;
           for (Eigen::Index j = 0; j < m; ++j)
             if (++b > sensor.electrode_count) b = ++a + 1;
-          throw DataError("import: file " + files[i] + " frame " + std::to_string(k) + " pair (" + std::to_string(a) +
+          throw DataError("import: file " + what + " frame " + std::to_string(k) + " pair (" + std::to_string(a) +
                           "," + std::to_string(b) + ") = " + ect::detail::to_text(plane.capacitance(m, k)) +
                           " F violates >= 0 (inter-electrode capacitances are positive: an export with the "
                           "opposite sign convention? negate it before importing)");
         }
     if (i > 0 && plane.capacitance.cols() != rec.planes.front().capacitance.cols())
-      throw DataError("import: file " + files[i] + " has " + std::to_string(plane.capacitance.cols()) +
+      throw DataError("import: file " + what + " has " + std::to_string(plane.capacitance.cols()) +
                       " frames but " + files[0] + " has " + std::to_string(rec.planes.front().capacitance.cols()) +
                       "; all planes must have the same frames");
     if (plane.time_s.size() > 0) {
@@ -139,13 +167,12 @@ data::Recording import_recording(const std::vector<std::string>& files, const st
       } else {
         for (Eigen::Index k = 0; k < time.size(); ++k)
           if (std::abs(plane.time_s[k] - time[k]) > 1e-9)
-            throw DataError("import: file " + files[i] + " frame " + std::to_string(k) + " has time " +
+            throw DataError("import: file " + what + " frame " + std::to_string(k) + " has time " +
                             ect::detail::to_text(plane.time_s[k]) + " s but " + time_file + " has " +
                             ect::detail::to_text(time[k]) + " s; planes must share one time axis");
       }
     }
-    sources += (sources.empty() ? "" : ", ") + files[i] + " (sha256 " + sha256_file_hex(files[i]) + ")";
-    rec.planes.push_back({names[i], std::move(plane.capacitance)});
+    rec.planes.push_back({planes[i].first, std::move(plane.capacitance)});
   }
 
   const Eigen::Index frames = rec.planes.front().capacitance.cols();
@@ -176,8 +203,7 @@ data::Recording import_recording(const std::vector<std::string>& files, const st
   }
   rec.provenance = !options.provenance.empty()
                        ? options.provenance
-                       : "libect " + std::string(ect::kVersion) + " import (importer " + importer->name() +
-                             ", units " + to_string(options.unit) + ", " + rate_note + " " +
+                       : "libect " + std::string(ect::kVersion) + " import (" + importer + ", " + rate_note + " " +
                              ect::detail::to_text(rec.frame_rate_hz) + " Hz) of " + sources;
   rec.validate("import of " + files[0]);
   return rec;

@@ -9,6 +9,9 @@
 namespace ect::sensitivity {
 namespace {
 using Clock = std::chrono::steady_clock;
+// Where each stage starts in the overall fraction passed to ProgressFn (from the measured
+// shares of pvc300-12e at 2.3 mm: factorisations ~75 %, field products and pixels ~25 %).
+constexpr double kFactorisationStart = 0.05, kFieldProductsStart = 0.75, kRimStart = 0.9, kPairsStart = 0.95;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Sums cell sensitivities into pixels with the solver's area weights.
@@ -53,11 +56,17 @@ data::SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, 
   const double eps_e = sensor.empty_permittivity, eps_f = sensor.full_permittivity();
   Eigen::VectorXd cells_e = solver.cell_permittivity(forward::Medium::uniform(eps_e));
   Eigen::VectorXd cells_f = solver.cell_permittivity(forward::Medium::uniform(eps_f));
-  if (progress) progress(0.05, "solve empty + full");
-  auto sols = solver.solve_batch({cells_e, cells_f}, /*keep_potential=*/true);
+  // The two sparse Cholesky factorisations (empty, full; in parallel) take most of the
+  // time; a factorisation reports no progress of its own, so this stage moves when a map is done.
+  if (progress) progress(kFactorisationStart, "factorisation (empty + full)");
+  auto sols = solver.solve_batch({cells_e, cells_f}, /*keep_potential=*/true, [&](long done, long total) {
+    if (progress)
+      progress(kFactorisationStart + (kFieldProductsStart - kFactorisationStart) * static_cast<double>(done) / total,
+               "factorisation (empty + full)");
+  });
   const auto& empty = sols[0];
   const auto& full = sols[1];
-  if (progress) progress(0.7, "field products");
+  if (progress) progress(kFieldProductsStart, "field products");
   const auto t1 = Clock::now();
   out.c_empty = empty.capacitance;
   out.c_full = full.capacitance;
@@ -73,6 +82,7 @@ data::SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, 
     if (reg == forward::Region::kInterior || reg == forward::Region::kGap) out.gas_derivative += cell_s.col(c);
   }
   out.raw = integrate_pixels(solver, cell_s.leftCols(ni));
+  if (progress) progress(kRimStart, "rim attribution");
 
   const geometry::PixelGrid& grid = solver.grid();
   const int np = grid.pixel_count(), nm = sensor.pair_count();
@@ -94,6 +104,7 @@ data::SensitivityMatrix build_sensitivity(const forward::ForwardSolver& solver, 
   }
   double min_ratio = 1e300, max_ratio = -1e300, max_unmasked = 0.0;
   for (int m = 0; m < nm; ++m) {
+    if (progress) progress(kPairsStart + (1 - kPairsStart) * m / nm, "pairs");
     const double dc = out.pair_full[m] - out.pair_empty[m];
     if (!(dc > 0))
       throw Error("sensitivity: pair " + std::to_string(m) + " has C_full <= C_empty; check the sensor's materials");

@@ -22,6 +22,7 @@
 // The free-node block of A is factorised once per permittivity map (sparse
 // Cholesky, AMD ordering) and reused for all E right-hand sides.
 #include <Eigen/Core>
+#include <functional>
 #include <memory>
 
 #include "ect/forward/medium.hpp"
@@ -69,8 +70,11 @@ class ForwardSolver {
                               bool use_symmetry = true) const;
   // Many permittivity maps: the sparsity pattern and its ordering are analysed once.
   // Maps are solved in parallel over OpenMP threads; results are identical to solve_cells.
-  std::vector<ForwardSolution> solve_batch(const std::vector<Eigen::VectorXd>& cell_eps,
-                                           bool keep_potential = false) const;
+  // `map_done(done, total)`, if given, is called after each map is solved (assembly,
+  // factorisation and the right-hand sides), one call at a time, from the solving thread.
+  using MapDoneFn = std::function<void(long done, long total)>;
+  std::vector<ForwardSolution> solve_batch(const std::vector<Eigen::VectorXd>& cell_eps, bool keep_potential = false,
+                                           const MapDoneFn& map_done = {}) const;
   // True if the mesh maps onto itself under rotation by one electrode pitch; then a
   // medium with uniform interior needs one right-hand side instead of E.
   bool rotation_symmetric() const { return !rotation_shift_.empty(); }

@@ -53,6 +53,10 @@ struct ImportOptions {
   std::string importer = "csv";            // registered importer name
   CapacitanceUnit unit = CapacitanceUnit::kFemtofarad;
   char delimiter = '\0';                   // '\0' = detect among tab, ';' and ','
+  char decimal = '.';                      // decimal separator: '.' or ',' (then the delimiter is not ',')
+  // Header-named columns that are not data (a frame counter, a status word, a temperature):
+  // dropped by name, and named in the provenance. Needs a header line.
+  std::vector<std::string> ignore_columns;
   Detect header = Detect::kAuto;           // auto: first line is a header if a field is not a number
   Detect time_column = Detect::kAuto;      // auto: header names the first column time/t/time_s, or a
                                            // header-less file has M + 1 columns
@@ -66,7 +70,7 @@ struct ImportOptions {
   std::string provenance;                  // "" = generated (importer, files and their SHA-256)
 
   // Throws OptionError naming the field (rate_hz >= 0, pair_count >= 0,
-  // delimiter one of '\0', '\t', ';', ',', ' ').
+  // delimiter one of '\0', '\t', ';', ',', ' '; decimal '.' or ',' and not the delimiter).
   void validate() const;
 };
 
@@ -76,6 +80,7 @@ struct ImportedPlane {
   Eigen::VectorXd time_s;       // frame times [s]; empty if the file had no time column
   std::vector<std::string> header;  // header fields, empty if none
   char delimiter = ',';
+  std::vector<std::string> ignored;  // header names of the columns dropped (ImportOptions::ignore_columns)
   long lines = 0;               // physical lines read, including header, comments and blanks
 };
 
@@ -103,5 +108,15 @@ std::vector<std::string> importer_names();
 // Throws ect::DataError / ect::OptionError naming the file.
 data::Recording import_recording(const std::vector<std::string>& files, const std::vector<std::string>& plane_names,
                                  const geometry::Sensor& sensor, const ImportOptions& options);
+
+// What import_recording does once the planes are read (shared with the layout importer,
+// layout_importer.hpp): plane names checked against the sensor, capacitances >= 0, equal
+// frame counts, one time axis, the frame rate, segments, conditions and the provenance
+// ("<importer> ... of <sources>"). planes[i].first is the plane name, files[i] names its
+// source in messages.
+data::Recording assemble_recording(std::vector<std::pair<std::string, ImportedPlane>> planes,
+                                   const std::vector<std::string>& files, const geometry::Sensor& sensor,
+                                   const ImportOptions& options, const std::string& importer,
+                                   const std::string& sources);
 
 }  // namespace ect::io

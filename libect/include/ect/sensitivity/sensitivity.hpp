@@ -47,7 +47,9 @@ struct SensitivitySummary {
   double max_unmasked_fraction = 0.0;
 };
 
-// Progress callback: fraction done in [0, 1] and a stage name.
+// Progress callback: overall fraction done in [0, 1] and a stage name: "mesh", "factorisation
+// (empty + full)" (moves as each of the two maps is factorised and solved), "field products",
+// "rim attribution", "pairs" (per pair), "done".
 using ProgressFn = std::function<void(double, const char*)>;
 
 // Solves the empty and the full sensor and integrates the field products per pixel.

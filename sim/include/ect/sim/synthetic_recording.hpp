@@ -14,6 +14,7 @@
 // Instrument effects: Gaussian noise, a slow linear drift and a jump (thesis
 // Figure 3.6), all as fractions of each pair's C_H - C_L.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,12 @@ struct SyntheticRun {
   double seconds = 0;
 };
 
-SyntheticRun make_synthetic_run(const geometry::Sensor& sensor, const SyntheticRunOptions& options);
+// Progress: overall fraction done in [0, 1] and a stage name: "mesh", "FD solves" (moves
+// with each solved permittivity map: 8 levels + bubble_shapes x (slice_samples - 1)),
+// "frames", "done". Called from the calling thread or, during the solves, from one solving
+// thread at a time.
+using SyntheticProgressFn = std::function<void(double fraction, const char* stage)>;
+SyntheticRun make_synthetic_run(const geometry::Sensor& sensor, const SyntheticRunOptions& options,
+                                const SyntheticProgressFn& progress = {});
 
 }  // namespace ect::sim
