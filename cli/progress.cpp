@@ -35,10 +35,9 @@ void add_progress_options(CLI::App* command, ProgressArgs& args) {
   command
       ->add_option_function<std::string>(
           "--progress", [&args](const std::string& s) { args.mode = progress_mode_from_string(s); },
-          "Progress on stderr: auto (a bar on a terminal, nothing otherwise) | bar | json (one JSON line per "
-          "update: stage, fraction, elapsed_s, eta_s) | none")
-      ->type_name("TEXT")
-      ->default_str(to_string(args.mode));
+          "Progress on stderr: auto (the default: a bar on a terminal, nothing otherwise) | bar | json (one JSON "
+          "line per update: stage, fraction, elapsed_s, eta_s) | none")
+      ->type_name("TEXT");  // CLI-only: no library default to show (tests/cli/test_cli_defaults.cpp)
   command->add_flag("--quiet", args.quiet, "No progress on stderr (whatever --progress says)");
 }
 

@@ -229,3 +229,29 @@ TEST(CliProgress, SynthReportsItsSolvesAndBadModeIsRefused) {
   EXPECT_NE(bad.err.find("--progress"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(d / "c" / "run.h5"));
 }
+
+TEST(CliProgress, ReconstructAndAnalyzeOfManyRunsReportJsonAndQuietIsSilent) {
+  const fs::path d = ect::test::fresh_output_dir("cli-progress-main-job");
+  const std::string s = (d / "s.h5").string(), cal = (d / "cal.h5").string();
+  ASSERT_EQ(ect::test::run_ect("sensitivity " + kSensor + " --spacing-mm 6 --quiet -o " + s).code, 0);
+  ASSERT_EQ(ect::test::run_ect("synth --sensor " + kSensor + " -o " + (d / "run").string() + kShortRun).code, 0);
+  ASSERT_EQ(ect::test::run_ect("calibrate --empty " + (d / "run/empty.h5").string() + " --full " +
+                               (d / "run/full.h5").string() + " -o " + cal)
+                .code,
+            0);
+  const std::string rec = (d / "run/run.h5").string() + " --sensitivity " + s + " --calibration " + cal;
+  const auto json = ect::test::run_ect("reconstruct " + rec + " -o " + (d / "a.h5").string() + " --progress json");
+  ASSERT_EQ(json.code, 0) << json.err;
+  expect_json_progress(json.err, "reconstructing");
+  const auto quiet = ect::test::run_ect("reconstruct " + rec + " -o " + (d / "b.h5").string() + " --quiet");
+  ASSERT_EQ(quiet.code, 0) << quiet.err;
+  EXPECT_EQ(quiet.err, "");
+
+  const auto many = ect::test::run_ect("analyze pdf " + (d / "a.h5").string() + " " + (d / "b.h5").string() +
+                                       " --label a --label b -o " + (d / "pdf").string() + " --progress json");
+  ASSERT_EQ(many.code, 0) << many.err;
+  expect_json_progress(many.err, "run 2 of 2: b");
+  const auto piped = ect::test::run_ect("analyze pdf " + (d / "a.h5").string() + " -o " + (d / "pdf1").string());
+  ASSERT_EQ(piped.code, 0) << piped.err;
+  EXPECT_EQ(piped.err, "");
+}
