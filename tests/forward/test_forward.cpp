@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <vector>
 
 #include "ect/core/error.hpp"
 #include "ect/forward/solver.hpp"
@@ -128,6 +130,26 @@ TEST(InvariantForward, BatchEqualsSingleSolves) {
     EXPECT_LT((batch[k].pair_capacitance - single.pair_capacitance).cwiseAbs().maxCoeff(),
               1e-12 * single.pair_capacitance.maxCoeff());
   }
+}
+
+TEST(UnitForward, BatchReportsEachSolvedMapOnceAndItsResultsDoNotDependOnIt) {
+  // The progress callback of solve_batch (what `ect sensitivity` and `ect synth` show).
+  const auto s = geometry::load_sensor(test::source_path("sensors/pvc300-12e.toml"));
+  ForwardSolver solver(s, coarse());
+  std::vector<Eigen::VectorXd> media;
+  for (double eps : {1.0, 1.5, 2.0, 2.5, 3.0}) media.push_back(solver.cell_permittivity(Medium::uniform(eps)));
+  std::vector<long> seen;
+  const auto reported = solver.solve_batch(media, false, [&](long done, long total) {
+    EXPECT_EQ(total, 5);
+    seen.push_back(done);  // one call at a time: no lock needed here
+  });
+  EXPECT_EQ(seen, (std::vector<long>{1, 2, 3, 4, 5}));
+  const auto plain = solver.solve_batch(media, false);
+  for (std::size_t k = 0; k < media.size(); ++k)
+    EXPECT_EQ((reported[k].pair_capacitance - plain[k].pair_capacitance).cwiseAbs().maxCoeff(), 0.0);
+  // A callback that throws stops the batch with its exception.
+  EXPECT_THROW(solver.solve_batch(media, false, [](long, long) { throw std::runtime_error("stop"); }),
+               std::runtime_error);
 }
 
 TEST(UnitForward, MeshHasGridLinesAtInterfacesAndEqualElectrodes) {
