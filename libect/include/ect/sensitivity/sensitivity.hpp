@@ -92,7 +92,9 @@ struct SensitivitySummary {
   ExtrapolationSummary extrapolation;  // used = false for a single build
 };
 
-// Progress callback: fraction done in [0, 1] and a stage name.
+// Progress callback: overall fraction done in [0, 1] and a stage name: "mesh", "factorisation
+// (empty + full)" (moves as each of the two maps is factorised and solved), "field products",
+// "rim attribution", "pairs" (per pair), "done".
 using ProgressFn = std::function<void(double, const char*)>;
 
 // Solves the empty and the full sensor and integrates the field products per pixel; with
