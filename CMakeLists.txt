@@ -41,6 +41,13 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# Dense products of the reconstruction (Debian libopenblas-dev). The pthread variant,
+# held to one thread per call by the library: Debian's serial variant does not lock its
+# work buffers, so concurrent calls from our own threads corrupt each other's results.
+set(ENV{PKG_CONFIG_PATH} "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread/pkgconfig:$ENV{PKG_CONFIG_PATH}")
+pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
+# Deflate of the tomogram chunks (standard zlib streams, several times faster than zlib).
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 if(ECT_BUILD_PLOT)
   pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
   pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng)

@@ -21,3 +21,7 @@ if(TARGET ect_sim)
   target_link_libraries(bench_dpm PRIVATE ect_sim)
   target_compile_options(bench_dpm PRIVATE ${ECT_WARNINGS})
 endif()
+# Reconstruction against OpenBLAS GEMM and the numpy data (scripts/bench-anchors-reconstruct.sh).
+add_executable(bench_anchors bench_anchors.cpp)
+target_link_libraries(bench_anchors PRIVATE ect::ect PkgConfig::OPENBLAS)
+target_compile_definitions(bench_anchors PRIVATE ECT_SOURCE_DIR="${ECT_SOURCE_DIR}")

@@ -1,5 +1,6 @@
 #include "chunk_codec.hpp"
 
+#include <libdeflate.h>
 #include <zlib.h>
 
 #include <cstring>
@@ -9,6 +10,37 @@
 
 namespace ect::io::detail {
 namespace {
+
+// libdeflate's (de)compressors hold ~0.5-1 MB of tables: one per thread and level,
+// kept for the thread's lifetime.
+struct Compressors {
+  libdeflate_compressor* by_level[13] = {};
+  ~Compressors() {
+    for (auto* c : by_level)
+      if (c) libdeflate_free_compressor(c);
+  }
+};
+
+libdeflate_compressor* compressor(int level) {
+  thread_local Compressors cs;
+  if (level < 1 || level > 12) throw Error("deflate: level " + std::to_string(level) + " is outside 1..12");
+  auto*& c = cs.by_level[level];
+  if (!c) c = libdeflate_alloc_compressor(level);
+  if (!c) throw Error("deflate: cannot allocate a compressor (level " + std::to_string(level) + ")");
+  return c;
+}
+
+libdeflate_decompressor* decompressor() {
+  struct Holder {
+    libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+    ~Holder() {
+      if (d) libdeflate_free_decompressor(d);
+    }
+  };
+  thread_local Holder h;
+  if (!h.d) throw Error("inflate: cannot allocate a decompressor");
+  return h.d;
+}
 
 void append_checksum(std::vector<unsigned char>& out) {
   const std::uint32_t f = fletcher32(out.data(), out.size());
@@ -64,18 +96,26 @@ void encode_chunk(const ChunkCodec& codec, const void* data, std::size_t bytes, 
   } else {
     std::memcpy(scratch.data(), in, bytes);
   }
-  z_stream z{};
-  if (deflateInit2(&z, codec.level, Z_DEFLATED, 15, 8, codec.rle ? Z_RLE : Z_DEFAULT_STRATEGY) != Z_OK)
-    throw Error("deflate: cannot initialise zlib (level " + std::to_string(codec.level) + ")");
-  out.resize(deflateBound(&z, static_cast<uLong>(bytes)));
-  z.next_in = scratch.data();
-  z.avail_in = static_cast<uInt>(bytes);
-  z.next_out = out.data();
-  z.avail_out = static_cast<uInt>(out.size());
-  const int rc = deflate(&z, Z_FINISH);
-  const std::size_t written = out.size() - z.avail_out;
-  deflateEnd(&z);
-  if (rc != Z_STREAM_END) throw Error("deflate: zlib failed on a chunk of " + std::to_string(bytes) + " bytes");
+  std::size_t written = 0;
+  if (codec.libdeflate) {
+    libdeflate_compressor* c = compressor(codec.level);
+    out.resize(libdeflate_zlib_compress_bound(c, bytes));
+    written = libdeflate_zlib_compress(c, scratch.data(), bytes, out.data(), out.size());
+    if (written == 0) throw Error("deflate: libdeflate failed on a chunk of " + std::to_string(bytes) + " bytes");
+  } else {
+    z_stream z{};
+    if (deflateInit2(&z, codec.level, Z_DEFLATED, 15, 8, Z_DEFAULT_STRATEGY) != Z_OK)
+      throw Error("deflate: cannot initialise zlib (level " + std::to_string(codec.level) + ")");
+    out.resize(deflateBound(&z, static_cast<uLong>(bytes)));
+    z.next_in = scratch.data();
+    z.avail_in = static_cast<uInt>(bytes);
+    z.next_out = out.data();
+    z.avail_out = static_cast<uInt>(out.size());
+    const int rc = deflate(&z, Z_FINISH);
+    written = out.size() - z.avail_out;
+    deflateEnd(&z);
+    if (rc != Z_STREAM_END) throw Error("deflate: zlib failed on a chunk of " + std::to_string(bytes) + " bytes");
+  }
   out.resize(written);
   if (codec.checksum) append_checksum(out);
 }
@@ -91,18 +131,11 @@ void decode_chunk(const void* data, std::size_t size, std::size_t bytes, std::si
     if (fletcher32(b, size) != stored) throw DataError("Fletcher32 checksum mismatch in a chunk");
   }
   scratch.resize(bytes);
-  z_stream z{};
-  if (inflateInit(&z) != Z_OK) throw Error("inflate: cannot initialise zlib");
-  z.next_in = const_cast<Bytef*>(static_cast<const Bytef*>(data));
-  z.avail_in = static_cast<uInt>(size);
-  z.next_out = scratch.data();
-  z.avail_out = static_cast<uInt>(bytes);
-  const int rc = inflate(&z, Z_FINISH);
-  const std::size_t produced = bytes - z.avail_out;
-  inflateEnd(&z);
-  if (rc != Z_STREAM_END || produced != bytes)
-    throw DataError("inflate: a chunk of " + std::to_string(size) + " bytes decodes to " + std::to_string(produced) +
-                    " bytes, expected " + std::to_string(bytes) + " (corrupt or truncated?)");
+  std::size_t produced = 0;
+  const libdeflate_result rc = libdeflate_zlib_decompress(decompressor(), data, size, scratch.data(), bytes, &produced);
+  if (rc != LIBDEFLATE_SUCCESS || produced != bytes)
+    throw DataError("inflate: a chunk of " + std::to_string(size) + " bytes does not decode to " +
+                    std::to_string(bytes) + " bytes (corrupt or truncated?)");
   auto* dst = static_cast<unsigned char*>(out);
   const std::size_t count = element_size > 0 ? bytes / element_size : 0;
   if (element_size > 1 && count > 1) {

@@ -8,9 +8,10 @@
 //   fletcher32 (H5Z_FILTER_FLETCHER32): the Fletcher-32 checksum of the bytes so far
 //   (16-bit big-endian words, sums reduced mod 65535 as in HDF5's H5_checksum_fletcher32),
 //   appended as 4 little-endian bytes.
-// The zlib strategy only changes how the encoder searches for matches, never the
-// stream format: "fast" uses Z_RLE (matches at distance 1 only), which on shuffled
-// float32 noise keeps the ratio of level 1 (0.63 here) at about twice its speed.
+// Two encoders of the same zlib stream format: libdeflate (whole-buffer, several times
+// faster than zlib at a similar ratio; levels 1..12) and zlib (levels 1..9, standard
+// strategy: byte for byte what HDF5's own deflate filter writes with the same zlib).
+// Chunks are always decoded by libdeflate, which reads any zlib stream.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -19,8 +20,8 @@ namespace ect::io::detail {
 
 struct ChunkCodec {
   bool compress = true;  // false: bytes stored as given (dataset without filters)
-  int level = 1;         // zlib level 1..9
-  bool rle = true;       // zlib strategy Z_RLE instead of Z_DEFAULT_STRATEGY
+  bool libdeflate = true;  // encoder: libdeflate (level 1..12) or zlib (level 1..9)
+  int level = 1;
   bool checksum = true;  // append the Fletcher32 checksum (dataset with H5Z_FILTER_FLETCHER32 last)
 };
 
@@ -28,7 +29,7 @@ struct ChunkCodec {
 std::uint32_t fletcher32(const unsigned char* data, std::size_t size);
 
 // Encodes `bytes` bytes of elements of `element_size` bytes into `out` (resized to
-// the encoded size; `scratch` is reused between calls). Throws ect::Error if zlib fails.
+// the encoded size; `scratch` is reused between calls). Throws ect::Error if deflate fails.
 void encode_chunk(const ChunkCodec& codec, const void* data, std::size_t bytes, std::size_t element_size,
                   std::vector<unsigned char>& scratch, std::vector<unsigned char>& out);
 

@@ -370,13 +370,17 @@ struct TomogramWriter::Impl {
   }
 };
 
+// libdeflate level of compression "fast", from the size/speed table of docs/benchmarks.md.
+constexpr int kFastDeflateLevel = 1;
+
 TomogramWriter::TomogramWriter(std::string path, TomogramWriteOptions options)
     : impl_(std::make_unique<Impl>(std::move(path), options)) {
   options.validate();
   auto& m = *impl_;
   m.codec.compress = options.compression != Compression::kNone;
-  m.codec.level = options.compression == Compression::kSmall ? 6 : 1;
-  m.codec.rle = options.compression == Compression::kFast;
+  // fast: libdeflate at kFastDeflateLevel; small: zlib 6 as HDF5's own filter writes it.
+  m.codec.libdeflate = options.compression != Compression::kSmall;
+  m.codec.level = options.compression == Compression::kSmall ? 6 : kFastDeflateLevel;
   static std::atomic<int> serial{0};  // two writers of one process never share a temporary
   m.tmp = m.path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
   m.root.emplace(h5::create_file(m.tmp, m.path), m.path, "/");

@@ -492,7 +492,8 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   const long block = std::min<long>((options.stream_frames + gemm - 1) / gemm * gemm, std::max<long>(nf, 1));
   const Eigen::Index m = rec->planes.front().capacitance.rows();
   // Block buffers, allocated once for the whole run. Pixels outside the mask stay NaN.
-  Eigen::MatrixXd cn(m, block), k(nm, block);
+  Eigen::MatrixXd cn(m, block);
+  Eigen::MatrixXf k(nm, block);  // images as stored (float32), written by the reconstructor
   Eigen::MatrixXf perm = Eigen::MatrixXf::Constant(np, block, nan), por = Eigen::MatrixXf::Constant(np, block, nan);
   Eigen::MatrixXf kin(nm, block), xout(nm, block);
   std::vector<unsigned char> flags(static_cast<std::size_t>(block));
@@ -558,11 +559,11 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
         reconstruct::append(ps.reconstruction, plane_recon.reconstruct(cn_kept, k, workspace));
       for (long f = 0; f < cnt; ++f) {
         unsigned char fl = quality.frame_flags[static_cast<std::size_t>(b0 + f)];
-        if (!std::isfinite(k.col(f).sum())) fl |= calibration::kFrameNonFinite;
+        if (!k.col(f).allFinite()) fl |= calibration::kFrameNonFinite;
         flags[static_cast<std::size_t>(f)] = fl;
         if (fl) ++ps.flagged_frames;
         for (int q = 0; q < nm; ++q) {
-          const float v = fl ? nan : static_cast<float>(k(q, f));
+          const float v = fl ? nan : k(q, f);
           perm(px[q], f) = v;
           kin(q, f) = v;
         }

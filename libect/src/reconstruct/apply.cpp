@@ -19,6 +19,7 @@ namespace ect::reconstruct {
 namespace {
 
 using detail::BlockStats;
+using detail::gemm;
 using detail::Index;
 using detail::Mat;
 using detail::ThreadBuffers;
@@ -32,10 +33,23 @@ double column_norm(const T* x, Index m) {
   return std::sqrt(s);
 }
 
+// Branch-free, so that the compiler vectorises it (NaN counts as in range).
 template <class T>
 long count_out_of_range(const T* x, Index n) {
   long c = 0;
-  for (Index i = 0; i < n; ++i) c += (x[i] < T(0) || x[i] > T(1)) ? 1 : 0;
+  for (Index i = 0; i < n; ++i) c += static_cast<long>((x[i] < T(0)) | (x[i] > T(1)));
+  return c;
+}
+
+// y = x (converted to Out); returns the out-of-range count of x in the same pass.
+template <class T, class Out>
+long copy_counting(const T* x, Out* y, Index n) {
+  long c = 0;
+  for (Index i = 0; i < n; ++i) {
+    const T v = x[i];
+    y[i] = static_cast<Out>(v);
+    c += static_cast<long>((v < T(0)) | (v > T(1)));
+  }
   return c;
 }
 
@@ -78,49 +92,57 @@ struct Block {
   Index cols;   // frames in the block
 };
 
-// Linear methods: K = R Cn for the frames of one block.
-template <class T>
+// Linear methods: K = R Cn for the frames of one block, written straight into the
+// output when it has the application precision T (one product with beta = 0, then one
+// pass that counts the out-of-range pixels), else through the block buffer (the
+// conversion pass counts them).
+template <class T, class Out>
 BlockStats linear_block(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::MatrixXd>& cn,
-                        const unsigned char* finite, Block blk, Eigen::MatrixXd& k_out, ThreadBuffers<T>& buf) {
+                        const unsigned char* finite, Block blk, Mat<Out>& k_out, ThreadBuffers<T>& buf) {
   const detail::Operators<T>& ops = d.template ops<T>();
   const Index m = d.m, n = d.n, b = blk.cols;
   BlockStats st;
-  double* out = k_out.data() + blk.first * n;
-  const double* in = cn.data() + blk.first * cn.outerStride();
-  const T* kmat;  // images of the block in precision T (column stride n)
+  Out* out = k_out.data() + blk.first * n;
   const T* cmat;  // frames of the block in precision T
   Index cstride;
   if constexpr (std::is_same_v<T, double>) {
-    Eigen::Map<Eigen::MatrixXd>(out, n, b).setZero();
-    buf.backward->run(ops.linear.data(), n, in, cn.outerStride(), out, n, b, 1.0);
-    kmat = out;
-    cmat = in;
+    cmat = cn.data() + blk.first * cn.outerStride();
     cstride = cn.outerStride();
   } else {
     buf.c.leftCols(b) = cn.middleCols(blk.first, b).template cast<T>();
-    buf.k.leftCols(b).setZero();
-    buf.backward->run(ops.linear.data(), n, buf.c.data(), m, buf.k.data(), n, b, T(1));
-    k_out.middleCols(blk.first, b) = buf.k.leftCols(b).template cast<double>();
-    kmat = buf.k.data();
     cmat = buf.c.data();
     cstride = m;
   }
+  constexpr bool direct = std::is_same_v<T, Out>;
+  T* kmat;  // images of the block in precision T (column stride n)
+  if constexpr (direct)
+    kmat = out;
+  else
+    kmat = buf.k.data();
+  gemm<T>(n, b, m, T(1), ops.linear.data(), n, cmat, cstride, T(0), kmat, n);
   const bool residual = d.options.compute_residual;
-  if (residual) {
-    for (Index j = 0; j < b; ++j)
-      for (Index i = 0; i < m; ++i) buf.r(i, j) = -cmat[j * cstride + i];
-    buf.forward->run(ops.s.data(), m, kmat, n, buf.r.data(), m, b, T(1));
-  }
+  if (residual) gemm<T>(m, b, n, T(1), ops.s.data(), m, kmat, n, T(0), buf.r.data(), m);
   const int iterations = d.options.method == Method::kLandweber ? d.options.iterations : 0;
   for (Index j = 0; j < b; ++j) {
-    double* col = out + j * n;
+    Out* col = out + j * n;
     if (!finite[blk.first + j]) {
-      std::fill(col, col + n, kNaN);
+      std::fill(col, col + n, std::numeric_limits<Out>::quiet_NaN());
       continue;
     }
+    long outside;
+    if constexpr (direct)
+      outside = count_out_of_range(col, n);
+    else
+      outside = copy_counting(kmat + j * n, col, n);
     double rho = kNaN;
-    if (residual) rho = relative(column_norm(&buf.r(0, j), m), column_norm(cmat + j * cstride, m));
-    record(st, iterations, rho, false, false, 0, count_out_of_range(col, n));
+    if (residual) {
+      // r = S K - Cn, as (S K) + (-Cn) before: the same rounding.
+      T* r = &buf.r(0, j);
+      const T* c = cmat + j * cstride;
+      for (Index i = 0; i < m; ++i) r[i] -= c[i];
+      rho = relative(column_norm(r, m), column_norm(c, m));
+    }
+    record(st, iterations, rho, false, false, 0, outside);
   }
   return st;
 }
@@ -128,9 +150,9 @@ BlockStats linear_block(const Reconstructor::Impl& d, const Eigen::Ref<const Eig
 // Iterative methods: K <- P(K + alpha * back * clip(S K - Cn)) per frame, with
 // the finite, still-running frames packed into the leading slots of the buffers
 // so that each product covers exactly the active frames.
-template <class T>
+template <class T, class Out>
 BlockStats iterative_block(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::MatrixXd>& cn,
-                           const unsigned char* finite, Block blk, Eigen::MatrixXd& k_out, ThreadBuffers<T>& buf) {
+                           const unsigned char* finite, Block blk, Mat<Out>& k_out, ThreadBuffers<T>& buf) {
   const detail::Operators<T>& ops = d.template ops<T>();
   const ReconstructionOptions& o = d.options;
   const Index m = d.m, n = d.n;
@@ -145,7 +167,7 @@ BlockStats iterative_block(const Reconstructor::Impl& d, const Eigen::Ref<const 
   for (Index j = 0; j < blk.cols; ++j) {
     const Index f = blk.first + j;
     if (!finite[f]) {
-      k_out.col(f).setConstant(kNaN);
+      k_out.col(f).setConstant(std::numeric_limits<Out>::quiet_NaN());
       continue;
     }
     buf.c.col(a) = cn.col(f).template cast<T>();
@@ -158,11 +180,12 @@ BlockStats iterative_block(const Reconstructor::Impl& d, const Eigen::Ref<const 
   }
   if (a == 0) return st;
 
-  buf.k.leftCols(a).setZero();
   if (ops.start.size() > 0) {
-    buf.backward->run(ops.start.data(), n, buf.c.data(), m, buf.k.data(), n, a, T(1));
+    gemm<T>(n, a, m, T(1), ops.start.data(), n, buf.c.data(), m, T(0), buf.k.data(), n);
     if (d.project)
       for (Index s = 0; s < a; ++s) buf.clamps[s] = project_unit(&buf.k(0, s), n);
+  } else {
+    buf.k.leftCols(a).setZero();
   }
 
   auto swap_slots = [&](Index s, Index t) {
@@ -178,20 +201,28 @@ BlockStats iterative_block(const Reconstructor::Impl& d, const Eigen::Ref<const 
   };
 
   for (int it = 0;; ++it) {
-    // Residual of the current images.
-    buf.r.leftCols(a) = -buf.c.leftCols(a);
-    buf.forward->run(ops.s.data(), m, buf.k.data(), n, buf.r.data(), m, a, T(1));
+    // Residual of the current images: r = S K (beta = 0), then one pass per frame that
+    // subtracts Cn ((S K) + (-Cn) as before: the same rounding), takes the norm of the
+    // unclipped residual and clips it for the update.
+    gemm<T>(m, a, n, T(1), ops.s.data(), m, buf.k.data(), n, T(0), buf.r.data(), m);
     for (Index s = 0; s < a;) {
-      const double rn = column_norm(&buf.r(0, s), m);
+      T* r = &buf.r(0, s);
+      const T* c = &buf.c(0, s);
+      double sq = 0.0;
+      for (Index i = 0; i < m; ++i) {
+        const T v = r[i] - c[i];
+        sq += static_cast<double>(v) * static_cast<double>(v);
+        r[i] = clipping ? std::min(std::max(v, -clip), clip) : v;
+      }
+      const double rn = std::sqrt(sq);
       if (!std::isfinite(rn) || rn > o.divergence_factor * buf.rmin[s]) buf.diverged[s] = 1;
       buf.rmin[s] = std::min(buf.rmin[s], rn);
       const bool converged = stopping && rn <= d.stop_threshold;
       if (it == max_iter || converged) {
         const long f = buf.frame[s];
-        const T* ks = &buf.k(0, s);
-        for (Index i = 0; i < n; ++i) k_out(i, f) = static_cast<double>(ks[i]);
+        const long outside = copy_counting(&buf.k(0, s), &k_out(0, f), n);
         record(st, it, relative(rn, buf.cnorm[s]), converged && it < max_iter, buf.diverged[s] != 0, buf.clamps[s],
-               count_out_of_range(ks, n), buf.rmin[s] > 0.0 ? rn / buf.rmin[s] : 1.0);
+               outside, buf.rmin[s] > 0.0 ? rn / buf.rmin[s] : 1.0);
         swap_slots(s, a - 1);
         --a;
         continue;  // slot s now holds the former last active frame
@@ -199,8 +230,7 @@ BlockStats iterative_block(const Reconstructor::Impl& d, const Eigen::Ref<const 
       ++s;
     }
     if (a == 0) break;
-    if (clipping) buf.r.leftCols(a) = buf.r.leftCols(a).cwiseMax(-clip).cwiseMin(clip);
-    buf.backward->run(ops.back.data(), n, buf.r.data(), m, buf.k.data(), n, a, alpha);
+    gemm<T>(n, a, m, alpha, ops.back.data(), n, buf.r.data(), m, T(1), buf.k.data(), n);
     if (d.project)
       for (Index s = 0; s < a; ++s) buf.clamps[s] = project_unit(&buf.k(0, s), n);
   }
@@ -215,8 +245,8 @@ std::vector<std::unique_ptr<ThreadBuffers<T>>>& buffers_of(ReconstructionWorkspa
     return w.buffers64;
 }
 
-template <class T>
-void run_blocks(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::MatrixXd>& cn, Eigen::MatrixXd& k_out,
+template <class T, class Out>
+void run_blocks(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::MatrixXd>& cn, Mat<Out>& k_out,
                 ReconstructionWorkspace::Impl& w, Index nblocks, int workers) {
   auto& bufs = buffers_of<T>(w);
   if (static_cast<int>(bufs.size()) < workers) bufs.resize(workers);
@@ -226,8 +256,8 @@ void run_blocks(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::Matr
   const unsigned char* finite = w.finite.data();
   auto one = [&](Index bi, ThreadBuffers<T>& buf) {
     const Block blk{bi * w.block, std::min<Index>(w.block, frames - bi * w.block)};
-    w.blocks[bi] = d.is_linear ? linear_block<T>(d, cn, finite, blk, k_out, buf)
-                               : iterative_block<T>(d, cn, finite, blk, k_out, buf);
+    w.blocks[bi] = d.is_linear ? linear_block<T, Out>(d, cn, finite, blk, k_out, buf)
+                               : iterative_block<T, Out>(d, cn, finite, blk, k_out, buf);
   };
   if (workers == 1) {
     for (Index bi = 0; bi < nblocks; ++bi) one(bi, *bufs[0]);
@@ -237,17 +267,9 @@ void run_blocks(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::Matr
   }
 }
 
-}  // namespace
-
-ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::MatrixXd>& cn,
-                                                 Eigen::MatrixXd& k_out) const {
-  ReconstructionWorkspace workspace;
-  return reconstruct(cn, k_out, workspace);
-}
-
-ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::MatrixXd>& cn, Eigen::MatrixXd& k_out,
-                                                 ReconstructionWorkspace& workspace) const {
-  const Impl& d = *impl_;
+template <class Out>
+ReconstructionSummary reconstruct_into(const Reconstructor::Impl& d, const Eigen::Ref<const Eigen::MatrixXd>& cn,
+                                       Mat<Out>& k_out, ReconstructionWorkspace& workspace) {
   const ReconstructionOptions& o = d.options;
   if (cn.rows() != d.m)
     throw DataError("reconstruct: normalised capacitances have " + std::to_string(cn.rows()) +
@@ -291,9 +313,9 @@ ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::M
   w.blocks.assign(static_cast<std::size_t>(nblocks), detail::BlockStats{});
   const int workers = static_cast<int>(std::min<Index>(o.threads, nblocks));
   if (o.precision == Precision::kFloat32)
-    run_blocks<float>(d, cn, k_out, w, nblocks, workers);
+    run_blocks<float, Out>(d, cn, k_out, w, nblocks, workers);
   else
-    run_blocks<double>(d, cn, k_out, w, nblocks, workers);
+    run_blocks<double, Out>(d, cn, k_out, w, nblocks, workers);
 
   // Reduce in block order so that sums do not depend on the thread schedule.
   detail::BlockStats all;
@@ -334,6 +356,24 @@ ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::M
   sum.clamped_pixels = all.clamped;
   sum.out_of_range_pixels = all.out_of_range;
   return sum;
+}
+
+}  // namespace
+
+ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::MatrixXd>& cn,
+                                                 Eigen::MatrixXd& k_out) const {
+  ReconstructionWorkspace workspace;
+  return reconstruct(cn, k_out, workspace);
+}
+
+ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::MatrixXd>& cn, Eigen::MatrixXd& k_out,
+                                                 ReconstructionWorkspace& workspace) const {
+  return reconstruct_into<double>(*impl_, cn, k_out, workspace);
+}
+
+ReconstructionSummary Reconstructor::reconstruct(const Eigen::Ref<const Eigen::MatrixXd>& cn, Eigen::MatrixXf& k_out,
+                                                 ReconstructionWorkspace& workspace) const {
+  return reconstruct_into<float>(*impl_, cn, k_out, workspace);
 }
 
 void append(ReconstructionSummary& s, const ReconstructionSummary& b) {

@@ -1,5 +1,7 @@
 #pragma once
 // Internal state of Reconstructor and ReconstructionWorkspace (not installed).
+#include <cblas.h>
+
 #include <Eigen/Core>
 #include <limits>
 #include <memory>
@@ -16,45 +18,29 @@ using Index = Eigen::Index;
 template <class T>
 using Mat = Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic>;
 
-// res (rows x cols) += alpha * lhs (rows x depth) * rhs (depth x cols), all
-// column-major, on the calling thread only.
+// c (rows x cols) = alpha * a (rows x depth) * b (depth x cols) + beta * c, all
+// column-major, through OpenBLAS on the calling thread (docs/reconstruction.md,
+// "Products"). beta = 0 writes c without reading it (no zeroing pass).
 //
-// Why not `res.noalias() += lhs * rhs`: with OpenMP enabled, Eigen parallelises
-// a large GEMM itself over omp_get_max_threads() threads (ignoring our `threads`
-// option), and its cache blocking then depends on the thread count, so results
-// would change in the last bits with the environment. Calling Eigen's sequential
-// GEMM kernel with a blocking space allocated once per worker makes every
-// product single-threaded, allocation-free and bitwise reproducible; the column
-// blocks are what we distribute over threads. (Eigen 3.4 internal API.)
+// Reproducibility: OpenBLAS's result for a column depends on the shape of the call
+// (its kernels handle column tails and small products differently), not on the
+// thread that makes it. Every call's shape is set by the block partition (block_frames)
+// and the frames of the block, never by the thread count, so the result is bitwise
+// independent of `threads` and of how a run is streamed in whole blocks.
+void ensure_single_threaded_blas();
+
 template <class T>
-class GemmPlan {
- public:
-  GemmPlan(Index rows, Index max_cols, Index depth)
-      : rows_(rows), depth_(depth), blocking_(rows, max_cols, depth, 1, true) {
-    blocking_.allocateAll();
-  }
-  GemmPlan(const GemmPlan&) = delete;
-  GemmPlan& operator=(const GemmPlan&) = delete;
-
-  void run(const T* lhs, Index lhs_stride, const T* rhs, Index rhs_stride, T* res, Index res_stride,
-           Index cols, T alpha) {
-    if (cols <= 0) return;
-    Eigen::internal::general_matrix_matrix_product<Index, T, Eigen::ColMajor, false, T, Eigen::ColMajor,
-                                                   false, Eigen::ColMajor, 1>::run(rows_, cols, depth_, lhs,
-                                                                                   lhs_stride, rhs, rhs_stride,
-                                                                                   res, 1, res_stride, alpha,
-                                                                                   blocking_, nullptr);
-  }
-  Index rows() const { return rows_; }
-  Index depth() const { return depth_; }
-
- private:
-  Index rows_;
-  Index depth_;
-  Eigen::internal::gemm_blocking_space<Eigen::ColMajor, T, T, Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic, 1,
-                                       false>
-      blocking_;
-};
+inline void gemm(Index rows, Index cols, Index depth, T alpha, const T* a, Index lda, const T* b, Index ldb, T beta,
+                 T* c, Index ldc) {
+  if (cols <= 0) return;
+  const auto i = [](Index v) { return static_cast<blasint>(v); };
+  if constexpr (std::is_same_v<T, float>)
+    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, i(rows), i(cols), i(depth), alpha, a, i(lda), b, i(ldb),
+                beta, c, i(ldc));
+  else
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, i(rows), i(cols), i(depth), alpha, a, i(lda), b, i(ldb),
+                beta, c, i(ldc));
+}
 
 // Operators in the application precision T.
 template <class T>
@@ -70,8 +56,7 @@ template <class T>
 struct ThreadBuffers {
   ThreadBuffers(Index m, Index n, Index block)
       : c(m, block), k(n, block), r(m, block), frame(block), rmin(block), cnorm(block), clamps(block),
-        diverged(block), forward(std::make_unique<GemmPlan<T>>(m, block, n)),
-        backward(std::make_unique<GemmPlan<T>>(n, block, m)) {}
+        diverged(block) {}
   Mat<T> c;  // M x block: frames of the block (packed: finite frames first)
   Mat<T> k;  // N x block: current images
   Mat<T> r;  // M x block: residuals S K - Cn
@@ -80,8 +65,6 @@ struct ThreadBuffers {
   std::vector<double> cnorm;   // ||Cn|| of the frame
   std::vector<long> clamps;    // truncations in the latest projection
   std::vector<unsigned char> diverged;
-  std::unique_ptr<GemmPlan<T>> forward;   // (M x N) * (N x cols)
-  std::unique_ptr<GemmPlan<T>> backward;  // (N x M) * (M x cols)
 };
 
 // Outcome of one column block, reduced in block order (deterministic).

@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <string>
 
 #include "ect/core/error.hpp"
@@ -66,6 +67,16 @@ void fill_float_operators(const detail::Operators<double>& src, detail::Operator
 
 }  // namespace
 
+namespace detail {
+// OpenBLAS's pthread build (the one CMakeLists.txt links: unlike Debian's serial build
+// it locks its buffers, so our threads may call it at once) would otherwise split every
+// product over all cores, on top of our own threads over blocks.
+void ensure_single_threaded_blas() {
+  static std::once_flag once;
+  std::call_once(once, [] { openblas_set_num_threads(1); });
+}
+}  // namespace detail
+
 void ReconstructionOptions::validate() const {
   require(iterations >= 1 && iterations <= 1000000, kWhere, "iterations", iterations, "1 <= iterations <= 1000000");
   require(std::isfinite(relaxation) && relaxation > 0.0, kWhere, "relaxation", relaxation,
@@ -92,6 +103,7 @@ void ReconstructionOptions::validate() const {
 
 Reconstructor::Reconstructor(const Eigen::MatrixXd& s, ReconstructionOptions options) {
   options.validate();
+  detail::ensure_single_threaded_blas();
   auto impl = std::make_shared<Impl>();
   Impl& d = *impl;
   d.options = options;

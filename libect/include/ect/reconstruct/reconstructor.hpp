@@ -177,7 +177,11 @@ struct ReconstructionOptions {
   // product of the same size, i.e. halves the throughput; off by default.
   bool compute_residual = false;
   int threads = 1;               // OpenMP threads over column blocks; result independent of it
-  int block_frames = 64;         // frames per column block (GEMM width)
+  // Frames per column block (the width of every OpenBLAS call). The result of a frame
+  // depends on it in the last bits (OpenBLAS's kernels depend on the call's shape), never
+  // on `threads`. 256 amortises OpenBLAS's packing of the operator per call (about 97%
+  // of one call over 2048 frames; 64: 88%, docs/benchmarks.md).
+  int block_frames = 256;
 
   // Throws OptionError naming the field, its value and the violated constraint.
   // Constraints that need S (relaxation/gain limits) are checked by Reconstructor.
@@ -248,6 +252,11 @@ class Reconstructor {
                                     Eigen::MatrixXd& k_out) const;
   ReconstructionSummary reconstruct(const Eigen::Ref<const Eigen::MatrixXd>& cn,
                                     Eigen::MatrixXd& k_out, ReconstructionWorkspace& workspace) const;
+  // The same into float32 images (what tomograms store): with precision float32 the
+  // images are written as computed, without a round trip through double; with float64
+  // they are rounded once to float. Values equal static_cast<float>() of the double output.
+  ReconstructionSummary reconstruct(const Eigen::Ref<const Eigen::MatrixXd>& cn,
+                                    Eigen::MatrixXf& k_out, ReconstructionWorkspace& workspace) const;
 
   // The compiled N x M operator R (K = R Cn) of lbp, tikhonov and landweber; null
   // for the iterative methods and for landweber run as an explicit iteration.

@@ -1,0 +1,67 @@
+#!/bin/bash
+# Reconstruction side by side with its anchors, in one command (docs/benchmarks.md,
+# "Against the anchors"): OpenBLAS dgemm/sgemm of the linear methods' shape (in
+# build/bench/bench_anchors, alternating with ours) and batched numpy + OpenBLAS doing the
+# iterative methods' arithmetic (scripts/bench_anchors_numpy.py), one core each, rounds
+# alternating between the two programs; prints frames/s and the ratios.
+# numpy runs with OPENBLAS_CORETYPE and OPENBLAS_L2_SIZE unset (OpenBLAS picks its kernel
+# for this CPU; the line "numpy ... BLAS:" names it); ours runs twice, with the environment
+# as it is and with the same two variables unset, so that each ratio is at equal kernels.
+# Sensitivity row: scripts/bench-anchors-sensitivity.sh, when present, is run last (the
+# FreeFem++ anchor of the forward solver).
+# Usage: bash scripts/bench-anchors-reconstruct.sh [ROUNDS]     (default 3 rounds)
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+rounds=${1:-3}
+build="$here/build"
+if [ ! -x "$build/bench/bench_anchors" ]; then
+  cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake --build "$build" -j2 --target bench_anchors
+fi
+/usr/bin/python3 -c "import numpy" 2>/dev/null || { echo "numpy missing: bash scripts/install-deps.sh" >&2; exit 1; }
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
+echo "== $(date -u +%FT%TZ), $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $(lscpu | sed -n 's/^Model name: *//p')"
+echo "   env: OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-unset} OPENBLAS_L2_SIZE=${OPENBLAS_L2_SIZE:-unset}"
+"$build/bench/bench_anchors" --reps 1 --dump "$work" >/dev/null
+for r in $(seq "$rounds"); do
+  "$build/bench/bench_anchors" --reps 3 >"$work/ours-env.$r"
+  env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$build/bench/bench_anchors" --reps 3 >"$work/ours-auto.$r"
+  env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /usr/bin/python3 "$here/scripts/bench_anchors_numpy.py" "$work" --reps 3 \
+    >"$work/numpy.$r"
+done
+/usr/bin/python3 - "$work" "$rounds" <<'EOF'
+import re, sys
+work, rounds = sys.argv[1], int(sys.argv[2])
+def best(prefix):
+    rates, head = {}, ""
+    for r in range(1, rounds + 1):
+        for line in open(f"{work}/{prefix}.{r}"):
+            m = re.match(r"(\S+)\s+(\d+) frames/s(.*)", line)
+            if m:
+                name = m.group(1).removeprefix("numpy_")
+                v = float(m.group(2))
+                if v > rates.get(name, (0, ""))[0]:
+                    rates[name] = (v, m.group(3).strip())
+            elif line.startswith(("openblas", "numpy")):
+                head = line.strip()
+    return rates, head
+env, env_head = best("ours-env")
+auto, auto_head = best("ours-auto")
+npy, npy_head = best("numpy")
+print(f"ours (environment): {env_head}\nours (unset):       {auto_head}\n{npy_head}")
+print(f"{'what':<34}{'ours':>12}{'anchor':>12}{'ratio':>8}  goal")
+for label, ours in (("environment", env), ("unset", auto)):
+    for p, g in (("f64", "dgemm"), ("f32", "sgemm")):
+        o, a = ours[f"lbp_{p}"][0], ours[f"anchor_{g}"][0]
+        print(f"{'LBP ' + p + ' vs OpenBLAS ' + g + ' (' + label + ')':<34}{o:>12.0f}{a:>12.0f}{o / a:>8.3f}  >= 0.9")
+for name in ("plw50_f64", "plw50_f32", "ilbp50_f64", "ilbp50_f32"):
+    o, a = auto[name][0], npy[name][0]
+    print(f"{name + ' vs numpy (unset)':<34}{o:>12.0f}{a:>12.0f}{o / a:>8.3f}  >= 1.2  {npy[name][1]}")
+EOF
+if [ -x "$here/scripts/bench-anchors-sensitivity.sh" ]; then
+  bash "$here/scripts/bench-anchors-sensitivity.sh"
+else
+  echo "sensitivity vs FreeFem++: not measured here (scripts/bench-anchors-sensitivity.sh absent)"
+fi
