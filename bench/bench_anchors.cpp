@@ -1,6 +1,7 @@
 // Reconstruction side by side with its anchors (docs/benchmarks.md, "Against the anchors"):
-// OpenBLAS GEMM of the same shape as the linear methods (812 x 66 by 66 x 2048, one call,
-// beta = 0) and the same library behind our products, in float64 and float32; our linear and
+// OpenBLAS GEMM of the same shape as the linear methods (812 x 66 by 66 x 2048, beta = 0, as
+// one call and as calls of 256 columns; the anchor is the faster) and the same library behind
+// our products, in float64 and float32; our linear and
 // iterative methods on the same frames. Runs alternate (anchor, ours, anchor, ...) and the best
 // of `--reps` is kept, so that a shared machine's load hits both alike. With `--dump DIR` the
 // sensitivity matrix, the LBP operator, the frames, the relaxation and our projected-Landweber
@@ -101,11 +102,17 @@ int main(int argc, char** argv) {
     const char* name;
     std::function<void()> run;
     double best = 1e300;
+    int repeat = 10;  // the linear rows are short: more samples per round
   };
   std::vector<Row> rows = {
       {"anchor_dgemm", [&] {
          cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, kFrames, m, 1.0, r64.data(), n, cn.data(), m, 0.0,
                      g64.data(), n);
+       }},
+      {"anchor_dgemm_256", [&] {
+         for (int j = 0; j < kFrames; j += 256)
+           cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, 256, m, 1.0, r64.data(), n,
+                       cn.data() + static_cast<long>(j) * m, m, 0.0, g64.data() + static_cast<long>(j) * n, n);
        }},
       {"lbp_f64", [&] { lbp64.reconstruct(cn, kd, ws); }},
       {"landweber_f64", [&] { lw64.reconstruct(cn, kd, ws); }},
@@ -114,15 +121,21 @@ int main(int argc, char** argv) {
          cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, kFrames, m, 1.0f, r32.data(), n, cn32.data(), m,
                      0.0f, g32.data(), n);
        }},
+      {"anchor_sgemm_256", [&] {
+         for (int j = 0; j < kFrames; j += 256)
+           cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, 256, m, 1.0f, r32.data(), n,
+                       cn32.data() + static_cast<long>(j) * m, m, 0.0f, g32.data() + static_cast<long>(j) * n, n);
+       }},
       {"lbp_f32", [&] { lbp32.reconstruct(cn, kf, ws); }},
       {"lbp_f32_to_f64", [&] { lbp32.reconstruct(cn, kd, ws); }},
-      {"plw50_f64", [&] { plw64.reconstruct(cn, kd, ws); }},
-      {"plw50_f32", [&] { plw32.reconstruct(cn, kf, ws); }},
-      {"ilbp50_f64", [&] { ilbp64.reconstruct(cn, kd, ws); }},
-      {"ilbp50_f32", [&] { ilbp32.reconstruct(cn, kf, ws); }},
+      {"plw50_f64", [&] { plw64.reconstruct(cn, kd, ws); }, 1e300, 1},
+      {"plw50_f32", [&] { plw32.reconstruct(cn, kf, ws); }, 1e300, 1},
+      {"ilbp50_f64", [&] { ilbp64.reconstruct(cn, kd, ws); }, 1e300, 1},
+      {"ilbp50_f32", [&] { ilbp32.reconstruct(cn, kf, ws); }, 1e300, 1},
   };
   for (int r = 0; r < reps; ++r)
-    for (Row& row : rows) row.best = std::min(row.best, seconds(row.run));
+    for (Row& row : rows)
+      for (int k = 0; k < row.repeat; ++k) row.best = std::min(row.best, seconds(row.run));
   for (const Row& row : rows) std::printf("%-16s %12.0f frames/s\n", row.name, kFrames / row.best);
   const auto rate = [&](const char* name) {
     for (const Row& row : rows)
@@ -130,7 +143,8 @@ int main(int argc, char** argv) {
     return 0.0;
   };
   std::printf("ratio lbp_f64 / dgemm = %.3f, lbp_f32 / sgemm = %.3f (goal >= 0.9)\n",
-              rate("lbp_f64") / rate("anchor_dgemm"), rate("lbp_f32") / rate("anchor_sgemm"));
+              rate("lbp_f64") / std::max(rate("anchor_dgemm"), rate("anchor_dgemm_256")),
+              rate("lbp_f32") / std::max(rate("anchor_sgemm"), rate("anchor_sgemm_256")));
 
   if (!dir.empty()) {
     dump(dir + "/s.f64", s);

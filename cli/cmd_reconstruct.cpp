@@ -151,7 +151,7 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
   bind.value("--threads", r.threads, "reconstruction.threads", "Threads for iterative methods");
   Binder write(sub, "io::TomogramWriteOptions");
   write.choice("--compression", a->write.compression, io::compression_from_string, "compression",
-               "Image datasets: fast (shuffle + deflate 1, RLE) | small (deflate 6) | none");
+               "Image datasets: fast (shuffle + deflate 1 by libdeflate) | small (deflate 6 by zlib) | none");
   write.value("--write-threads", a->write.threads, "threads", "Threads compressing the output (0 = all cores)");
   sub->add_flag("--json", a->json, "Print a machine-readable JSON summary");
   return std::function<int()>([a] { return run(*a); });

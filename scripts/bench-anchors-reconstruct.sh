@@ -21,8 +21,9 @@ fi
 /usr/bin/python3 -c "import numpy" 2>/dev/null || { echo "numpy missing: bash scripts/install-deps.sh" >&2; exit 1; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+cores=$(nproc)
 export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1
-echo "== $(date -u +%FT%TZ), $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $(lscpu | sed -n 's/^Model name: *//p')"
+echo "== $(date -u +%FT%TZ), $cores cores, load $(cut -d' ' -f1-3 /proc/loadavg), $(lscpu | sed -n 's/^Model name: *//p')"
 echo "   env: OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-unset} OPENBLAS_L2_SIZE=${OPENBLAS_L2_SIZE:-unset}"
 "$build/bench/bench_anchors" --reps 1 --dump "$work" >/dev/null
 for r in $(seq "$rounds"); do
@@ -54,7 +55,7 @@ print(f"ours (environment): {env_head}\nours (unset):       {auto_head}\n{npy_he
 print(f"{'what':<34}{'ours':>12}{'anchor':>12}{'ratio':>8}  goal")
 for label, ours in (("environment", env), ("unset", auto)):
     for p, g in (("f64", "dgemm"), ("f32", "sgemm")):
-        o, a = ours[f"lbp_{p}"][0], ours[f"anchor_{g}"][0]
+        o, a = ours[f"lbp_{p}"][0], max(ours[f"anchor_{g}"][0], ours[f"anchor_{g}_256"][0])
         print(f"{'LBP ' + p + ' vs OpenBLAS ' + g + ' (' + label + ')':<34}{o:>12.0f}{a:>12.0f}{o / a:>8.3f}  >= 0.9")
 for name in ("plw50_f64", "plw50_f32", "ilbp50_f64", "ilbp50_f32"):
     o, a = auto[name][0], npy[name][0]

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "ect/core/error.hpp"
@@ -293,4 +295,24 @@ TEST(BadInputTomogramReader, CorruptChunkIsADataErrorNotACrash) {
   }
   EXPECT_THROW(read_tomogram(path), DataError);
   EXPECT_NO_THROW(read_tomogram_frames(path, "P1", 64, 128)) << "other chunks still read";
+}
+
+TEST(InvariantTomogramWriter, FastChunksDecodeThroughHdf5sOwnDeflateFilter) {
+  // "fast" chunks are written by libdeflate, not zlib: a reader without libect (h5py,
+  // MATLAB) decodes them with HDF5's built-in filters, i.e. H5Dread here.
+  ScratchDir dir;
+  const auto t = make_tomogram(thesis_sensor(), 150, 1);  // two whole chunks and a partial one
+  TomogramWriteOptions o;
+  o.compression = Compression::kFast;
+  write_tomogram(dir.path("fast.h5"), t, o);
+  const h5::Node root = h5::open_file(dir.path("fast.h5"));
+  const std::vector<std::pair<std::string, const Eigen::MatrixXf*>> datasets{
+      {"planes/P1/permittivity", &t.planes[0].permittivity}, {"planes/P1/porosity", &t.planes[0].porosity}};
+  for (const auto& [name, image] : datasets) {
+    const h5::Node ds = root.open_dataset(name);
+    const Eigen::MatrixXf& img = *image;
+    Eigen::MatrixXf back(img.rows(), img.cols());
+    ASSERT_GE(H5Dread(ds.id(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, back.data()), 0) << name;
+    EXPECT_TRUE(same_images(back, masked(img, t.mask))) << name;
+  }
 }

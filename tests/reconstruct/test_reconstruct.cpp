@@ -438,6 +438,37 @@ TEST(InvariantPrecision, Float32CloseToFloat64) {
   }
 }
 
+TEST(InvariantPrecision, Float32ImagesAreTheDoubleOutputRounded) {
+  // The float32-image overload (what the pipeline stores) gives the double output rounded
+  // to float, in either precision, with the same summary; non-finite frames stay NaN.
+  Eigen::MatrixXd c = phantom_frames(13, 0.01, 41);
+  c(2, 5) = std::numeric_limits<double>::quiet_NaN();
+  for (Method m : kAllMethods) {
+    for (Precision p : {Precision::kFloat64, Precision::kFloat32}) {
+      ReconstructionOptions o = options_for(m);
+      o.precision = p;
+      o.block_frames = 4;
+      const Reconstructor r(S(), o);
+      Eigen::MatrixXd kd;
+      Eigen::MatrixXf kf;
+      ReconstructionWorkspace ws;
+      const ReconstructionSummary sd = r.reconstruct(c, kd, ws);
+      const ReconstructionSummary sf = r.reconstruct(c, kf, ws);
+      const std::string what = to_string(m) + "/" + to_string(p);
+      ASSERT_EQ(kf.rows(), kd.rows()) << what;
+      ASSERT_EQ(kf.cols(), kd.cols()) << what;
+      EXPECT_TRUE(kf.col(5).array().isNaN().all()) << what;
+      kf.col(5).setZero();
+      Eigen::MatrixXf expect = kd.cast<float>();
+      expect.col(5).setZero();
+      EXPECT_TRUE(kf == expect) << what;
+      EXPECT_EQ(sf.out_of_range_pixels, sd.out_of_range_pixels) << what;
+      EXPECT_EQ(sf.clamped_pixels, sd.clamped_pixels) << what;
+      EXPECT_EQ(sf.nonfinite_frames, 1) << what;
+    }
+  }
+}
+
 TEST(InvariantOutput, ReusesOutputAndHandlesStridedInput) {
   const Eigen::MatrixXd c = phantom_frames(20, 0.01, 31);
   const Reconstructor r(S(), options_for(Method::kIlbp));

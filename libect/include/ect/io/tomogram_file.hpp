@@ -41,12 +41,12 @@ namespace ect::io {
 // Compression of the image datasets. Every choice uses only HDF5's built-in
 // filters, so h5py and MATLAB read the files without plugins.
 //  none:  chunked, no filter (fastest to write; 1.75x the size of "fast");
-//  fast:  shuffle + deflate level 1 with zlib's run-length strategy (default:
-//         the ratio of standard level 1 at about twice its speed on float32 images);
-//  small: shuffle + deflate level 6, standard strategy (byte for byte what HDF5's own
-//         filter writes when both use the same zlib, as Debian's HDF5 does).
-// Measured on the demo's one-minute two-plane tomograms (docs/benchmarks.md): none
-// 98.6 MB, fast 56.2 MB, small 53.9 MB; writing took 0.14 / 0.43 / 1.33 s on 2 cores.
+//  fast:  shuffle + deflate written by libdeflate at level 1 (default: 1.3x the speed
+//         of zlib's level 1 with its run-length strategy, which it replaced, and 1%
+//         smaller; a standard zlib stream, decoded by HDF5's own deflate filter);
+//  small: shuffle + deflate level 6 by zlib, standard strategy (byte for byte what HDF5's
+//         own filter writes when both use the same zlib, as Debian's HDF5 does).
+// Size/speed table of the encoders on the demo's tomograms: docs/benchmarks.md.
 enum class Compression { kNone, kFast, kSmall };
 inline constexpr std::array<std::pair<Compression, std::string_view>, 3> kCompressionNames{{
     {Compression::kNone, "none"},
