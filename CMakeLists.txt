@@ -41,10 +41,13 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
-# Dense products of the reconstruction (Debian libopenblas-dev). The pthread variant,
-# held to one thread per call by the library: Debian's serial variant does not lock its
-# work buffers, so concurrent calls from our own threads corrupt each other's results.
-set(ENV{PKG_CONFIG_PATH} "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread/pkgconfig:$ENV{PKG_CONFIG_PATH}")
+# Dense products of the reconstruction: OpenBLAS's OpenMP variant (Debian
+# libopenblas-openmp-dev), held to one thread per call by the library. Not the serial
+# variant: it does not lock its work buffers, so concurrent calls from our own threads
+# corrupt each other's results; not the pthread variant: it starts its worker threads
+# when loaded, before the CLI blocks SIGINT/SIGTERM, so a signal kills the process
+# instead of being handled (tests/cli/test_cli_interrupt.cpp).
+set(ENV{PKG_CONFIG_PATH} "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-openmp/pkgconfig:$ENV{PKG_CONFIG_PATH}")
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 # Deflate of the tomogram chunks (standard zlib streams, several times faster than zlib).
 pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)

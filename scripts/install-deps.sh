@@ -5,7 +5,7 @@ packages=(
   g++ cmake make pkg-config
   libeigen3-dev libfftw3-dev libhdf5-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
   libcairo2-dev libpng-dev libssl-dev zlib1g-dev libdeflate-dev
-  libopenblas-dev
+  libopenblas-openmp-dev
   libgtest-dev libbenchmark-dev
   python3 python3-h5py python3-numpy python3-pytest python3-venv python3-setuptools
 )

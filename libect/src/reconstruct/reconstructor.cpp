@@ -68,8 +68,7 @@ void fill_float_operators(const detail::Operators<double>& src, detail::Operator
 }  // namespace
 
 namespace detail {
-// OpenBLAS's pthread build (the one CMakeLists.txt links: unlike Debian's serial build
-// it locks its buffers, so our threads may call it at once) would otherwise split every
+// OpenBLAS's OpenMP build (the one CMakeLists.txt links) would otherwise split every
 // product over all cores, on top of our own threads over blocks.
 void ensure_single_threaded_blas() {
   static std::once_flag once;
