@@ -35,7 +35,7 @@ set_target_properties(ect_pic PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(ect_pic PUBLIC ${ECT_SOURCE_DIR}/libect/include ${CMAKE_BINARY_DIR}/generated)
 target_compile_options(ect_pic PRIVATE ${ECT_WARNINGS})
 target_link_libraries(ect_pic PUBLIC ect_cpu_flags Eigen3::Eigen OpenMP::OpenMP_CXX OpenSSL::Crypto
-                      tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json PkgConfig::FFTW3)
+                      tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json PkgConfig::FFTW3 PkgConfig::OPENBLAS)
 
 pybind11_add_module(ect_python_core MODULE ${CMAKE_CURRENT_SOURCE_DIR}/bindings/core.cpp)
 set_target_properties(ect_python_core PROPERTIES OUTPUT_NAME core
