@@ -17,3 +17,8 @@ if(TARGET ect_studies)
   target_link_libraries(ect PRIVATE ect_studies)
 endif()
 target_compile_options(ect PRIVATE ${ECT_WARNINGS})
+# `ect bench` finds the bundled sensors beside the installed program or in this source tree.
+target_compile_definitions(ect PRIVATE ECT_SOURCE_SENSOR_DIR="${ECT_SOURCE_DIR}/sensors")
+include(GNUInstallDirs)
+install(TARGETS ect RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${ECT_SOURCE_DIR}/sensors/ DESTINATION ${CMAKE_INSTALL_DATADIR}/libect/sensors)

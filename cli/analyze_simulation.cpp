@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -135,7 +136,7 @@ void add_options(CLI::App* sub, SK kind, SimArgs& a) {
     b.value("--eps-max", o.bubbles.eps_max, "bubbles.eps_max", "Upper limit of the local threshold (eq. 4.7)");
     b.value("--min-radius-m", o.bubbles.min_radius_m, "bubbles.min_radius_m",
             "Bubbles with a smaller equivalent radius are dropped [m]");
-    b.choice("--shape", o.bubbles.equivalent_shape, ect::analysis::equivalent_shape_from_string,
+    b.choice("--shape", o.bubbles.equivalent_shape, ect::analysis::kEquivalentShapeNames,
              "bubbles.equivalent_shape", "Equivalent radius of a sphere or of a circle through the depth: sphere | circle");
     b.value("--passage-relative-height", o.passage_relative_height, "passage_relative_height",
             "Plane of the passage frequency, in units of the packed bed height");
@@ -148,7 +149,7 @@ void add_options(CLI::App* sub, SK kind, SimArgs& a) {
   if (kind == SK::kMixing) {
     b.value("--windows", o.mixing_windows, "mixing_windows", "Overlapping windows for the t95 error margins");
     b.value("--neighbours", o.mixing.neighbours, "mixing.neighbours", "Nearest neighbours of eq. 5.26");
-    b.choice("--axis", o.mixing.axis, an::mixing_axis_from_string, "mixing.axis",
+    b.choice("--axis", o.mixing.axis, an::kMixingAxisNames, "mixing.axis",
              "Direction of the colouring and the average height: x | y | z");
   }
   sub->add_flag("--json", a.json, "Print the JSON summary on stdout");
@@ -171,7 +172,15 @@ std::function<std::optional<int>()> add_simulation_analyses(CLI::App* analyze) {
   auto subs = std::make_shared<std::vector<Sub>>();
   for (const auto& [kind, help] : kHelp) {
     auto args = std::make_shared<SimArgs>();
-    auto* sub = analyze->add_subcommand(an::to_string(kind), help);
+    // One line of `ect analyze --help` (80 columns); the whole description below the options.
+    static const std::map<SK, const char*> kSummary{
+        {SK::kBubbles, "Bubbles of a simulation: sizes, rise velocity, frequency"},
+        {SK::kPressure, "Spectra of a simulation's bed pressure drop"},
+        {SK::kGranular, "Granular temperature of a simulation's particles"},
+        {SK::kMixing, "Mixing indices of a simulation's particles, fits and t95"},
+    };
+    auto* sub = analyze->add_subcommand(an::to_string(kind), kSummary.at(kind));
+    sub->footer(help);
     add_options(sub, kind, *args);
     subs->push_back({kind, sub, args});
   }

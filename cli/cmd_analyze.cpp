@@ -8,6 +8,7 @@
 #include <array>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -104,20 +105,22 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
           "Analysis window begin:end in seconds of the tomogram's time axis (e.g. 30:90; default all)");
   b.value("--segment", o.segment, "segment",
           "Named segment of the tomogram as the window (e.g. analysis; instead of --window)");
-  if (pdf) b.value("--bin-width", o.bin_width, "bin_width", "Porosity PDF bin width");
+  if (pdf) positive(b.value("--bin-width", o.bin_width, "bin_width", "Porosity PDF bin width"));
   if (radial)
-    b.value("--rings", o.rings, "rings", "Equal-area rings of the radial profile (and of --region ring)");
+    at_least(b.value("--rings", o.rings, "rings", "Equal-area rings of the radial profile (and of --region ring)"), 1);
   else if (velocity)
-    b.value("--rings", o.rings, "rings", "Equal-area rings for --region ring");
+    at_least(b.value("--rings", o.rings, "rings", "Equal-area rings for --region ring"), 1);
   if (velocity) {
-    b.value("--max-lag", o.max_lag, "max_lag", "Cross-correlation lag range +- [frames]");
-    b.choice("--peak-fit", o.peak_fit, ea::peak_fit_from_string, "peak_fit", "Sub-frame peak fit: " + names(ea::kPeakFitNames));
-    b.choice("--peak-on", o.peak_on, ea::ccf_kind_from_string, "peak_on", "CCF searched for the peak: " + names(ea::kCcfKindNames));
+    at_least(b.value("--max-lag", o.max_lag, "max_lag", "Cross-correlation lag range +- [frames]"), 1, "frames");
+    b.choice("--peak-fit", o.peak_fit, ea::kPeakFitNames, "peak_fit", "Sub-frame peak fit: " + names(ea::kPeakFitNames));
+    b.choice("--peak-on", o.peak_on, ea::kCcfKindNames, "peak_on", "CCF searched for the peak: " + names(ea::kCcfKindNames));
     b.value("--min-strength", o.min_strength, "min_strength", "Flag peaks with CS (eq. 6.2) <= this");
     b.value("--min-coefficient", o.min_coefficient, "min_coefficient", "Flag peaks whose normalised CCF is below this");
-    b.value("--sliding-s", o.sliding_s, "sliding_s", "Sliding-window length [s] (0 = whole window only)");
-    b.value("--sliding-step-s", o.sliding_step_s, "sliding_step_s", "Sliding-window step [s] (0 = half the length)");
-    b.choice("--region", o.region, ea::ccf_region_from_string, "region", "Also correlate per: " + names(ea::kCcfRegionNames));
+    at_least(b.value("--sliding-s", o.sliding_s, "sliding_s", "Sliding-window length [s] (0 = whole window only)"), 0, "s");
+    at_least(b.value("--sliding-step-s", o.sliding_step_s, "sliding_step_s",
+                     "Sliding-window step [s] (0 = half the length)"),
+             0, "s");
+    b.choice("--region", o.region, ea::kCcfRegionNames, "region", "Also correlate per: " + names(ea::kCcfRegionNames));
     b.value("--lower-plane", o.lower_plane, "lower_plane", "Lower plane for the velocity (default: first plane)");
     b.value("--upper-plane", o.upper_plane, "upper_plane", "Upper plane for the velocity (default: second plane)");
     sub->add_option("--sensor", a.sensor,
@@ -128,28 +131,31 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
                "Plane spacing [m] (instead of --sensor; default: from --sensor, else the tomogram's sensor)");
   }
   if (spectrum) {
-    b.value("--segment-length", o.segment_length, "segment_length", "Welch segment length [frames]");
-    b.choice("--quantity", o.quantity, ea::quantity_from_string, "quantity",
+    at_least(b.value("--segment-length", o.segment_length, "segment_length", "Welch segment length [frames]"), 8,
+             "frames");
+    b.choice("--quantity", o.quantity, ea::kQuantityNames, "quantity",
              "Spectrum of the plane-averaged quantity: " + names(ea::kQuantityNames));
   }
   b.value("--label", o.labels, "labels", "Run label per tomogram (default: file stem)");
-  b.value("--pressure-bar", o.pressures_bar, "pressures_bar",
-          "Absolute pressure per tomogram [bar], repeat or comma separated (default: from the file)")
-      ->delimiter(',');
-  b.choice("--non-finite", o.non_finite, ea::non_finite_policy_from_string, "non_finite",
+  positive(b.value("--pressure-bar", o.pressures_bar, "pressures_bar",
+                   "Absolute pressure per tomogram [bar], repeat or comma separated (default: from the file)")
+               ->delimiter(','),
+           "bar");
+  b.choice("--non-finite", o.non_finite, ea::kNonFinitePolicyNames, "non_finite",
            "Frames with NaN/inf pixels: " + names(ea::kNonFinitePolicyNames));
   if (pictures) {
     b.optional("--frame-s", o.frame_s, "frame_s", "Time of the frame picture [s] (default: highest plane porosity)");
     b.value("--slice-s", o.slice_s, "slice_s", "Duration of the slice-versus-time picture [s]");
   }
   Binder f(sub, "figures::FigureOptions");
-  f.value("--width", a.fig.size.width, "size.width", "Picture width [px]");
-  f.value("--height", a.fig.size.height, "size.height", "Picture height [px]");
+  at_least(f.value("--width", a.fig.size.width, "size.width", "Picture width [px]"), 1, "px");
+  at_least(f.value("--height", a.fig.size.height, "size.height", "Picture height [px]"), 1, "px");
   sub->add_flag("--json", a.json, "Print the JSON summary on stdout");
 }
 
 const CommandRegistrar kRegistrar("analyze", [](CLI::App& app) {
-  auto* cmd = app.add_subcommand("analyze", "Porosity PDF, radial profiles, fluctuation, twin-plane velocity and "
+  auto* cmd = app.add_subcommand("analyze", "Statistics of tomograms (thesis 6.3) and of simulation files");
+  cmd->footer("Porosity PDF, radial profiles, fluctuation, twin-plane velocity and "
                                             "spectra of tomograms (thesis section 6.3); bubbles, pressure spectra, "
                                             "granular temperature and mixing of simulations (chapters 4, 5)");
   cmd->require_subcommand(1);
@@ -170,7 +176,17 @@ const CommandRegistrar kRegistrar("analyze", [](CLI::App& app) {
   auto subs = std::make_shared<std::vector<Sub>>();
   for (const auto& [kind, help] : kHelp) {
     auto args = std::make_shared<AnalyzeArgs>();
-    auto* sub = cmd->add_subcommand(ea::to_string(kind), help);
+    // One line of `ect analyze --help` (80 columns); the whole description below the options.
+    static const std::map<K, const char*> kSummary{
+        {K::kPdf, "Porosity PDF per plane and series overlay"},
+        {K::kRadial, "Time-averaged porosity on equal-area rings and series overlay"},
+        {K::kFluctuation, "Std over time of the plane-averaged porosity, versus pressure"},
+        {K::kVelocity, "Twin-plane cross-correlation (eqs. 6.1, 6.2): bubble velocity"},
+        {K::kSpectrum, "Welch power spectrum of the plane-averaged signal"},
+        {K::kAll, "All of the above plus frame and slice-versus-time pictures"},
+    };
+    auto* sub = cmd->add_subcommand(ea::to_string(kind), kSummary.at(kind));
+    sub->footer(help);
     add_options(sub, kind, *args);
     subs->push_back({kind, sub, args});
   }

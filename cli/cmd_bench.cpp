@@ -6,8 +6,11 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "command.hpp"
+#include "ect/core/error.hpp"
 #include "options.hpp"
 #include "ect/studies/method_study.hpp"
 #include "ect/studies/study_output.hpp"
@@ -18,16 +21,36 @@ namespace {
 // The study's numbers are bound to the fields of the full form, studies::full_study_options()
 // (cli/options.hpp), so --help shows the library's values; --quick starts from
 // studies::quick_study_options() instead, and only the options given replace its fields.
-// The paths (output and sensor directory) are the CLI's own, relative to the working
-// directory (the repository root).
+// The output directory is relative to the working directory; the bundled sensors are found
+// wherever `ect bench` is run from (bundled_sensor_dir()).
 constexpr const char* kDefaultOutputDir = "bench-out";
 constexpr const char* kDefaultSensorDir = "sensors";
+constexpr const char* kStudySensor = "pvc300-12e.toml";  // one of the two sensors the study needs
+
+// The directory of the bundled sensors: ./sensors if the working directory is the repository
+// root, else beside the installed program (<prefix>/share/libect/sensors for <prefix>/bin/ect),
+// else the source tree this program was built from (build/cli/ect of a checkout).
+std::string bundled_sensor_dir() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> candidates{fs::path(kDefaultSensorDir)};
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "libect" / "sensors");
+  candidates.push_back(fs::path(ECT_SOURCE_SENSOR_DIR));
+  std::string looked;
+  for (const auto& c : candidates) {
+    if (fs::exists(c / kStudySensor, ec)) return c.lexically_normal().string();
+    looked += (looked.empty() ? "" : ", ") + c.string();
+  }
+  throw Error(std::string("bench: no directory with the bundled sensors (") + kStudySensor + ") in " + looked +
+              "; give --sensor-dir");
+}
 
 struct BenchArgs {
   bool quick = false;
   std::string out_dir = kDefaultOutputDir;
   std::string report;  // "" = <out>/reconstruction.md
-  std::string sensor_dir = kDefaultSensorDir;
+  std::string sensor_dir;  // "" = bundled_sensor_dir()
   studies::StudyOptions given = studies::full_study_options(kDefaultSensorDir);
   const CLI::Option* realisations = nullptr;
   const CLI::Option* threads = nullptr;
@@ -36,8 +59,9 @@ struct BenchArgs {
   std::string command;
 };
 
-int run(const BenchArgs& a) {
+int run(BenchArgs a) {
   namespace fs = std::filesystem;
+  if (a.sensor_dir.empty()) a.sensor_dir = bundled_sensor_dir();
   auto opt = a.quick ? studies::quick_study_options(a.sensor_dir) : studies::full_study_options(a.sensor_dir);
   if (a.realisations->count()) opt.noise_realisations = a.given.noise_realisations;
   if (a.threads->count()) opt.thread_counts = a.given.thread_counts;
@@ -79,9 +103,8 @@ int run(const BenchArgs& a) {
 
 const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
   auto a = std::make_shared<BenchArgs>();
-  auto* sub = app.add_subcommand(
-      "bench",
-      "Reconstruction method study: accuracy vs frames/s of every method over its parameter on FD phantoms, "
+  auto* sub = app.add_subcommand("bench", "Reconstruction method study: accuracy vs speed of each method");
+  sub->footer("Reconstruction method study: accuracy vs frames/s of every method over its parameter on FD phantoms, "
       "semiconvergence, concentration models, linear model vs FD; CSV tables, charts and a markdown report");
   const studies::StudyOptions quick = studies::quick_study_options(kDefaultSensorDir);
   sub->add_flag("--quick", a->quick,
@@ -92,8 +115,8 @@ const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
   sub->add_option("--report", a->report, "Markdown report path (default <output-dir>/reconstruction.md)");
   sub->add_flag("--no-report", a->no_report, "Do not write the markdown report");
   sub->add_option("--sensor-dir", a->sensor_dir,
-                  std::string("Directory with pvc300-12e.toml and lab100-8e-guarded.toml; default ") +
-                      kDefaultSensorDir + " (relative to the working directory)");
+                  "Directory with pvc300-12e.toml and lab100-8e-guarded.toml (default: the bundled sensors: "
+                  "./sensors, <prefix>/share/libect/sensors of the installed program, or the source tree's)");
   Binder b(sub, "studies::full_study_options()");
   a->realisations = b.value("--realisations", a->given.noise_realisations, "noise_realisations",
                             "Noise realisations per phantom and noise level > 0 (--quick: " +
@@ -113,7 +136,7 @@ const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
     a->command += " -o " + a->out_dir;
     if (!a->report.empty()) a->command += " --report " + a->report;
     if (a->no_report) a->command += " --no-report";
-    if (a->sensor_dir != kDefaultSensorDir) a->command += " --sensor-dir " + a->sensor_dir;
+    if (!a->sensor_dir.empty()) a->command += " --sensor-dir " + a->sensor_dir;
     if (a->realisations->count()) a->command += " --realisations " + std::to_string(a->given.noise_realisations);
     if (a->threads->count()) {
       a->command += " --threads";

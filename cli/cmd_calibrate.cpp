@@ -59,7 +59,7 @@ int run(const CalibrateArgs& a) {
     std::cout << "calibration of " << cal.sensor_name << " from " << empty.frame_count() << " empty and "
               << full.frame_count() << " full frames\n";
     for (const auto& p : j["planes"])
-      std::printf("  plane %s: C_H - C_L from %.3f to %.3f fF; noise/span mean %.2f%%, max %.2f%% on pair %s\n",
+      std::printf("  plane %s: C_H - C_L from %.4g to %.4g fF; noise/span mean %.3g%%, max %.3g%% on pair %s\n",
                   p["name"].get<std::string>().c_str(), p["span_min_F"].get<double>() * 1e15,
                   p["span_max_F"].get<double>() * 1e15, 100 * p["noise_rel_mean"].get<double>(),
                   100 * p["noise_rel_max"].get<double>(), p["noisiest_pair"].get<std::string>().c_str());
@@ -70,7 +70,8 @@ int run(const CalibrateArgs& a) {
 
 const CommandRegistrar kRegistrar("calibrate", [](CLI::App& app) {
   auto a = std::make_shared<CalibrateArgs>();
-  auto* sub = app.add_subcommand("calibrate", "Two-point calibration (C_L, C_H per pair and plane) from an empty-vessel "
+  auto* sub = app.add_subcommand("calibrate", "Two-point calibration (C_L, C_H) from empty and packed runs");
+  sub->footer("Two-point calibration (C_L, C_H per pair and plane) from an empty-vessel "
                                                "and a packed-bed recording");
   sub->add_option("--empty", a->empty, "Recording of the empty vessel (HDF5)")->required()->check(CLI::ExistingFile);
   sub->add_option("--full", a->full, "Recording of the packed bed (HDF5)")->required()->check(CLI::ExistingFile);

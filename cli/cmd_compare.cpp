@@ -49,7 +49,8 @@ int run(const CompareArgs& a) {
 }
 
 const CommandRegistrar kRegistrar("compare", [](CLI::App& app) {
-  auto* sub = app.add_subcommand("compare", "Porosity PDFs of a tomogram against a simulation (cells in the slab and "
+  auto* sub = app.add_subcommand("compare", "Porosity PDFs of a tomogram against a simulation");
+  sub->footer("Porosity PDFs of a tomogram against a simulation (cells in the slab and "
                                             "below the bed height), with features, distances and fluctuations");
   auto a = std::make_shared<CompareArgs>();
   cmp::CompareOptions& o = a->opt;
@@ -70,7 +71,7 @@ const CommandRegistrar kRegistrar("compare", [](CLI::App& app) {
           "Slab a:b in units of the packed bed height H0 (instead of --slab)");
   b.flag_off("--no-bed-cut", o.simulation.bed_cut, "simulation.bed_cut",
              "Keep the cells above the bed height h(t) too");
-  b.choice("--bed-height", o.simulation.bed_height, cmp::bed_height_source_from_string, "simulation.bed_height",
+  b.choice("--bed-height", o.simulation.bed_height, cmp::kBedHeightSourceNames, "simulation.bed_height",
            "Bed height h(t): " + names(cmp::kBedHeightSourceNames));
   b.value("--solids-quantile", o.simulation.solids_quantile, "simulation.solids_quantile",
           "Fraction of the solids volume below h(t) (--bed-height solids-volume)");
@@ -82,11 +83,11 @@ const CommandRegistrar kRegistrar("compare", [](CLI::App& app) {
   b.value("--min-prominence", o.features.min_prominence, "features.min_prominence",
           "Bubble peak: prominence above this times the emulsion peak height");
   b.value("--plane", o.planes, "planes", "Planes to compare (repeat or comma separated; default all)")->delimiter(',');
-  b.choice("--time-axis", o.time_axis, cmp::time_axis_from_string, "time_axis",
+  b.choice("--time-axis", o.time_axis, cmp::kTimeAxisNames, "time_axis",
            "Time axes of tomogram and simulation: " + names(cmp::kTimeAxisNames));
   b.value("--tomogram-window", o.tomogram_window, "tomogram_window",
           "Tomogram window begin:end [s] (--time-axis independent; default all)");
-  b.choice("--non-finite", o.non_finite, analysis::non_finite_policy_from_string, "non_finite",
+  b.choice("--non-finite", o.non_finite, analysis::kNonFinitePolicyNames, "non_finite",
            "Tomogram frames with NaN/inf pixels: " + names(analysis::kNonFinitePolicyNames));
   Binder f(sub, "figures::FigureOptions");
   f.value("--width", a->fig.size.width, "size.width", "Picture width [px]");

@@ -107,11 +107,11 @@ int run_bench(const DpmBenchArgs& a) {
 
 const DpmCommandRegistrar kRegistrar("bench", [](CLI::App& dpm) {
   auto a = std::make_shared<DpmBenchArgs>();
-  auto* bench = dpm.add_subcommand(
-      "bench", "DEM-only benchmark of shared/bench (LAMMPS gran/hooke/history physics, velocity Verlet, dt 1.9e-6 s)");
+  auto* bench = dpm.add_subcommand("bench", "DEM-only benchmark (LAMMPS gran/hooke/history physics)");
+  bench->footer("DEM-only benchmark of shared/bench (LAMMPS gran/hooke/history physics, velocity Verlet, dt 1.9e-6 s)");
   Binder bind(bench, "sim::dpm::BenchCaseOptions");
   auto& o = a->options;
-  bind.choice("--case", o.which, sim::dpm::bench_case_from_string, "which",
+  bind.choice("--case", o.which, sim::dpm::kBenchCaseNames, "which",
               "20k (NSETTLE 5000, NRUN 20000) | 286k (1000, 2000)");
   bind.value("--data", o.data_path, "data_path",
              "LAMMPS data file to read instead of generating the case (gen_data.py format)");

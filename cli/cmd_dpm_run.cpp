@@ -77,7 +77,8 @@ int run_dpm_command(const DpmRunArgs& a) {
 
 const DpmCommandRegistrar kRegistrar("run", [](CLI::App& dpm) {
   auto a = std::make_shared<DpmRunArgs>();
-  auto* cmd = dpm.add_subcommand("run", "Run a DPM scene file (coupled CFD-DEM, Table 2.2) and write a simulation file");
+  auto* cmd = dpm.add_subcommand("run", "Run a DPM scene file and write a simulation file");
+  cmd->footer("Run a DPM scene file (coupled CFD-DEM, Table 2.2) and write a simulation file");
   cmd->add_option("scene", a->scene, "Scene file (TOML; `ect dpm scene` writes one)")->required()->check(CLI::ExistingFile);
   Binder bind(cmd, "sim::dpm::DpmRunOptions");
   auto& o = a->options;

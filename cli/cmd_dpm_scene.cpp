@@ -83,11 +83,11 @@ int run_scene(const DpmSceneArgs& a) {
 
 const DpmCommandRegistrar kRegistrar("scene", [](CLI::App& dpm) {
   auto a = std::make_shared<DpmSceneArgs>();
-  auto* cmd = dpm.add_subcommand(
-      "scene", "Write a DPM scene file (TOML) from a preset at a pressure, or from a scene file, with overrides");
+  auto* cmd = dpm.add_subcommand("scene", "Write a DPM scene file from a preset or a scene, with overrides");
+  cmd->footer("Write a DPM scene file (TOML) from a preset at a pressure, or from a scene file, with overrides");
   Binder bind(cmd, "sim::dpm::SceneOptions");
   auto& o = a->options;
-  a->preset_option = bind.choice("--preset", o.preset, sim::dpm::scene_preset_from_string, "preset",
+  a->preset_option = bind.choice("--preset", o.preset, sim::dpm::kScenePresetNames, "preset",
                                  "thesis (Table 4.1) | slab (25 x 2.5 mm periodic, trend scene) | box3d | cyl | ci");
   a->pressure_option = bind.value("--pressure-bar", o.pressure_bar, "pressure_bar",
                                   "Operating (absolute) pressure [bar]; u_mf from thesis Table 4.2 at 1, 2, 4, 8, "

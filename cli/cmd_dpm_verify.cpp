@@ -24,7 +24,7 @@ int run_verify(const DpmVerifyArgs& a) {
                 "pass", "wall s");
   const auto rows = sim::dpm::run_verification(a.options, [&](const sim::dpm::VerificationRow& r) {
     if (a.json) return;
-    std::printf("%-8s %-72s %13.6g %13.6g %9.2e %9.2e %6s %7.1f\n", r.id.c_str(), r.name.c_str(), r.expected,
+    std::printf("%-8s %-72s %13.4g %13.4g %9.2e %9.2e %6s %7.1f\n", r.id.c_str(), r.name.c_str(), r.expected,
                 r.measured, r.error(), r.tolerance, r.passed() ? "yes" : "NO", r.wall_s);
     std::fflush(stdout);
   });

@@ -40,7 +40,8 @@ int run(const ExportArgs& a) {
 
 const CommandRegistrar kRegistrar("export", [](CLI::App& app) {
   auto args = std::make_shared<ExportArgs>();
-  auto* sub = app.add_subcommand("export", "Describe a tomogram for ParaView/VisIt (XDMF beside the HDF5 file, "
+  auto* sub = app.add_subcommand("export", "Describe a tomogram for ParaView/VisIt (XDMF beside the HDF5)");
+  sub->footer("Describe a tomogram for ParaView/VisIt (XDMF beside the HDF5 file, "
                                            "referencing its datasets)");
   sub->add_option("tomogram", args->tomogram, "Tomogram file (HDF5, data-schema/tomogram.md)")
       ->required()

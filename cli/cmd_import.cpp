@@ -113,7 +113,7 @@ int run(const ImportArgs& a) {
   }
   std::string planes;
   for (const auto& p : rec.planes) planes += (planes.empty() ? "" : ",") + p.name;
-  std::printf("imported %ld frames at %.6g Hz of %zu plane(s) %s, %d pairs each (sensor %s)\n", rec.frame_count(),
+  std::printf("imported %ld frames at %.4g Hz of %zu plane(s) %s, %d pairs each (sensor %s)\n", rec.frame_count(),
               rec.frame_rate_hz, rec.planes.size(), planes.c_str(), rec.pair_count(), sensor.name.c_str());
   for (const auto& s : rec.segments)
     std::printf("segment %s: frames [%ld, %ld)\n", s.name.c_str(), s.begin, s.end);
@@ -123,8 +123,8 @@ int run(const ImportArgs& a) {
 
 const CommandRegistrar kRegistrar("import", [](CLI::App& app) {
   auto args = std::make_shared<ImportArgs>();
-  auto* sub = app.add_subcommand("import",
-                                 "Import capacitance exports (one CSV/TSV file per plane, one frame per row, "
+  auto* sub = app.add_subcommand("import", "Import capacitance exports (CSV/TSV) into a recording file");
+  sub->footer("Import capacitance exports (one CSV/TSV file per plane, one frame per row, "
                                  "pairs in the order (1,2),(1,3)..(E-1,E)) into a recording file");
   sub->add_option("files", args->files, "Input files, one per plane")->required()->check(CLI::ExistingFile);
   sub->add_option("--sensor", args->sensor, "Sensor file (TOML, data-schema/sensor.md)")->required()
@@ -133,26 +133,25 @@ const CommandRegistrar kRegistrar("import", [](CLI::App& app) {
       ->check(CLI::IsMember({"F", "pF", "fF"}));
   auto& o = args->opt;
   Binder bind(sub, "io::ImportOptions");
-  bind.value("--rate", o.rate_hz, "rate_hz", "Frame rate [Hz]; 0 = from the time column, else 100");
+  at_least(bind.value("--rate", o.rate_hz, "rate_hz", "Frame rate [Hz]; 0 = from the time column, else 100"), 0, "Hz");
   sub->add_option("--plane", args->planes, "Sensor plane of each file, in file order (default: the sensor's "
                                            "planes in order)");
   sub->add_option("--segment", args->segments,
                   "Named frame range NAME:BEGIN:END, half-open [BEGIN, END), 0-based; e.g. packed-start:0:500, "
                   "analysis:500:60500, packed-end:60500:61000");
-  bind.scaled("--pressure-bar", o.conditions.pressure_pa, 1e5, "conditions.pressure_pa",
-              "Absolute operating pressure [bar]");
-  bind.value("--temperature-k", o.conditions.temperature_k, "conditions.temperature_k", "Gas temperature [K]");
+  positive(bind.scaled("--pressure-bar", o.conditions.pressure_pa, 1e5, "conditions.pressure_pa",
+              "Absolute operating pressure [bar]"), "bar");
+  positive(bind.value("--temperature-k", o.conditions.temperature_k, "conditions.temperature_k", "Gas temperature [K]"), "K");
   bind.value("--gas", o.conditions.gas, "conditions.gas", "Fluidising gas (air|nitrogen have a permittivity model)");
   sub->add_option("--particles", args->particles, "Particle material (default: the sensor's particle_name)");
-  bind.value("--velocity-m-s", o.conditions.superficial_velocity_m_s, "conditions.superficial_velocity_m_s",
-             "Superficial gas velocity [m/s] (0 = unknown)");
+  at_least(bind.value("--velocity-m-s", o.conditions.superficial_velocity_m_s, "conditions.superficial_velocity_m_s",
+             "Superficial gas velocity [m/s] (0 = unknown)"), 0, "m/s");
   bind.value("--description", o.description, "description", "Free-text description stored in the file");
   bind.custom<char>("--delimiter", o.delimiter, parse_delimiter, delimiter_text, "delimiter",
                     "auto|comma|tab|semicolon|space");
-  bind.choice("--header", o.header, [](const std::string& v) { return io::detect_from_string(v, "--header"); },
+  bind.choice("--header", o.header, io::kDetectNames,
               "header", "Header line: auto|yes|no");
-  bind.choice("--time-column", o.time_column,
-              [](const std::string& v) { return io::detect_from_string(v, "--time-column"); }, "time_column",
+  bind.choice("--time-column", o.time_column, io::kDetectNames, "time_column",
               "First column is time [s]: auto (header 'time'/'t', or E(E-1)/2+1 columns)|yes|no");
   bind.value("--importer", o.importer, "importer", "File layout (registered importer name)");
   sub->add_option("-o,--output", args->output, "Output recording file (HDF5)")->required();

@@ -76,25 +76,25 @@ int run(const ReconstructArgs& a) {
   std::printf("  %ld frames x %zu planes at %.4g Hz, method %s (%d iterations), model %s\n", sum.frames,
               sum.planes.size(), sum.frame_rate_hz, sum.method.c_str(), opt.reconstruction.iterations, sum.model.c_str());
   if (sum.validated)
-    std::printf("  validation: %s (worst plane %s: %.4f, threshold %.3g)%s\n",
+    std::printf("  validation: %s (worst plane %s: %.4g, threshold %.3g)%s\n",
                 sum.validation.passed ? "pass" : "FAIL", sum.validation.worst_plane.c_str(),
                 sum.validation.worst_statistic, sum.validation.threshold, sum.forced ? " -- forced" : "");
   for (const auto& p : sum.planes)
     std::printf("  plane %s: %ld flagged frames (%ld saturated), %ld pixel values outside [0,1] (K_EN), drift of "
-                "packed bed %+.4f%s\n",
+                "packed bed %+.3g%s\n",
                 p.name.c_str(), p.flagged_frames, p.saturated_frames, p.concentration.clamped(),
                 p.drift_mean_normalised,
                 p.excluded_pairs.empty() ? "" : (", " + std::to_string(p.excluded_pairs.size()) + " dead pairs excluded").c_str());
   for (const auto& n : sum.notes) std::printf("  note: %s\n", n.c_str());
-  std::printf("  time: %.3f s total (operator %.3f s, reconstruction %.3f s, writing %.3f s)\n", total,
+  std::printf("  time: %.3g s total (operator %.3g s, reconstruction %.3g s, writing %.3g s)\n", total,
               sum.seconds_setup, sum.seconds_reconstruct, sum.seconds_output);
   return kExitOk;
 }
 
 const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
   auto a = std::make_shared<ReconstructArgs>();
-  auto* sub = app.add_subcommand("reconstruct",
-                                 "Validate the calibration of a recording and reconstruct porosity tomograms. "
+  auto* sub = app.add_subcommand("reconstruct", "Drift-check a recording and reconstruct porosity tomograms");
+  sub->footer("Validate the calibration of a recording and reconstruct porosity tomograms. "
                                  "Exit code 0 = done, 3 = drift check failed (nothing written), 1 = error");
   sub->add_option("recording", a->recording, "Recording (HDF5)")->required()->check(CLI::ExistingFile);
   sub->add_option("--sensitivity", a->sensitivity, "Sensitivity file from `ect sensitivity`")->required()
@@ -107,27 +107,27 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
   Binder bind(sub, "pipeline::ReconstructRunOptions");
   auto& o = a->opt;
   auto& r = o.reconstruction;
-  bind.choice("--method", r.method, reconstruct::method_from_string, "reconstruction.method",
+  bind.choice("--method", r.method, reconstruct::kMethodNames, "reconstruction.method",
              "lbp|ilbp|tikhonov|landweber|projected-landweber");
-  bind.value("--iterations", r.iterations, "reconstruction.iterations", "Landweber steps / iterations");
-  bind.value("--relaxation", r.relaxation, "reconstruction.relaxation", "Landweber relaxation (see --relaxation-mode)");
-  bind.choice("--relaxation-mode", r.relaxation_mode, reconstruct::parameter_mode_from_string,
+  within(bind.value("--iterations", r.iterations, "reconstruction.iterations", "Landweber steps / iterations"), 1, 1000000);
+  positive(bind.value("--relaxation", r.relaxation, "reconstruction.relaxation", "Landweber relaxation (see --relaxation-mode)"));
+  bind.choice("--relaxation-mode", r.relaxation_mode, reconstruct::kParameterModeNames,
              "reconstruction.relaxation_mode",
              "relative: fraction of 2/sigma_max^2 (carries over between sensors); absolute: L itself");
-  bind.value("--tikhonov", r.tikhonov_t, "reconstruction.tikhonov_t", "Tikhonov constant t (see --tikhonov-mode)");
-  bind.choice("--tikhonov-mode", r.tikhonov_mode, reconstruct::parameter_mode_from_string,
+  positive(bind.value("--tikhonov", r.tikhonov_t, "reconstruction.tikhonov_t", "Tikhonov constant t (see --tikhonov-mode)"));
+  bind.choice("--tikhonov-mode", r.tikhonov_mode, reconstruct::kParameterModeNames,
              "reconstruction.tikhonov_mode", "relative: t * sigma_max^2; absolute: t");
-  bind.value("--ilbp-gain", r.ilbp_gain, "reconstruction.ilbp_gain", "Iterative-LBP gain (see --ilbp-gain-mode)");
-  bind.choice("--ilbp-gain-mode", r.ilbp_gain_mode, reconstruct::parameter_mode_from_string,
+  positive(bind.value("--ilbp-gain", r.ilbp_gain, "reconstruction.ilbp_gain", "Iterative-LBP gain (see --ilbp-gain-mode)"));
+  bind.choice("--ilbp-gain-mode", r.ilbp_gain_mode, reconstruct::kParameterModeNames,
              "reconstruction.ilbp_gain_mode", "relative: fraction of the stability limit; absolute");
-  bind.choice("--stopping", r.stopping, reconstruct::stopping_rule_from_string, "reconstruction.stopping",
+  bind.choice("--stopping", r.stopping, reconstruct::kStoppingRuleNames, "reconstruction.stopping",
              "fixed|discrepancy (iterative methods)");
-  bind.value("--noise-level", r.noise_level, "reconstruction.noise_level",
-            "RMS noise per pair in normalised units (discrepancy rule)");
-  bind.choice("--model", o.model, concentration::concentration_model_from_string, "model",
+  at_least(bind.value("--noise-level", r.noise_level, "reconstruction.noise_level",
+            "RMS noise per pair in normalised units (discrepancy rule)"), 0);
+  bind.choice("--model", o.model, concentration::kAllConcentrationModelNames, "model",
              "parallel|series|maxwell|inverted-maxwell|inverted-maxwell-printed (thesis eq. 3.35 as printed, "
              "docs/concentration.md)");
-  bind.choice("--range-policy", o.range_policy, concentration::range_policy_from_string, "range_policy",
+  bind.choice("--range-policy", o.range_policy, concentration::kRangePolicyNames, "range_policy",
              "K_EN outside [0,1]: extrapolate (porosity may exceed 1, as in the thesis PDFs) | clamp");
   bind.flag("--constant-gas-permittivity", o.constant_gas_permittivity, "constant_gas_permittivity",
            "Concentration model with eps_gas held at " + number_text(calibration::GasReference{}.permittivity) +
@@ -142,17 +142,17 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
                "Use the calibration as stored (eq. 3.3, not eq. 3.7)");
   bind.value("--segment", o.segment, "segment", "Reconstruct only this segment (e.g. analysis); default: all frames");
   bind.value("--plane", o.planes, "planes", "Reconstruct only these planes; default: all");
-  bind.choice("--prior", r.prior, reconstruct::start_image_from_string, "reconstruction.prior",
+  bind.choice("--prior", r.prior, reconstruct::kStartImageNames, "reconstruction.prior",
              "tikhonov/landweber reference image: lbp (uniform beds exact) | zero (textbook)");
-  bind.choice("--row-scaling", o.row_scaling, pipeline::row_scaling_from_string, "row_scaling",
+  bind.choice("--row-scaling", o.row_scaling, pipeline::kRowScalingNames, "row_scaling",
              "secant (rows of S sum to 1: exact at both calibration points) | tangent (as stored)");
-  bind.choice("--precision", r.precision, reconstruct::precision_from_string, "reconstruction.precision",
+  bind.choice("--precision", r.precision, reconstruct::kPrecisionNames, "reconstruction.precision",
              "Arithmetic of the reconstruction: float32 | float64 (docs/reconstruction.md, \"Precision of the run\")");
-  bind.value("--threads", r.threads, "reconstruction.threads", "Threads for iterative methods");
+  within(bind.value("--threads", r.threads, "reconstruction.threads", "Threads for iterative methods"), 1, 1024);
   Binder write(sub, "io::TomogramWriteOptions");
-  write.choice("--compression", a->write.compression, io::compression_from_string, "compression",
+  write.choice("--compression", a->write.compression, io::kCompressionNames, "compression",
                "Image datasets: fast (shuffle + deflate 1, RLE) | small (deflate 6) | none");
-  write.value("--write-threads", a->write.threads, "threads", "Threads compressing the output (0 = all cores)");
+  at_least(write.value("--write-threads", a->write.threads, "threads", "Threads compressing the output (0 = all cores)"), 0);
   sub->add_flag("--json", a->json, "Print a machine-readable JSON summary");
   return std::function<int()>([a] { return run(*a); });
 });

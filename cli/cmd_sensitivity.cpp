@@ -96,16 +96,16 @@ int run(const SensitivityArgs& a) {
   }
   std::printf("sensor %s: %d electrodes, %d pairs, %d of %d pixels in the mask\n", sensor.name.c_str(), e,
               sensor.pair_count(), grid.mask_count(), grid.pixel_count());
-  std::printf("mesh: spacing %.2f mm x refinement %d -> %ld nodes (%ld rings x %ld angles)\n", opt.mesh.spacing_m * 1e3,
+  std::printf("mesh: spacing %.3g mm x refinement %d -> %ld nodes (%ld rings x %ld angles)\n", opt.mesh.spacing_m * 1e3,
               opt.mesh.refinement, s.resolution.nodes, s.resolution.radial_nodes, s.resolution.angular_nodes);
-  std::printf("time: %.3f s total (factorisations %.3f + %.3f s, field products %.3f s)\n", summary.total_seconds,
+  std::printf("time: %.3g s total (factorisations %.3g + %.3g s, field products %.3g s)\n", summary.total_seconds,
               summary.empty_solve.factor_seconds, summary.full_solve.factor_seconds, summary.sensitivity_seconds);
   for (const auto& p : j["capacitance"])
-    std::printf("C(%s): empty %.4f fF, full %.4f fF\n", p["pair"].get<std::string>().c_str(),
+    std::printf("C(%s): empty %.4g fF, full %.4g fF\n", p["pair"].get<std::string>().c_str(),
                 p["empty_F"].get<double>() * 1e15, p["full_F"].get<double>() * 1e15);
-  std::printf("sum of normalised sensitivity per pair (linearity ratio): %.4f .. %.4f\n",
+  std::printf("sum of normalised sensitivity per pair (linearity ratio): %.4g .. %.4g\n",
               summary.min_linearity_ratio, summary.max_linearity_ratio);
-  std::printf("largest share of a pair's sensitivity in rim pixels outside the mask: %.2f%%\n",
+  std::printf("largest share of a pair's sensitivity in rim pixels outside the mask: %.3g%%\n",
               100 * summary.max_unmasked_fraction);
   if (j.contains("check"))
     for (const auto& c : j["check"])
@@ -117,21 +117,21 @@ int run(const SensitivityArgs& a) {
 
 const CommandRegistrar kRegistrar("sensitivity", [](CLI::App& app) {
   auto args = std::make_shared<SensitivityArgs>();
-  auto* sub = app.add_subcommand("sensitivity",
-                                 "Compute standing capacitances and the sensitivity matrix of a sensor file "
+  auto* sub = app.add_subcommand("sensitivity", "Sensitivity matrix and capacitances of a sensor (FD solver)");
+  sub->footer("Compute standing capacitances and the sensitivity matrix of a sensor file "
                                  "with the finite-difference solver, and write them to HDF5");
   sub->add_option("sensor", args->sensor, "Sensor file (TOML, see data-schema/sensor.md)")->required()
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--output", args->output, "Output HDF5 file (data-schema/sensitivity.md); omit to only print");
   Binder bind(sub, "sensitivity::SensitivityOptions");
-  bind.scaled("--spacing-mm", args->opt.mesh.spacing_m, 1e-3, "mesh.spacing_m",
-              "Grid spacing at the electrode radius [mm]");
-  bind.value("--refinement", args->opt.mesh.refinement, "mesh.refinement",
-             "Integer refinement factor of every mesh segment");
+  positive(bind.scaled("--spacing-mm", args->opt.mesh.spacing_m, 1e-3, "mesh.spacing_m",
+              "Grid spacing at the electrode radius [mm]"), "mm");
+  within(bind.value("--refinement", args->opt.mesh.refinement, "mesh.refinement",
+             "Integer refinement factor of every mesh segment"), 1, 64);
   sub->add_option("--check", args->check,
                   "Pixels ROW:COL to verify against an explicit perturbation (re-solve and difference)");
   Binder bind_check(sub, "sensitivity::PerturbationOptions");
-  bind_check.value("--check-delta", args->check_opt.delta, "delta", "Permittivity step of the perturbation check");
+  within(bind_check.value("--check-delta", args->check_opt.delta, "delta", "Permittivity step of the perturbation check"), 0, 1);
   sub->add_flag("--json", args->json, "Print a machine-readable JSON summary");
   return std::function<int()>([args] { return run(*args); });
 });

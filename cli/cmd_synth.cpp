@@ -196,34 +196,34 @@ int run(SynthArgs a) {
 
 const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   auto a = std::make_shared<SynthArgs>();
-  auto* sub = app.add_subcommand("synth",
-                                 "Make a synthetic twin-plane recording (run.h5) and calibration recordings "
+  auto* sub = app.add_subcommand("synth", "Synthetic twin-plane recording and its calibration recordings");
+  sub->footer("Make a synthetic twin-plane recording (run.h5) and calibration recordings "
                                  "(empty.h5, full.h5) with the finite-difference solver on rising bubbles, or "
                                  "with --from-sim from a simulation file's porosity frames (+ truth.h5)");
   sub->add_option("--sensor", a->sensor, "Sensor file (TOML)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output-dir", a->out_dir, "Output directory")->required();
   auto& o = a->opt;
   Binder bind(sub, "sim::SyntheticRunOptions");
-  bind.value("--pressure-bar", o.pressure_bar, "pressure_bar", "Absolute operating pressure [bar]");
-  bind.value("--velocity", o.bubble_velocity_m_s, "bubble_velocity_m_s", "Bubble rise velocity [m/s]");
-  bind.value("--interval", o.mean_bubble_interval_s, "mean_bubble_interval_s", "Mean time between bubbles [s]");
+  within(bind.value("--pressure-bar", o.pressure_bar, "pressure_bar", "Absolute operating pressure [bar]"), 0, 100, "bar");
+  positive(bind.value("--velocity", o.bubble_velocity_m_s, "bubble_velocity_m_s", "Bubble rise velocity [m/s]"), "m/s");
+  positive(bind.value("--interval", o.mean_bubble_interval_s, "mean_bubble_interval_s", "Mean time between bubbles [s]"), "s");
   bind.value("--emulsion-porosity", o.emulsion_porosity, "emulsion_porosity", "Porosity of the fluidised emulsion");
-  bind.value("--noise", o.noise_fraction, "noise_fraction", "Noise std as a fraction of C_H - C_L");
+  within(bind.value("--noise", o.noise_fraction, "noise_fraction", "Noise std as a fraction of C_H - C_L"), 0, 1, "", true);
   bind.value("--drift", o.drift_fraction, "drift_fraction", "Linear drift over the run, fraction of C_H - C_L");
   bind.value("--jump", o.jump_fraction, "jump_fraction", "Step at --jump-time, fraction of C_H - C_L");
   bind.value("--jump-time", o.jump_time_s, "jump_time_s", "Time of the jump [s]");
-  bind.value("--packed-start", o.packed_start_s, "packed_start_s", "Packed bed at the start [s]");
-  bind.value("--ramp", o.ramp_s, "ramp_s", "Ramp duration [s]");
-  bind.value("--bubbling", o.bubbling_s, "bubbling_s", "Bubbling (analysis) duration [s]");
-  bind.value("--packed-end", o.packed_end_s, "packed_end_s", "Packed bed at the end [s]");
-  bind.value("--rate", o.frame_rate_hz, "frame_rate_hz", "Frame rate [Hz]");
-  bind.value("--shapes", o.bubble_shapes, "bubble_shapes", "Distinct bubble shapes solved with FD");
-  bind.scaled("--min-bubble-radius-mm", o.min_bubble_radius_m, 1e-3, "min_bubble_radius_m",
-              "Smallest bubble radius [mm]");
-  bind.scaled("--max-bubble-radius-mm", o.max_bubble_radius_m, 1e-3, "max_bubble_radius_m",
-              "Largest bubble radius [mm] (< 0.9 x the pipe's inner radius; 8-electrode lab100 sensor: e.g. 30)");
-  bind.scaled("--spacing-mm", o.mesh.spacing_m, 1e-3, "mesh.spacing_m",
-              "FD grid spacing for the synthetic capacitances [mm]");
+  positive(bind.value("--packed-start", o.packed_start_s, "packed_start_s", "Packed bed at the start [s]"), "s");
+  at_least(bind.value("--ramp", o.ramp_s, "ramp_s", "Ramp duration [s]"), 0, "s");
+  positive(bind.value("--bubbling", o.bubbling_s, "bubbling_s", "Bubbling (analysis) duration [s]"), "s");
+  positive(bind.value("--packed-end", o.packed_end_s, "packed_end_s", "Packed bed at the end [s]"), "s");
+  within(bind.value("--rate", o.frame_rate_hz, "frame_rate_hz", "Frame rate [Hz]"), 0, 10000, "Hz");
+  within(bind.value("--shapes", o.bubble_shapes, "bubble_shapes", "Distinct bubble shapes solved with FD"), 1, 64);
+  positive(bind.scaled("--min-bubble-radius-mm", o.min_bubble_radius_m, 1e-3, "min_bubble_radius_m",
+              "Smallest bubble radius [mm]"), "mm");
+  positive(bind.scaled("--max-bubble-radius-mm", o.max_bubble_radius_m, 1e-3, "max_bubble_radius_m",
+              "Largest bubble radius [mm] (< 0.9 x the pipe's inner radius; 8-electrode lab100 sensor: e.g. 30)"), "mm");
+  positive(bind.scaled("--spacing-mm", o.mesh.spacing_m, 1e-3, "mesh.spacing_m",
+              "FD grid spacing for the synthetic capacitances [mm]"), "mm");
   bind.value("--seed", o.seed, "seed", "Random seed");
   for (auto* opt : sub->get_options())
     if (opt->get_name() != "--sensor" && opt->get_name() != "--output-dir" && opt->get_name() != "--help")
@@ -236,22 +236,22 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   auto& f = a->sim_opt;
   Binder fb(sub, "sim::FromSimulationOptions");
   std::vector<CLI::Option*>& so = a->sim_only;
-  so.push_back(fb.choice("--map", f.map, sim::bed_map_from_string, "map",
+  so.push_back(fb.choice("--map", f.map, sim::kBedMapNames, "map",
                          "Bed -> sensor map: auto, similarity, concentric, extrude (--from-sim)"));
   so.push_back(fb.flag("--extrude", f.extrude, "extrude",
                        "Allow a pseudo-2D slab: its profile extruded across the pipe, a visual aid only (--from-sim)"));
-  so.push_back(fb.choice("--height-map", f.height_map, sim::height_map_from_string, "height_map",
+  so.push_back(fb.choice("--height-map", f.height_map, sim::kHeightMapNames, "height_map",
                          "Plane height -> bed height: relative (h/H0) or scale (1/s) (--from-sim)"));
   so.push_back(fb.value("--rig-packed-height", f.rig_packed_height_m, "rig_packed_height_m",
                         "Packed bed height of the rig H0 [m] (--from-sim)"));
   so.push_back(fb.value("--bed-packed-height", f.bed_packed_height_m, "bed_packed_height_m",
                         "Packed height of the simulated bed [m], 0 = the scene's packed_height_m (--from-sim)"));
   so.push_back(fb.value("--slices", f.slices, "slices", "Axial slices through the electrode length (--from-sim)"));
-  so.push_back(fb.choice("--rule", f.rule, sim::mixing_rule_from_string, "rule",
+  so.push_back(fb.choice("--rule", f.rule, sim::kMixingRuleNames, "rule",
                          "Mixing rule solids fraction -> permittivity: maxwell-garnett, looyenga, parallel (--from-sim)"));
   so.push_back(fb.scaled("--sim-spacing-mm", f.mesh.spacing_m, 1e-3, "mesh.spacing_m",
                          "FD grid spacing of the forward solves [mm] (--from-sim)"));
-  so.push_back(fb.choice("--forward", f.forward, sim::forward_model_from_string, "forward",
+  so.push_back(fb.choice("--forward", f.forward, sim::kForwardModelNames, "forward",
                          "Forward model: fd (a solve per frame and layer) or linear (C_L + (C_H - C_L) S K, "
                          "exploration; its error against FD reported) (--from-sim)"));
   so.push_back(fb.value("--linear-check-every", f.linear_check_every, "linear_check_every",
@@ -273,7 +273,7 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
                         "Packed bed before the simulation frames [s] (--from-sim)"));
   so.push_back(fb.value("--sim-packed-end", f.packed_end_s, "packed_end_s",
                         "Packed bed after the simulation frames [s] (--from-sim)"));
-  so.push_back(fb.choice("--packed", f.packed, sim::packed_source_from_string, "packed",
+  so.push_back(fb.choice("--packed", f.packed, sim::kPackedSourceNames, "packed",
                          "Packed segments: uniform (phi = alpha) or simulation (first/last frame) (--from-sim)"));
   so.push_back(fb.value("--calibration-s", f.calibration_s, "calibration_s",
                         "Length of the empty/full calibration recordings [s] (--from-sim)"));
@@ -286,7 +286,7 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   so.push_back(fb.value("--sim-seed", f.seed, "seed", "Random seed (--from-sim)"));
   auto& im = a->import_opt;
   Binder ib(sub, "sim::import::ImportOptions");
-  so.push_back(ib.choice("--sim-format", im.format, sim::import::simulation_format_from_string, "format",
+  so.push_back(ib.choice("--sim-format", im.format, sim::import::kSimulationFormatNames, "format",
                          "Format of --from-sim: auto, libect, lammps-dump, openfoam"));
   so.push_back(ib.value("--import-cylinder-diameter", im.bed.cylinder_diameter_m, "bed.cylinder_diameter_m",
                         "Imported dump/OpenFOAM bed: cylinder diameter [m] inside the box, 0 = box bed"));

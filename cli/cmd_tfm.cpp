@@ -6,7 +6,7 @@ namespace ect::cli {
 namespace {
 
 const CommandRegistrar kRegistrar("tfm", [](CLI::App& app) {
-  return setup_group(app, "tfm", "Two-fluid model with kinetic theory of granular flow (thesis ch. 2.3)");
+  return setup_group(app, "tfm", "Two-fluid model with kinetic theory of granular flow (ch. 2.3)");
 });
 
 }  // namespace

@@ -84,8 +84,8 @@ int run_bench(const TfmBenchArgs& a) {
 
 const TfmCommandRegistrar kRegistrar("bench", [](CLI::App& tfm) {
   auto a = std::make_shared<TfmBenchArgs>();
-  auto* cmd = tfm.add_subcommand(
-      "bench", "TFM speed and physics side by side with OpenFOAM v1912 twoPhaseEulerFoam on the same scene");
+  auto* cmd = tfm.add_subcommand("bench", "TFM speed and physics beside OpenFOAM twoPhaseEulerFoam");
+  cmd->footer("TFM speed and physics side by side with OpenFOAM v1912 twoPhaseEulerFoam on the same scene");
   cmd->add_option_function<std::string>(
          "--case", [a](const std::string& s) { a->preset = sim::tfm::tfm_preset_from_string(s); },
          "Preset scene at 1 bar: fluidisedBed (default) | table5.4 | ci | rig30")

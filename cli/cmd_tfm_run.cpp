@@ -68,7 +68,8 @@ int run_tfm_command(const TfmRunArgs& a) {
 
 const TfmCommandRegistrar kRegistrar("run", [](CLI::App& tfm) {
   auto a = std::make_shared<TfmRunArgs>();
-  auto* cmd = tfm.add_subcommand("run", "Run a TFM scene file (two-fluid model, KTGF) and write a simulation file");
+  auto* cmd = tfm.add_subcommand("run", "Run a TFM scene file and write a simulation file");
+  cmd->footer("Run a TFM scene file (two-fluid model, KTGF) and write a simulation file");
   cmd->add_option("scene", a->scene, "Scene file (TOML; `ect tfm scene` writes one)")->required()->check(CLI::ExistingFile);
   Binder bind(cmd, "sim::tfm::TfmRunOptions");
   auto& o = a->options;

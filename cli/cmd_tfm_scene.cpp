@@ -52,7 +52,7 @@ const TfmCommandRegistrar kRegistrar("scene", [](CLI::App& tfm) {
   auto* cmd = tfm.add_subcommand("scene", "Write a TFM scene file (TOML) from a preset at a pressure");
   Binder bind(cmd, "sim::tfm::TfmSceneOptions");
   auto& o = a->options;
-  bind.choice("--preset", o.preset, sim::tfm::tfm_preset_from_string, "preset",
+  bind.choice("--preset", o.preset, sim::tfm::kTfmPresetNames, "preset",
               "table5.4 (thesis Table 5.4) | rig30 (30 cm rig, ch. 6) | fluidisedBed (OpenFOAM tutorial) | ci");
   bind.value("--pressure-bar", o.pressure_bar, "pressure_bar",
              "Operating (absolute) pressure [bar]; u_mf from thesis Table 5.2 (table5.4, ci) or 6.1 (rig30), "

@@ -146,7 +146,7 @@ int run(const UmfArgs& a) {
             << "   (velocities in m/s)\n";
   for (const auto& r : s.rows) {
     char line[256];
-    std::snprintf(line, sizeof line, "%6.2f  %12.3f  %9.4g  %9.3f  %9.3f  %11.3f  %6.3f  %9.3f", r.pressure_pa / 1e5,
+    std::snprintf(line, sizeof line, "%6.4g  %12.4g  %9.4g  %9.3f  %9.3f  %11.3f  %6.3f  %9.3f", r.pressure_pa / 1e5,
                   r.gas_density_kg_m3, r.archimedes, r.u_mf_ergun_m_s, r.u_mf_wen_yu_m_s, r.u_constant_excess_m_s,
                   r.u_multiple_m_s, r.u_dpm_excess_m_s);
     std::cout << line;
@@ -167,32 +167,36 @@ int run(const UmfArgs& a) {
 
 const CommandRegistrar kRegistrar("umf", [](CLI::App& app) {
   auto a = std::make_shared<UmfArgs>();
-  auto* sub = app.add_subcommand(
-      "umf", "Minimum fluidisation velocity (Ergun, Wen & Yu) versus pressure, the constant-excess-velocity "
+  auto* sub = app.add_subcommand("umf", "Minimum fluidisation velocity versus pressure; thesis series");
+  sub->footer("Minimum fluidisation velocity (Ergun, Wen & Yu) versus pressure, the constant-excess-velocity "
              "and k*u_mf series of thesis Tables 6.1/6.2 and the DPM series of Table 4.2 (u_mf + 0.177 m/s)");
   analysis::UmfSeriesOptions& o = a->options;
   Binder b(sub, "analysis::UmfSeriesOptions");
-  b.custom<analysis::Particles>(
+  std::vector<std::string> particle_names;  // the presets and custom (anything else is a usage error)
+  for (const auto& [preset, name] : analysis::kParticlePresetNames) particle_names.emplace_back(name);
+  particle_names.emplace_back(kCustom);
+  one_of(b.custom<analysis::Particles>(
       "--particles", o.particles, parse_particles, [](const analysis::Particles& p) { return p.name; },
       "particles",
       "lldpe (1.1 mm, 750 kg/m^3, eps_mf 0.42) | glass (0.5 mm, 2526 kg/m^3, eps_mf 0.40) | "
-      "dpm-lldpe (0.5 mm, 925 kg/m^3, eps_mf 0.40) | custom");
-  sub->add_option("--diameter-m", a->diameter_m, "Particle diameter [m] (default: the preset's; required for custom)");
-  sub->add_option("--density", a->density_kg_m3,
-                  "Particle density [kg/m^3] (default: the preset's; required for custom)");
-  sub->add_option("--sphericity", a->sphericity, "Particle sphericity phi (Ergun; default: the preset's)");
-  sub->add_option("--eps-mf,--voidage-mf", a->voidage_mf,
+      "dpm-lldpe (0.5 mm, 925 kg/m^3, eps_mf 0.40) | custom"),
+         particle_names);
+  positive(sub->add_option("--diameter-m", a->diameter_m, "Particle diameter [m] (default: the preset's; required for custom)"), "m");
+  positive(sub->add_option("--density", a->density_kg_m3,
+                  "Particle density [kg/m^3] (default: the preset's; required for custom)"), "kg/m^3");
+  within(sub->add_option("--sphericity", a->sphericity, "Particle sphericity phi (Ergun; default: the preset's)"), 0, 1);
+  within(sub->add_option("--eps-mf,--voidage-mf", a->voidage_mf,
                   "Bed voidage at minimum fluidisation (Ergun); default: the preset's (custom: 0.4). The thesis "
-                  "comparison columns are kept");
-  b.value("--temperature-k", o.gas.temperature_k, "gas.temperature_k", "Nitrogen temperature [K]");
-  b.scaled_list("--pressures", o.pressures_pa, analysis::kPascalPerBar, "pressures_pa",
-                "Absolute pressures [bar], comma separated");
-  b.scaled("--reference-bar", o.reference_pressure_pa, analysis::kPascalPerBar, "reference_pressure_pa",
-           "Pressure whose u_mf is the excess velocity [bar]");
-  b.value("--multiple", o.multiple, "multiple", "k of the k*u_mf series");
+                  "comparison columns are kept"), 0, 1, "", true);
+  positive(b.value("--temperature-k", o.gas.temperature_k, "gas.temperature_k", "Nitrogen temperature [K]"), "K");
+  positive(b.scaled_list("--pressures", o.pressures_pa, analysis::kPascalPerBar, "pressures_pa",
+                "Absolute pressures [bar], comma separated"), "bar");
+  positive(b.scaled("--reference-bar", o.reference_pressure_pa, analysis::kPascalPerBar, "reference_pressure_pa",
+           "Pressure whose u_mf is the excess velocity [bar]"), "bar");
+  positive(b.value("--multiple", o.multiple, "multiple", "k of the k*u_mf series"));
   b.value("--dpm-excess-m-s", o.dpm_excess_m_s, "dpm_excess_m_s",
           "Excess velocity of the DPM series [m/s] (thesis Table 4.2)");
-  b.choice("--correlation", o.correlation, analysis::umf_correlation_from_string, "correlation",
+  b.choice("--correlation", o.correlation, analysis::kUmfCorrelationNames, "correlation",
            "u_mf used for the series: ergun (with the preset's eps_mf) | wen-yu");
   sub->add_flag("--json", a->json, "Print JSON instead of a table");
   return [a] { return run(*a); };

@@ -12,6 +12,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "command.hpp"
 #include "options.hpp"
@@ -133,11 +136,230 @@ void write_text_file_atomic(const std::string& path, const std::string& text) {
 
 }  // namespace ect::cli
 
+namespace {
+using namespace ect::cli;
+
+// The subcommand path a command line names ("analyze all" -> {app, analyze, all}), found before
+// CLI11 parses it, so that an unknown word is named and the valid ones listed, errors carry the
+// command's name, and a config file is applied to the command it is for.
+struct CommandPath {
+  std::vector<CLI::App*> apps;  // root first
+  std::string name = "ect";     // "ect analyze all"
+  std::string config_file;      // --config FILE (or --config=FILE), "" = none
+  std::string error;            // unknown or missing subcommand, "" = none
+  bool json = false;            // --json on the command line
+};
+
+// The subcommand `name` of `app`, or null.
+CLI::App* find_subcommand(CLI::App& app, const std::string& name) {
+  for (CLI::App* s : app.get_subcommands([](CLI::App*) { return true; }))
+    if (s->check_name(name)) return s;
+  return nullptr;
+}
+
+std::string subcommand_list(const CLI::App& app) {
+  std::string out;
+  for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; }))
+    out += (out.empty() ? "" : ", ") + s->get_name();
+  return out;
+}
+
+CommandPath resolve_path(CLI::App& app, int argc, char** argv) {
+  CommandPath p;
+  p.apps.push_back(&app);
+  bool descending = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string t = argv[i];
+    if (t == "--json") p.json = true;
+    if (t == "--config" && i + 1 < argc) {
+      p.config_file = argv[++i];
+      continue;
+    }
+    if (t.rfind("--config=", 0) == 0) {
+      p.config_file = t.substr(9);
+      continue;
+    }
+    if (!descending) continue;
+    CLI::App* cur = p.apps.back();
+    const bool has_subcommands = !cur->get_subcommands([](const CLI::App*) { return true; }).empty();
+    if (!has_subcommands || (!t.empty() && t[0] == '-')) {
+      descending = false;
+      continue;
+    }
+    CLI::App* next = find_subcommand(*cur, t);
+    if (!next) {
+      p.error = "unknown subcommand '" + t + "'; the subcommands of " + p.name + " are: " + subcommand_list(*cur);
+      descending = false;
+      continue;
+    }
+    p.apps.push_back(next);
+    p.name += " " + t;
+  }
+  CLI::App* leaf = p.apps.back();
+  const bool wants_help = [&] {
+    for (int i = 1; i < argc; ++i)
+      if (std::string(argv[i]) == "-h" || std::string(argv[i]) == "--help" || std::string(argv[i]) == "--help-all" ||
+          std::string(argv[i]) == "--version")
+        return true;
+    return false;
+  }();
+  if (p.error.empty() && !wants_help && !leaf->get_subcommands([](const CLI::App*) { return true; }).empty())
+    p.error = "a subcommand is required: " + subcommand_list(*leaf) + " (" + p.name + " --help)";
+  return p;
+}
+
+// Reads a TOML config file (`--config run.toml`, docs/cli.md) for the command `path` names:
+// its [section] (the subcommand path joined with '.', e.g. [reconstruct], [analyze.all]) and
+// any keys before the first section. Keys are the long option names without the leading
+// dashes (`spacing-mm = 6`), or a positional's name (`recording = "run.h5"`). Every key of
+// every section is checked against the options of its subcommand, so a file that describes a
+// whole run is refused at once for a misspelt key, whichever command reads it; the sections
+// of the other commands are then left out (their files need not exist yet).
+class CommandConfig : public CLI::ConfigTOML {
+ public:
+  CommandConfig(CLI::App& root, const CommandPath& path) : root_(root), path_(path) {}
+
+  std::vector<CLI::ConfigItem> from_config(std::istream& input) const override {
+    std::vector<std::string> selected;
+    for (std::size_t i = 1; i < path_.apps.size(); ++i) selected.push_back(path_.apps[i]->get_name());
+    const std::string file = path_.config_file;
+    std::vector<CLI::ConfigItem> kept;
+    for (CLI::ConfigItem item : CLI::ConfigTOML::from_config(input)) {
+      const bool marker = item.name == "++" || item.name == "--";
+      if (item.parents.empty()) {
+        if (marker) continue;
+        item.parents = selected;
+      }
+      CLI::App* sub = &root_;
+      std::string section;
+      for (const auto& name : item.parents) {
+        section += (section.empty() ? "" : ".") + name;
+        sub = find_subcommand(*sub, name);
+        if (!sub)
+          throw CLI::ConfigError(file + ": [" + section + "] is not a subcommand of ect (sections are subcommand "
+                                 "paths, e.g. [reconstruct], [analyze.all])");
+      }
+      if (!marker) {
+        const CLI::Option* o = sub->get_option_no_throw("--" + item.name);
+        if (!o && item.name.size() == 1) o = sub->get_option_no_throw("-" + item.name);
+        if (!o) o = sub->get_option_no_throw(item.name);
+        const std::string where = section.empty() ? "" : "[" + section + "] ";
+        if (!o || o->get_name() == "--config" || o == sub->get_help_ptr())
+          throw CLI::ConfigError(file + ": " + where + "key '" + item.name + "' is not an option of ect " +
+                                 detail_join(item.parents) + " (keys are option names without the dashes)");
+      }
+      if (item.parents == selected) kept.push_back(std::move(item));
+    }
+    return kept;
+  }
+
+ private:
+  static std::string detail_join(const std::vector<std::string>& v) {
+    std::string out;
+    for (const auto& s : v) out += (out.empty() ? "" : " ") + s;
+    return out;
+  }
+  CLI::App& root_;
+  const CommandPath& path_;
+};
+
+// Every subcommand without subcommands of its own (the ones that run).
+void leaves(CLI::App& app, std::vector<CLI::App*>& out) {
+  auto subs = app.get_subcommands([](const CLI::App*) { return true; });
+  if (subs.empty() && app.get_parent()) out.push_back(&app);
+  for (CLI::App* s : subs) leaves(*s, out);
+}
+
+// `text` broken into lines of at most `width` columns at spaces.
+std::string wrapped(const std::string& text, std::size_t width) {
+  std::istringstream words(text);
+  std::string out, line;
+  for (std::string w; words >> w;) {
+    if (!line.empty() && line.size() + 1 + w.size() > width) {
+      out += line + "\n";
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + w;
+  }
+  return out + line;
+}
+
+// The descriptions below the options (the long form of each one-line summary), wrapped.
+void wrap_footers(CLI::App& app) {
+  if (!app.get_footer().empty()) app.footer(wrapped(app.get_footer(), 80));
+  for (CLI::App* s : app.get_subcommands([](CLI::App*) { return true; })) wrap_footers(*s);
+}
+
+// Help of the apps that list subcommands: a narrow first column, so that each one-line summary
+// fits 80 columns.
+void narrow_subcommand_column(CLI::App& app) {
+  auto subs = app.get_subcommands([](const CLI::App*) { return true; });
+  if (subs.empty()) return;
+  auto f = std::make_shared<CLI::Formatter>();
+  f->column_width(16);
+  app.formatter(f);
+  for (CLI::App* s : subs) narrow_subcommand_column(*s);
+}
+
+// With --json an error is also a JSON object on stdout (docs/cli.md).
+void print_error(const CommandPath& path, bool json, const std::string& message, int code) {
+  std::string msg = message;
+  std::replace(msg.begin(), msg.end(), '\n', ' ');
+  std::cerr << path.name << ": error: " << msg << "\n";
+  if (json) {
+    nlohmann::ordered_json j;
+    j["ok"] = false;
+    j["command"] = path.name;
+    j["error"] = msg;
+    j["exit_code"] = code;
+    std::cout << j.dump(2) << "\n";
+  }
+}
+
+// The JSON a command printed, with "ok" (true for exit code 0) and, on failure, the exit code;
+// text that is not one JSON object is passed on as it is.
+std::string with_status(const std::string& out, int code) {
+  nlohmann::ordered_json j;
+  try {
+    j = nlohmann::ordered_json::parse(out);
+  } catch (const nlohmann::json::exception&) {
+    return out;
+  }
+  if (!j.is_object() || j.contains("ok")) return out;
+  nlohmann::ordered_json k;
+  k["ok"] = code == kExitOk;
+  if (code != kExitOk) k["exit_code"] = code;
+  for (auto& [key, value] : j.items()) k[key] = std::move(value);
+  return k.dump(2) + "\n";
+}
+
+// Collects std::cout while a --json command runs (with_status adds "ok").
+class CaptureStdout {
+ public:
+  CaptureStdout() : old_(std::cout.rdbuf(buffer_.rdbuf())) {}
+  ~CaptureStdout() { restore(); }
+  std::string restore() {
+    if (old_) std::cout.rdbuf(old_);
+    old_ = nullptr;
+    return buffer_.str();
+  }
+
+ private:
+  std::ostringstream buffer_;
+  std::streambuf* old_;
+};
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace ect::cli;
-  CLI::App app{"ect: electrical capacitance tomography toolkit (libect " + std::string(ect::kVersion) + ")"};
+  CLI::App app{"ect: electrical capacitance tomography toolkit (libect " + std::string(ect::kVersion) + ")", "ect"};
   app.set_version_flag("--version", std::string(ect::kVersion));
   app.require_subcommand(1);
+  // Set before the subcommands are added (they copy it): a config key that names no option is
+  // an error (CommandConfig names it first).
+  app.allow_config_extras(CLI::config_extras_mode::error);
+  CLI::Option* config = app.set_config("--config", "", "Read options from a TOML file (docs/cli.md)");
+  config->type_name("TEXT")->check(CLI::ExistingFile);
   auto& registry = command_registry();
   std::sort(registry.begin(), registry.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
   std::vector<std::pair<CLI::App*, std::function<int()>>> runners;
@@ -147,28 +369,79 @@ int main(int argc, char** argv) {
     auto subs = app.get_subcommands({});
     if (subs.size() > before) runners.emplace_back(subs.back(), std::move(run));
   }
+  // `ect <sub> --config FILE`: every command takes the file (the root's config option reads it).
+  std::vector<CLI::App*> commands;
+  leaves(app, commands);
+  for (CLI::App* c : commands)
+    c->add_option_function<std::string>(
+          "--config", [config](const std::string& f) { config->add_result(f); },
+          "Read options from a TOML file: keys of its [" +
+              [c] {
+                std::string s;
+                for (const CLI::App* a = c; a && a->get_parent(); a = a->get_parent())
+                  s = a->get_name() + (s.empty() ? "" : "." + s);
+                return s;
+              }() +
+              "] section (option names without dashes); the command line overrides it (docs/cli.md)")
+        ->check(CLI::ExistingFile)
+        ->trigger_on_parse()
+        ->configurable(false);
+  narrow_subcommand_column(app);
+  wrap_footers(app);
   // Developer aid (hidden from --help): every option of every subcommand with its default
   // and the library field it is bound to (cli/options.hpp; tests/cli/test_cli_defaults.cpp).
   if (argc == 2 && std::string(argv[1]) == "--options-json") {
     std::cout << options_json(app) << "\n";
     return kExitOk;
   }
-  set_command_name(std::string("ect ") + (argc > 1 ? argv[1] : ""));
+  const CommandPath path = resolve_path(app, argc, argv);
+  app.config_formatter(std::make_shared<CommandConfig>(app, path));
+  set_command_name(path.name);
+  bool json = path.json;
+  if (!path.error.empty()) {
+    print_error(path, json, path.error, kExitUsage);
+    return kExitUsage;
+  }
+  std::unique_ptr<CaptureStdout> capture;
   try {
     try {
-      app.parse(argc, argv);  // bound options convert their values here (cli/options.hpp)
+      app.parse(argc, argv);  // bound options convert and check their values here (cli/options.hpp)
     } catch (const CLI::ParseError& e) {
-      return app.exit(e) == 0 ? kExitOk : kExitUsage;
+      if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+      print_error(path, json, parse_error_text(e), kExitUsage);
+      return kExitUsage;
+    }
+    // --json given on the command line or by the config file (json = true).
+    if (const CLI::Option* j = path.apps.back()->get_option_no_throw("--json"); j && j->count() > 0) {
+      try {
+        json = j->as<bool>();
+      } catch (const CLI::ParseError&) {
+        json = true;
+      }
     }
     for (auto& [sub, run] : runners)
-      if (sub->parsed()) return run();
+      if (sub->parsed()) {
+        std::fflush(stdout);
+        if (json)
+          capture = std::make_unique<CaptureStdout>();
+        else
+          std::cout.precision(4);  // text summaries: 4 significant figures (JSON keeps full precision)
+        const int code = run();
+        if (capture) {
+          std::fflush(stdout);
+          std::cout << with_status(capture->restore(), code);
+        }
+        return code;
+      }
   } catch (const Interrupted& e) {
-    std::cerr << "ect " << (argc > 1 ? argv[1] : "") << ": " << e.what() << "\n";
+    if (capture) capture->restore();
+    std::cerr << path.name << ": " << e.what() << "\n";
+    if (json) std::cout << nlohmann::ordered_json{{"ok", false}, {"command", path.name}, {"error", e.what()},
+                                                  {"exit_code", 128 + e.signal}}.dump(2) << "\n";
     return 128 + e.signal;
   } catch (const std::exception& e) {
-    std::string msg = e.what();
-    std::replace(msg.begin(), msg.end(), '\n', ' ');
-    std::cerr << "ect " << (argc > 1 ? argv[1] : "") << ": error: " << msg << "\n";
+    if (capture) capture->restore();
+    print_error(path, json, e.what(), kExitError);
     return kExitError;
   }
   return kExitOk;

@@ -1,7 +1,9 @@
 #include "options.hpp"
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
 
 namespace ect::cli {
@@ -16,6 +18,82 @@ std::string list_text(const std::vector<std::string>& v) {
   std::string out;
   for (const auto& s : v) out += (out.empty() ? "" : ",") + s;
   return out;
+}
+
+namespace {
+// The value of a numeric option as text, or nullopt if it is not a number.
+std::optional<double> number_of(const std::string& s) {
+  if (s.empty()) return std::nullopt;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end != s.c_str() + s.size()) return std::nullopt;
+  return v;
+}
+
+// A bound as written: integers in full (1000000, not 1e+06).
+std::string bound_text(double v) {
+  if (std::isfinite(v) && v == std::floor(v) && std::abs(v) < 1e15) return std::to_string(static_cast<long long>(v));
+  return number_text(v);
+}
+
+std::string with_unit(double v, const std::string& unit) { return bound_text(v) + (unit.empty() ? "" : " " + unit); }
+
+// A check of one value: `ok` judges the number, `bound` is the text after "must be".
+CLI::Option* number_check(CLI::Option* o, std::function<bool(double)> ok, std::string bound) {
+  const std::string name = o->get_name();
+  o->check(CLI::Validator(
+      [name, ok, bound](std::string& s) -> std::string {
+        const auto v = number_of(s);
+        if (!v) return name + " '" + s + "' is not a number";
+        if (std::isnan(*v) || !ok(*v)) return name + " " + s + " must be " + bound;
+        return "";
+      },
+      bound));
+  return o;
+}
+}  // namespace
+
+CLI::Option* one_of(CLI::Option* o, const std::vector<std::string>& names) {
+  const std::string name = o->get_name();
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : "|") + n;
+  o->check(CLI::Validator(
+      [name, names, list](std::string& s) -> std::string {
+        for (const auto& n : names)
+          if (n == s) return "";
+        return name + " '" + s + "' is not one of " + list;
+      },
+      "{" + list + "}"));
+  return o;
+}
+
+CLI::Option* above(CLI::Option* o, double lo, const std::string& unit) {
+  return number_check(o, [lo](double v) { return v > lo; }, "> " + with_unit(lo, unit));
+}
+
+CLI::Option* at_least(CLI::Option* o, double lo, const std::string& unit) {
+  return number_check(o, [lo](double v) { return v >= lo; }, ">= " + with_unit(lo, unit));
+}
+
+CLI::Option* within(CLI::Option* o, double lo, double hi, const std::string& unit, bool open_high) {
+  return number_check(
+      o, [lo, hi, open_high](double v) { return v >= lo && (open_high ? v < hi : v <= hi); },
+      "in [" + bound_text(lo) + ", " + bound_text(hi) + (open_high ? ")" : "]") + (unit.empty() ? "" : " " + unit));
+}
+
+CLI::Option* odd_positive(CLI::Option* o) {
+  return number_check(
+      o, [](double v) { return v >= 1 && v == std::floor(v) && std::fmod(v, 2.0) == 1.0; }, "an odd integer >= 1");
+}
+
+std::string parse_error_text(const CLI::ParseError& e) {
+  std::string msg = e.what();
+  const auto colon = msg.find(": ");
+  if (colon != std::string::npos && colon > 0) {
+    const std::string name = msg.substr(0, colon);
+    if (msg.compare(colon + 2, name.size() + 1, name + " ") == 0) msg = msg.substr(colon + 2);
+  }
+  return msg;
 }
 
 std::string to_string(BindingKind k) {
@@ -92,22 +170,23 @@ CLI::Option* Binder::flag_off(const std::string& names, bool& field, const std::
 }
 
 void bind_preparation(Binder& b, const std::string& prefix, pipeline::RunPreparationOptions& o) {
-  b.value("--threshold", o.validation.threshold, prefix + "validation.threshold",
-          "Drift check: largest allowed change of the packed bed between start and end (normalised units)");
-  b.choice("--criterion", o.validation.criterion, calibration::validation_criterion_from_string,
+  positive(b.value("--threshold", o.validation.threshold, prefix + "validation.threshold",
+          "Drift check: largest allowed change of the packed bed between start and end (normalised units)"));
+  b.choice("--criterion", o.validation.criterion, calibration::kValidationCriterionNames,
            prefix + "validation.criterion", "Drift-check criterion: plane-mean (thesis) | pair-max");
-  b.value("--median", o.median_window, prefix + "median_window",
-          "Temporal median over N frames before the drift check and imaging (odd; 1 = off; thesis: 5)");
-  b.choice("--median-mode", o.median_mode, calibration::median_mode_from_string, prefix + "median_mode",
+  odd_positive(b.value("--median", o.median_window, prefix + "median_window",
+          "Temporal median over N frames before the drift check and imaging (odd; 1 = off; thesis: 5)"));
+  b.choice("--median-mode", o.median_mode, calibration::kMedianModeNames, prefix + "median_mode",
            "decimate (100 -> 20 Hz for N = 5) | sliding");
-  b.value("--packing", o.packing_fraction, prefix + "packing_fraction",
-          "Packing solids fraction alpha (0 = from the sensor file)");
-  b.value("--start-offset-limit", o.validation.start_offset_limit, prefix + "validation.start_offset_limit",
+  within(b.value("--packing", o.packing_fraction, prefix + "packing_fraction",
+                 "Packing solids fraction alpha (0 = from the sensor file)"),
+         0.0, 1.0);
+  positive(b.value("--start-offset-limit", o.validation.start_offset_limit, prefix + "validation.start_offset_limit",
           "Calibration check: largest |packed-start bed - 1| of any pair, normalised with the calibration as given "
-          "(a stuck channel, another sensor's calibration; inf = not judged)");
-  b.value("--saturation-span", o.saturation.span_margin, prefix + "saturation.span_margin",
+          "(a stuck channel, another sensor's calibration; inf = not judged)"));
+  positive(b.value("--saturation-span", o.saturation.span_margin, prefix + "saturation.span_margin",
           "Saturated: a pair reading this many calibration spans (C_H - C_L) below C_L or above C_H "
-          "(normalised outside [-k, 1+k]; inf = off)");
+          "(normalised outside [-k, 1+k]; inf = off)"));
   b.scaled("--saturation-low-pf", o.saturation.low_f, 1e-12, prefix + "saturation.low_f",
            "Saturated: a reading at or below this [pF] (the instrument's range; -inf = none)");
   b.scaled("--saturation-high-pf", o.saturation.high_f, 1e-12, prefix + "saturation.high_f",

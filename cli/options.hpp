@@ -8,13 +8,19 @@
 // tests/cli/test_cli_defaults.cpp compares each bound default with the library's and
 // requires every unbound option to be in its explicit list of CLI-only options.
 //
-// Values are converted as they are parsed: an invalid choice throws the library's
-// OptionError, which main() reports like any error of the command (exit code 1).
+// Values are checked as they are parsed: a choice must be one of the names of the library's
+// enum table (shown in --help), and a bounded number must lie in its range (positive(),
+// at_least(), within() below). Either failure is a usage error (exit code 2), reported in the
+// option's own name and unit ("--spacing-mm -1 must be > 0 mm"); the library's Options still
+// validate themselves (exit code 1) for what only they can judge.
 #include <CLI/CLI.hpp>
+#include <array>
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "ect/pipeline/reconstruct_run.hpp"
@@ -43,6 +49,25 @@ std::string default_text(const T& v) {
     return list_text(items);
   }
 }
+
+// Checks made while parsing (usage errors, exit code 2). The message names the option, the
+// value as given and the bound in the option's unit: "--spacing-mm -1 must be > 0 mm".
+// `unit` is the option's unit as written after a number ("mm", "bar", "" for none).
+// The value must be one of `names` (shown in --help as {a|b|c}).
+CLI::Option* one_of(CLI::Option* o, const std::vector<std::string>& names);
+// > lo
+CLI::Option* above(CLI::Option* o, double lo, const std::string& unit = "");
+// > 0
+inline CLI::Option* positive(CLI::Option* o, const std::string& unit = "") { return above(o, 0.0, unit); }
+// >= lo
+CLI::Option* at_least(CLI::Option* o, double lo, const std::string& unit = "");
+// lo <= value <= hi; with `open_high`, value < hi.
+CLI::Option* within(CLI::Option* o, double lo, double hi, const std::string& unit = "", bool open_high = false);
+// An odd integer >= 1 (median windows).
+CLI::Option* odd_positive(CLI::Option* o);
+// The message main() prints for a parse error: CLI11 prefixes a check's message with the
+// option's name ("--x: --x 2 must be ..."); the repetition is dropped.
+std::string parse_error_text(const CLI::ParseError& e);
 
 enum class BindingKind {
   kValue,    // --name VALUE sets the field
@@ -86,14 +111,22 @@ class Binder {
   CLI::Option* scaled_list(const std::string& names, std::vector<double>& field, double unit,
                            const std::string& field_name, const std::string& help);
 
-  // An enum with a to_string(E) (found by ADL) and the given from-string function, which
-  // throws the library's OptionError for an unknown name.
-  template <class E, class FromString>
-  CLI::Option* choice(const std::string& names, E& field, FromString from_string, const std::string& field_name,
-                      const std::string& help) {
+  // An enum with its library name table (ect/core/enum_names.hpp): the option takes one of
+  // the table's names (listed in --help; any other is a usage error) and sets the field.
+  template <class E, std::size_t N>
+  CLI::Option* choice(const std::string& names, E& field, const std::array<std::pair<E, std::string_view>, N>& table,
+                      const std::string& field_name, const std::string& help) {
+    std::vector<std::string> allowed;
+    for (const auto& [e, name] : table) allowed.emplace_back(name);
     CLI::Option* o = command_->add_option_function<std::string>(
-        names, [&field, from_string](const std::string& s) { field = from_string(s); }, help);
+        names,
+        [&field, &table](const std::string& s) {
+          for (const auto& [e, name] : table)
+            if (name == s) field = e;
+        },
+        help);
     o->type_name("TEXT");
+    one_of(o, allowed);
     return record(o, field_name, to_string(field), 1.0, BindingKind::kValue);
   }
 

@@ -118,7 +118,9 @@ TEST(KnownAnswerCalibrationBuild, MeanAndSampleStd) {
   EXPECT_NEAR(cal.planes[0].noise_high[2], 0.0, 1e-30);
   EXPECT_EQ(cal.electrode_count, 3);
   EXPECT_EQ(cal.high_pressure_pa, 3e5);
-  EXPECT_NEAR(cal.low_gas_permittivity, gas_permittivity(Gas::kNitrogen, 101325.0, 293.15), 1e-15);
+  // The empty recording's pressure (the reference 1 bar by default).
+  EXPECT_NEAR(cal.low_gas_permittivity,
+              gas_permittivity(Gas::kNitrogen, empty.conditions.pressure_pa, empty.conditions.temperature_k), 1e-15);
 }
 
 TEST(VerificationCalibrationBuild, RecoversLevelsAndNoise) {

@@ -132,9 +132,17 @@ TEST(BadInputCli, UnknownOptionIsAUsageError) {
 TEST(InvariantCli, QuickBenchRunsAndWritesChartsAndTables) {
   // `ect bench --quick` is the CI form of the method study (issue 5): it must finish and
   // write CSV tables and PNG charts (the full form writes docs/benchmarks/).
+  // Run from a folder without sensors/: the bundled sensors are found from the program's
+  // location (install prefix or source tree), not the working directory.
   const fs::path out = scratch() / "bench";
-  const auto r = run("bench --quick --no-report --sensor-dir " + kSrc + "/sensors -o " + out.string());
+  const fs::path elsewhere = scratch() / "elsewhere";
+  fs::create_directories(elsewhere);
+  const fs::path cwd = fs::current_path();
+  fs::current_path(elsewhere);
+  const auto r = run("bench --quick --no-report -o " + out.string());
+  fs::current_path(cwd);
   ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_FALSE(fs::exists(elsewhere / "sensors"));
   int csv = 0, png = 0;
   for (const auto& e : fs::recursive_directory_iterator(out)) {
     if (e.path().extension() == ".csv" && fs::file_size(e.path()) > 0) ++csv;

@@ -173,25 +173,15 @@ TEST(BadInputCliAnalyze, BadValuesLeaveNoOutputFolder) {
   const std::string o = " -o " + out.string();
   // Checked by the library: exit 1, one line naming the field.
   const std::vector<std::pair<std::string, std::string>> library_checks = {
-      {"pdf " + inputs() + " --bin-width 0", "bin_width = 0 violates > 0"},
-      {"radial " + inputs() + " --rings 0", "rings = 0 violates >= 1"},
-      {"spectrum " + inputs() + " --segment-length 4", "segment_length = 4"},
       {"all " + inputs() + " --slice-s 0", "slice_s = 0"},
       {"all " + inputs() + " --window 30-90", "window = '30-90'"},
       {"all " + inputs() + " --window 30:90", "contains no frame"},
       {"all " + inputs() + " --frame-s 99", "frame_s = 99"},
-      {"all " + inputs() + " --width 10", "width = 10"},
+      {"all " + inputs() + " --width 10", "width = 10"},  // a picture too small: judged by the library
       {"fluctuation " + inputs() + " --label one", "labels count = 1"},
       {"velocity " + inputs(), "plane spacing"},
       {"velocity " + inputs() + " --plane-spacing-m 0.05 --sliding-s 0.5", "sliding_length = 50"},
       {"velocity " + inputs() + " --plane-spacing-m 0.05 --lower-plane P2 --upper-plane P2", "upper_plane = P2"},
-      // Enum names are converted by the library while parsing (cli/options.hpp), as in
-      // every other command: the message names the field and the allowed names.
-      {"velocity " + inputs() + " --peak-fit cubic", "peak_fit = 'cubic' is not one of parabolic|gaussian"},
-      {"velocity " + inputs() + " --peak-fit 0", "peak_fit = '0' is not one of"},
-      {"velocity " + inputs() + " --region ring2", "region = 'ring2' is not one of plane|ring|pixel"},
-      {"spectrum " + inputs() + " --quantity density", "quantity = 'density'"},
-      {"pdf " + inputs() + " --non-finite ignore", "non_finite = 'ignore'"},
   };
   for (const auto& [args, text] : library_checks) {
     const auto r = run("analyze " + args + o);
@@ -204,6 +194,16 @@ TEST(BadInputCliAnalyze, BadValuesLeaveNoOutputFolder) {
   // this one's, a number option needs a number.
   const std::vector<std::pair<std::string, std::string>> usage = {
       {"all " + inputs() + " --frame-s soon", "--frame-s"},
+      // Bounds and enum names are checked while parsing (cli/options.hpp), in the option's
+      // own name: the message names the option, the value and the bound or the allowed names.
+      {"pdf " + inputs() + " --bin-width 0", "--bin-width 0 must be > 0"},
+      {"radial " + inputs() + " --rings 0", "--rings 0 must be >= 1"},
+      {"spectrum " + inputs() + " --segment-length 4", "--segment-length 4 must be >= 8 frames"},
+      {"velocity " + inputs() + " --peak-fit cubic", "--peak-fit 'cubic' is not one of parabolic|gaussian"},
+      {"velocity " + inputs() + " --peak-fit 0", "--peak-fit '0' is not one of"},
+      {"velocity " + inputs() + " --region ring2", "--region 'ring2' is not one of plane|ring|pixel"},
+      {"spectrum " + inputs() + " --quantity density", "--quantity 'density'"},
+      {"pdf " + inputs() + " --non-finite ignore", "--non-finite 'ignore'"},
       {"pdf " + inputs() + " --max-lag 3", ""},
       {"fluctuation " + inputs() + " --bin-width 0.02", ""},
       {"spectrum " + inputs() + " --frame-s 1", ""},

@@ -103,6 +103,9 @@ const std::map<std::string, std::set<std::string>> kCliOnly = {
 #endif
 };
 
+// The option every command that runs has besides its own (cli/main.cpp): options from a TOML file.
+const std::string kEveryCommand = "--config";
+
 // A library default as the CLI must show it: a number (compared by value) or a text.
 struct Expected {
   bool is_number = false;
@@ -462,9 +465,16 @@ TEST(InvariantCliDefaults, EveryOptionOfEverySubcommandShowsTheLibraryDefault) {
     const auto cli_only = kCliOnly.find(name);
     ASSERT_NE(cli_only, kCliOnly.end()) << "new subcommand: bind its options (cli/options.hpp) and list its "
                                            "CLI-only options in kCliOnly";
+    bool has_config = false;
     for (const auto& opt : cmd["options"]) {
       const std::string o = opt["name"];
       SCOPED_TRACE(o);
+      if (o == kEveryCommand) {  // CLI-only, in every command that runs (docs/cli.md, "Config files")
+        has_config = true;
+        EXPECT_EQ(opt["default"], "") << "--config shows a default";
+        EXPECT_FALSE(opt.contains("field"));
+        continue;
+      }
       const std::string shown = opt["default"];
       if (!opt.contains("field")) {
         EXPECT_TRUE(cli_only->second.count(o)) << "option is neither bound to a library Options field nor listed "
@@ -513,6 +523,9 @@ TEST(InvariantCliDefaults, EveryOptionOfEverySubcommandShowsTheLibraryDefault) {
       else
         EXPECT_NEAR(v * unit, e.number, 1e-12 * std::abs(e.number)) << field << ": CLI shows " << text;
     }
+    // Groups (analyze, dpm, tfm) do not run; every other command takes --config.
+    const bool group = name == "analyze" || name == "dpm" || name == "tfm";
+    EXPECT_EQ(has_config, !group) << "--config";
   }
   // The walk saw the whole app, and kCliOnly names real commands.
   for (const auto& [c, names] : kCliOnly) EXPECT_TRUE(commands.count(c)) << "kCliOnly names unknown command " << c;
@@ -534,9 +547,9 @@ TEST(InvariantCliDefaults, DriftThresholdIsTheNamedConstant) {
   EXPECT_EQ(pipeline::ReconstructRunOptions{}.preparation.validation.threshold, calibration::kDriftThreshold);
 }
 
-TEST(BadInputCliDefaults, InvalidChoiceIsAnErrorNamingTheValue) {
-  // Bound choices convert while parsing; an unknown name is the library's OptionError:
-  // one line on stderr and exit code 1, as when the commands converted names themselves.
+TEST(BadInputCliDefaults, InvalidChoiceIsAUsageErrorNamingTheValue) {
+  // Bound choices are checked while parsing against the library's name table: an unknown name
+  // is a usage error, one line on stderr naming the option, the value and the names, exit code 2.
   const std::string any_file = std::string(ECT_SOURCE_DIR) + "/sensors/pvc300-12e.toml";  // passes ExistingFile
   const fs::path err = fs::temp_directory_path() / ("ect-choice-" + std::to_string(::getpid()));
   const int status = std::system((kEct + " validate " + any_file + " --calibration " + any_file +
@@ -546,7 +559,8 @@ TEST(BadInputCliDefaults, InvalidChoiceIsAnErrorNamingTheValue) {
   ss << in.rdbuf();
   fs::remove(err);
   const std::string msg = ss.str();
-  EXPECT_EQ(WEXITSTATUS(status), 1);
-  EXPECT_NE(msg.find("criterion = 'bogus' is not one of plane-mean|pair-max"), std::string::npos) << msg;
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(msg.find("ect validate: error: --criterion 'bogus' is not one of plane-mean|pair-max"), std::string::npos)
+      << msg;
   EXPECT_EQ(std::count(msg.begin(), msg.end(), '\n'), 1) << msg;
 }

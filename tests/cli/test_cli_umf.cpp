@@ -62,9 +62,9 @@ TEST(InvariantCliUmf, DpmPresetComparesWithTable42) {
   EXPECT_EQ(r.out.find("measured"), std::string::npos) << r.out;
 }
 
-TEST(BadInputCliUmf, UnknownPresetGivesOneLineAndExitCode1) {
+TEST(BadInputCliUmf, UnknownPresetGivesOneLineAndExitCode2) {
   const auto r = run_umf("--particles polystyrene");
-  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.code, 2);  // a usage error: the name is not one of the presets
   EXPECT_NE(r.err.find("dpm-lldpe"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }

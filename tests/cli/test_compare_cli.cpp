@@ -108,7 +108,6 @@ TEST(BadInputCliCompare, OneLineErrorsAndNoOutput) {
       {q(f.tomo) + " --sim " + q(f.sim) + " --slab 0.5:0.6", "lies outside the grid's height [0, 0.1] m"},
       {q(f.late_tomo) + " --sim " + q(f.sim), "do not overlap the simulation window"},
       {q(f.tomo) + " --sim " + q(f.sim_no_bed), "/bed_height holds no samples"},
-      {q(f.tomo) + " --sim " + q(f.sim) + " --bed-height top", "bed_height"},
       {q(f.tomo) + " --sim " + q(f.sim) + " --slab 0:0.02 --relative-slab 0:0.5", "give one of them"},
   };
   int i = 0;
@@ -121,4 +120,11 @@ TEST(BadInputCliCompare, OneLineErrorsAndNoOutput) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_FALSE(fs::exists(out));
   }
+  // A name not in the option's list is a usage error (exit code 2), naming the option.
+  const fs::path out = f.dir / "bad-bed-height";
+  const auto bed = ect::test::run_ect("compare " + q(f.tomo) + " --sim " + q(f.sim) + " --bed-height top -o " +
+                                      q(out.string()));
+  EXPECT_EQ(bed.code, 2);
+  EXPECT_NE(bed.err.find("--bed-height 'top' is not one of"), std::string::npos) << bed.err;
+  EXPECT_FALSE(fs::exists(out));
 }

@@ -75,8 +75,8 @@ TEST(CliDpmScene, BadRequestsFailWithOneLineAndKeepTheInput) {
   EXPECT_EQ(lines(p.err), 1u) << p.err;
   EXPECT_FALSE(fs::exists(out));
   const auto u = run_scene("--preset bogus -o " + out);
-  EXPECT_EQ(u.code, 1);
-  EXPECT_NE(u.err.find("preset = 'bogus' is not one of thesis|slab|box3d|cyl|ci"), std::string::npos) << u.err;
+  EXPECT_EQ(u.code, 2);  // a usage error: not one of the preset names
+  EXPECT_NE(u.err.find("--preset 'bogus' is not one of thesis|slab|box3d|cyl|ci"), std::string::npos) << u.err;
   const auto seed = run_scene("--preset ci --seed abc -o " + out);
   EXPECT_EQ(seed.code, 1);
   EXPECT_NE(seed.err.find("seed = 'abc' is not an integer"), std::string::npos) << seed.err;

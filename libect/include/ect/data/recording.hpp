@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "ect/core/gas_reference.hpp"
+
 namespace ect::data {
 
 // A named, half-open range of frames [begin, end).
@@ -29,7 +31,8 @@ struct PlaneRecording {
 };
 
 struct OperatingConditions {
-  double pressure_pa = 101325.0;  // absolute operating pressure [Pa]
+  // Absolute operating pressure [Pa]; default the reference state (1 bar, as every command's default).
+  double pressure_pa = kReferencePressurePa;
   double temperature_k = 293.15;
   std::string gas = "nitrogen";
   std::string particles = "LLDPE";
