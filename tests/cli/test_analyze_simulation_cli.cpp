@@ -72,6 +72,8 @@ TEST(CliAnalyzeSimulation, EachAnalysisEqualsTheLibrary) {
     if (kind == an::SimulationAnalysisKind::kMixing) extra = " --windows 2";
     json cli = run_json("analyze " + name + " " + q(f.run) + " --window 0.02: -o " + q(out.string()) + extra);
     json lib = an::analyse_simulation(kind, f.run, o).summary;
+    EXPECT_EQ(cli["ok"], true);  // the CLI's status (docs/cli.md); the rest is the library's summary
+    cli.erase("ok");
     EXPECT_EQ(cli, lib);
     EXPECT_TRUE(fs::exists(out / "analysis.json"));
     EXPECT_EQ(cli["window_s"]["begin_s"], 0.02);

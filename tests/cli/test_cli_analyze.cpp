@@ -113,7 +113,10 @@ TEST(CliAnalyze, EachSubcommandsJsonEqualsTheLibraryCall) {
     const auto r = run("analyze " + name + " " + inputs() + " " + c.args + " --json -o " + out.string());
     ASSERT_EQ(r.code, 0) << name << ": " << r.err;
     json file = json::parse(slurp(out / "analysis.json"));
-    EXPECT_EQ(json::parse(r.out), file) << name;
+    json printed = json::parse(r.out);
+    EXPECT_EQ(printed["ok"], true) << name;  // the CLI's status on stdout (docs/cli.md), not in the file
+    printed.erase("ok");
+    EXPECT_EQ(printed, file) << name;
     ASSERT_TRUE(file.contains("files"));
     for (const auto& f : file["files"]) EXPECT_TRUE(fs::exists(f.get<std::string>())) << f;
     file.erase("files");
@@ -159,10 +162,22 @@ TEST(CliAnalyze, HelpOfEachSubcommandListsOnlyItsOwnOptions) {
   // Library defaults, including enum names.
   const ea::AnalyzeOptions d;
   const auto all = run("analyze all --help").out;
-  for (const std::string s : {"--bin-width FLOAT=0.01", "--rings INT=14", "--max-lag INT=50", "--peak-fit TEXT=parabolic ",
-                              "--peak-on TEXT=normalised ", "--region TEXT=plane ", "--segment-length INT=512",
-                              "--quantity TEXT=permittivity\n", "--non-finite TEXT=skip ", "--slice-s FLOAT=10", "--width INT=800", "--height INT=600",
-                              "--min-coefficient FLOAT=0.1"})
+  // Each shown with its check: the bound or the list of names (cli/options.hpp).
+  auto choices = [](const auto& table) {
+    std::string out;
+    for (const auto& [e, name] : table) out += (out.empty() ? "" : "|") + std::string(name);
+    return "TEXT:{" + out + "}";
+  };
+  for (const std::string s : {std::string("--bin-width FLOAT:> 0=0.01"), std::string("--rings INT:>= 1=14"),
+                              std::string("--max-lag INT:>= 1 frames=50"),
+                              "--peak-fit " + choices(ea::kPeakFitNames) + "=parabolic ",
+                              "--peak-on " + choices(ea::kCcfKindNames) + "=normalised ",
+                              "--region " + choices(ea::kCcfRegionNames) + "=plane ",
+                              std::string("--segment-length INT:>= 8 frames=512"),
+                              "--quantity " + choices(ea::kQuantityNames) + "=permittivity\n",
+                              "--non-finite " + choices(ea::kNonFinitePolicyNames) + "=skip ",
+                              std::string("--slice-s FLOAT=10"), std::string("--width INT:>= 1 px=800"),
+                              std::string("--height INT:>= 1 px=600"), std::string("--min-coefficient FLOAT=0.1")})
     EXPECT_NE(all.find(s), std::string::npos) << s << "\n" << all;
   EXPECT_EQ(ea::to_string(d.peak_fit), "parabolic");
   EXPECT_EQ(d.bin_width, 0.01);

@@ -64,6 +64,8 @@ TEST(CliCompare, JsonEqualsTheLibraryAndFilesAreWritten) {
   json cli = json::parse(r.out);
   const json files_written = cli["files"];
   cli.erase("files");
+  EXPECT_EQ(cli["ok"], true);  // the CLI's status (docs/cli.md); the rest is the library's
+  cli.erase("ok");
   cmp::CompareOptions o;
   o.simulation.relative_slab = "0.4:0.8";
   o.planes = {"P2"};

@@ -107,8 +107,19 @@ Verdicts both(const std::string& recording, const std::string& sensitivity, cons
   v.reconstruct = ect_run("reconstruct " + recording + " --sensitivity " + sensitivity + " --calibration " + f.cal +
                           " -o " + tomo + " " + options + " --json");
   fs::remove(tomo);
+  // The CLI's status fields ("ok", and "exit_code" on failure; docs/cli.md) are checked here
+  // and left out of the reports, which must agree between the two commands.
+  auto without_status = [](nlohmann::json j, int code) {
+    EXPECT_EQ(j["ok"], code == 0) << j.dump(1);
+    j.erase("ok");
+    if (code != 0) {
+      EXPECT_EQ(j["exit_code"], code);
+      j.erase("exit_code");
+    }
+    return j;
+  };
   if (v.validate.code == 0 || v.validate.code == 3) {
-    v.validate_report = nlohmann::json::parse(v.validate.out);
+    v.validate_report = without_status(nlohmann::json::parse(v.validate.out), v.validate.code);
     v.validate_notes = v.validate_report["notes"].get<std::vector<std::string>>();
     v.validate_report.erase("notes");
   }
@@ -117,7 +128,7 @@ Verdicts both(const std::string& recording, const std::string& sensitivity, cons
     v.reconstruct_report = j["validation"];
     v.reconstruct_notes = j["notes"].get<std::vector<std::string>>();
   } else if (v.reconstruct.code == 3) {
-    v.reconstruct_report = nlohmann::json::parse(v.reconstruct.out);
+    v.reconstruct_report = without_status(nlohmann::json::parse(v.reconstruct.out), 3);
   }
   return v;
 }
