@@ -170,12 +170,12 @@ TEST(CliAnalyze, HelpOfEachSubcommandListsOnlyItsOwnOptions) {
   };
   for (const std::string s : {std::string("--bin-width FLOAT:> 0=0.01"), std::string("--rings INT:>= 1=14"),
                               std::string("--max-lag INT:>= 1 frames=50"),
-                              "--peak-fit " + choices(ea::kPeakFitNames) + "=parabolic ",
-                              "--peak-on " + choices(ea::kCcfKindNames) + "=normalised ",
-                              "--region " + choices(ea::kCcfRegionNames) + "=plane ",
+                              "--peak-fit " + choices(ea::kPeakFitNames) + "=parabolic",
+                              "--peak-on " + choices(ea::kCcfKindNames) + "=normalised",
+                              "--region " + choices(ea::kCcfRegionNames) + "=plane",
                               std::string("--segment-length INT:>= 8 frames=512"),
-                              "--quantity " + choices(ea::kQuantityNames) + "=permittivity\n",
-                              "--non-finite " + choices(ea::kNonFinitePolicyNames) + "=skip ",
+                              "--quantity " + choices(ea::kQuantityNames) + "=permittivity",
+                              "--non-finite " + choices(ea::kNonFinitePolicyNames) + "=skip",
                               std::string("--slice-s FLOAT=10"), std::string("--width INT:>= 1 px=800"),
                               std::string("--height INT:>= 1 px=600"), std::string("--min-coefficient FLOAT=0.1")})
     EXPECT_NE(all.find(s), std::string::npos) << s << "\n" << all;
