@@ -156,8 +156,8 @@ void add_options(CLI::App* sub, K kind, AnalyzeArgs& a) {
 const CommandRegistrar kRegistrar("analyze", [](CLI::App& app) {
   auto* cmd = app.add_subcommand("analyze", "Statistics of tomograms (thesis 6.3) and of simulation files");
   cmd->footer("Porosity PDF, radial profiles, fluctuation, twin-plane velocity and "
-                                            "spectra of tomograms (thesis section 6.3); bubbles, pressure spectra, "
-                                            "granular temperature and mixing of simulations (chapters 4, 5)");
+              "spectra of tomograms (thesis section 6.3); bubbles, pressure spectra, "
+              "granular temperature and mixing of simulations (chapters 4, 5)");
   cmd->require_subcommand(1);
   static const std::array<std::pair<K, const char*>, 6> kHelp{{
       {K::kPdf, "Porosity PDF per plane (bin width 0.01, values above 1 kept) and series overlay"},

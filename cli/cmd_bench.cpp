@@ -105,7 +105,7 @@ const CommandRegistrar kRegistrar("bench", [](CLI::App& app) {
   auto a = std::make_shared<BenchArgs>();
   auto* sub = app.add_subcommand("bench", "Reconstruction method study: accuracy vs speed of each method");
   sub->footer("Reconstruction method study: accuracy vs frames/s of every method over its parameter on FD phantoms, "
-      "semiconvergence, concentration models, linear model vs FD; CSV tables, charts and a markdown report");
+              "semiconvergence, concentration models, linear model vs FD; CSV tables, charts and a markdown report");
   const studies::StudyOptions quick = studies::quick_study_options(kDefaultSensorDir);
   sub->add_flag("--quick", a->quick,
                 "Quick form, studies::quick_study_options() (coarse meshes, few phantoms and parameters; about a "

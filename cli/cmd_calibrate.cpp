@@ -72,7 +72,7 @@ const CommandRegistrar kRegistrar("calibrate", [](CLI::App& app) {
   auto a = std::make_shared<CalibrateArgs>();
   auto* sub = app.add_subcommand("calibrate", "Two-point calibration (C_L, C_H) from empty and packed runs");
   sub->footer("Two-point calibration (C_L, C_H per pair and plane) from an empty-vessel "
-                                               "and a packed-bed recording");
+              "and a packed-bed recording");
   sub->add_option("--empty", a->empty, "Recording of the empty vessel (HDF5)")->required()->check(CLI::ExistingFile);
   sub->add_option("--full", a->full, "Recording of the packed bed (HDF5)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output", a->output, "Calibration file to write (HDF5)")->required();

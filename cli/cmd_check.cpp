@@ -65,8 +65,8 @@ const CommandRegistrar kRegistrar("check", [](CLI::App& app) {
   auto args = std::make_shared<CheckArgs>();
   auto* sub = app.add_subcommand("check", "Check a libect file against its schema; stale temporaries");
   sub->footer("Validate a libect file (sensitivity, recording, calibration, tomogram or simulation) "
-                                 "against its schema; exit 0 if valid, 3 if not, 1 if unreadable. With "
-                                 "--stale-temporaries: list (or --remove) the temporaries killed runs left");
+              "against its schema; exit 0 if valid, 3 if not, 1 if unreadable. With "
+              "--stale-temporaries: list (or --remove) the temporaries killed runs left");
   auto* file = sub->add_option("file", args->file, "HDF5 file to check");
   sub->add_option("--stale-temporaries", args->stale_dir,
                   "Instead of a file: list the temporaries below DIR whose process is gone (\"*.tmp-<pid>*\", "

@@ -51,7 +51,7 @@ int run(const CompareArgs& a) {
 const CommandRegistrar kRegistrar("compare", [](CLI::App& app) {
   auto* sub = app.add_subcommand("compare", "Porosity PDFs of a tomogram against a simulation");
   sub->footer("Porosity PDFs of a tomogram against a simulation (cells in the slab and "
-                                            "below the bed height), with features, distances and fluctuations");
+              "below the bed height), with features, distances and fluctuations");
   auto a = std::make_shared<CompareArgs>();
   cmp::CompareOptions& o = a->opt;
   sub->add_option("tomogram", a->tomogram, "Tomogram file (HDF5): reconstructed or measured")

@@ -42,7 +42,7 @@ const CommandRegistrar kRegistrar("export", [](CLI::App& app) {
   auto args = std::make_shared<ExportArgs>();
   auto* sub = app.add_subcommand("export", "Describe a tomogram for ParaView/VisIt (XDMF beside the HDF5)");
   sub->footer("Describe a tomogram for ParaView/VisIt (XDMF beside the HDF5 file, "
-                                           "referencing its datasets)");
+              "referencing its datasets)");
   sub->add_option("tomogram", args->tomogram, "Tomogram file (HDF5, data-schema/tomogram.md)")
       ->required()
       ->check(CLI::ExistingFile);

@@ -125,7 +125,7 @@ const CommandRegistrar kRegistrar("import", [](CLI::App& app) {
   auto args = std::make_shared<ImportArgs>();
   auto* sub = app.add_subcommand("import", "Import capacitance exports (CSV/TSV) into a recording file");
   sub->footer("Import capacitance exports (one CSV/TSV file per plane, one frame per row, "
-                                 "pairs in the order (1,2),(1,3)..(E-1,E)) into a recording file");
+              "pairs in the order (1,2),(1,3)..(E-1,E)) into a recording file");
   sub->add_option("files", args->files, "Input files, one per plane")->required()->check(CLI::ExistingFile);
   sub->add_option("--sensor", args->sensor, "Sensor file (TOML, data-schema/sensor.md)")->required()
       ->check(CLI::ExistingFile);

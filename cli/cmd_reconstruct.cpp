@@ -95,7 +95,7 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
   auto a = std::make_shared<ReconstructArgs>();
   auto* sub = app.add_subcommand("reconstruct", "Drift-check a recording and reconstruct porosity tomograms");
   sub->footer("Validate the calibration of a recording and reconstruct porosity tomograms. "
-                                 "Exit code 0 = done, 3 = drift check failed (nothing written), 1 = error");
+              "Exit code 0 = done, 3 = drift check failed (nothing written), 1 = error");
   sub->add_option("recording", a->recording, "Recording (HDF5)")->required()->check(CLI::ExistingFile);
   sub->add_option("--sensitivity", a->sensitivity, "Sensitivity file from `ect sensitivity`")->required()
       ->check(CLI::ExistingFile);

@@ -119,7 +119,7 @@ const CommandRegistrar kRegistrar("sensitivity", [](CLI::App& app) {
   auto args = std::make_shared<SensitivityArgs>();
   auto* sub = app.add_subcommand("sensitivity", "Sensitivity matrix and capacitances of a sensor (FD solver)");
   sub->footer("Compute standing capacitances and the sensitivity matrix of a sensor file "
-                                 "with the finite-difference solver, and write them to HDF5");
+              "with the finite-difference solver, and write them to HDF5");
   sub->add_option("sensor", args->sensor, "Sensor file (TOML, see data-schema/sensor.md)")->required()
       ->check(CLI::ExistingFile);
   sub->add_option("-o,--output", args->output, "Output HDF5 file (data-schema/sensitivity.md); omit to only print");

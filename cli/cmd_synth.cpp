@@ -198,8 +198,8 @@ const CommandRegistrar kRegistrar("synth", [](CLI::App& app) {
   auto a = std::make_shared<SynthArgs>();
   auto* sub = app.add_subcommand("synth", "Synthetic twin-plane recording and its calibration recordings");
   sub->footer("Make a synthetic twin-plane recording (run.h5) and calibration recordings "
-                                 "(empty.h5, full.h5) with the finite-difference solver on rising bubbles, or "
-                                 "with --from-sim from a simulation file's porosity frames (+ truth.h5)");
+              "(empty.h5, full.h5) with the finite-difference solver on rising bubbles, or "
+              "with --from-sim from a simulation file's porosity frames (+ truth.h5)");
   sub->add_option("--sensor", a->sensor, "Sensor file (TOML)")->required()->check(CLI::ExistingFile);
   sub->add_option("-o,--output-dir", a->out_dir, "Output directory")->required();
   auto& o = a->opt;

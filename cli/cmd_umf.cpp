@@ -169,7 +169,7 @@ const CommandRegistrar kRegistrar("umf", [](CLI::App& app) {
   auto a = std::make_shared<UmfArgs>();
   auto* sub = app.add_subcommand("umf", "Minimum fluidisation velocity versus pressure; thesis series");
   sub->footer("Minimum fluidisation velocity (Ergun, Wen & Yu) versus pressure, the constant-excess-velocity "
-             "and k*u_mf series of thesis Tables 6.1/6.2 and the DPM series of Table 4.2 (u_mf + 0.177 m/s)");
+              "and k*u_mf series of thesis Tables 6.1/6.2 and the DPM series of Table 4.2 (u_mf + 0.177 m/s)");
   analysis::UmfSeriesOptions& o = a->options;
   Binder b(sub, "analysis::UmfSeriesOptions");
   std::vector<std::string> particle_names;  // the presets and custom (anything else is a usage error)

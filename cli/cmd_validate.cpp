@@ -64,7 +64,7 @@ const CommandRegistrar kRegistrar("validate", [](CLI::App& app) {
   auto a = std::make_shared<ValidateArgs>();
   auto* sub = app.add_subcommand("validate", "Drift check: packed bed at the start and end of a recording");
   sub->footer("Drift check: compare the packed-bed frames at the start and end of a run in normalised units, "
-      "prepared as `ect reconstruct` prepares it. Exit code 0 = pass, 3 = fail, 1 = error");
+              "prepared as `ect reconstruct` prepares it. Exit code 0 = pass, 3 = fail, 1 = error");
   sub->add_option("recording", a->recording, "Recording (HDF5) with packed-start and packed-end segments")
       ->required()->check(CLI::ExistingFile);
   sub->add_option("--calibration", a->calibration, "Calibration file (HDF5)")->required()->check(CLI::ExistingFile);
