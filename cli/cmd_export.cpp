@@ -93,8 +93,9 @@ int run_vtkhdf(const ExportArgs& a) {
 
 const CommandRegistrar kRegistrar("export", [](CLI::App& app) {
   auto args = std::make_shared<ExportArgs>();
-  auto* sub = app.add_subcommand("export", "Describe a tomogram for ParaView/VisIt (XDMF or VTKHDF beside the HDF5 "
-                                           "file, referencing its datasets)");
+  auto* sub = app.add_subcommand("export", "Describe a tomogram for ParaView/VisIt (XDMF or VTKHDF)");
+  sub->footer("Describe a tomogram for ParaView/VisIt (XDMF or VTKHDF beside the HDF5 file, "
+              "referencing its datasets)");
   sub->add_option("tomogram", args->tomogram, "Tomogram file (HDF5, data-schema/tomogram.md)")
       ->required()
       ->check(CLI::ExistingFile);

@@ -22,7 +22,7 @@ inline void add_figure_options(Binder& f, figures::FigureOptions& fig, bool pdf,
   f.scaled("--height-cm", fig.size.height, plot::kPointsPerCm, "size.height", "Picture height [cm]");
   f.value("--dpi", fig.size.dpi, "size.dpi", "PNG resolution [dots per inch]");
   if (heat_maps)
-    f.choice("--colour-map", fig.colour_map, plot::colour_map_from_string, "colour_map",
+    f.choice("--colour-map", fig.colour_map, plot::kColourMapNames, "colour_map",
              "Colour map of the heat maps: " + colour_map_names() + " (grey: gas white, solids black)");
   if (pdf) f.flag("--log-pdf", fig.log_pdf, "log_pdf", "Porosity PDFs on a log density axis");
 }

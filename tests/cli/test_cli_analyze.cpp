@@ -113,7 +113,10 @@ TEST(CliAnalyze, EachSubcommandsJsonEqualsTheLibraryCall) {
     const auto r = run("analyze " + name + " " + inputs() + " " + c.args + " --json -o " + out.string());
     ASSERT_EQ(r.code, 0) << name << ": " << r.err;
     json file = json::parse(slurp(out / "analysis.json"));
-    EXPECT_EQ(json::parse(r.out), file) << name;
+    json printed = json::parse(r.out);
+    EXPECT_EQ(printed["ok"], true) << name;  // the CLI's status on stdout (docs/cli.md), not in the file
+    printed.erase("ok");
+    EXPECT_EQ(printed, file) << name;
     ASSERT_TRUE(file.contains("files"));
     for (const auto& f : file["files"]) EXPECT_TRUE(fs::exists(f.get<std::string>())) << f;
     file.erase("files");
@@ -160,11 +163,24 @@ TEST(CliAnalyze, HelpOfEachSubcommandListsOnlyItsOwnOptions) {
   // Library defaults, including enum names.
   const ea::AnalyzeOptions d;
   const auto all = run("analyze all --help").out;
-  for (const std::string s : {"--bin-width FLOAT=0.01", "--rings INT=14", "--max-lag INT=50", "--peak-fit TEXT=parabolic ",
-                              "--peak-on TEXT=normalised ", "--region TEXT=plane ", "--segment-length INT=512",
-                              "--quantity TEXT=permittivity\n", "--non-finite TEXT=skip ", "--slice-s FLOAT=10", "--width-cm FLOAT=8.5", "--height-cm FLOAT=6.5",
-                              "--dpi FLOAT=300", "--colour-map TEXT=grey ",
-                              "--min-coefficient FLOAT=0.1"})
+  // Each shown with its check: the bound or the list of names (cli/options.hpp).
+  auto choices = [](const auto& table) {
+    std::string out;
+    for (const auto& [e, name] : table) out += (out.empty() ? "" : "|") + std::string(name);
+    return "TEXT:{" + out + "}";
+  };
+  for (const std::string s : {std::string("--bin-width FLOAT:> 0=0.01"), std::string("--rings INT:>= 1=14"),
+                              std::string("--max-lag INT:>= 1 frames=50"),
+                              "--peak-fit " + choices(ea::kPeakFitNames) + "=parabolic",
+                              "--peak-on " + choices(ea::kCcfKindNames) + "=normalised",
+                              "--region " + choices(ea::kCcfRegionNames) + "=plane",
+                              std::string("--segment-length INT:>= 8 frames=512"),
+                              "--quantity " + choices(ea::kQuantityNames) + "=permittivity",
+                              "--non-finite " + choices(ea::kNonFinitePolicyNames) + "=skip",
+                              std::string("--slice-s FLOAT=10"), std::string("--width-cm FLOAT=8.5"),
+                              std::string("--height-cm FLOAT=6.5"), std::string("--dpi FLOAT=300"),
+                              "--colour-map " + choices(ect::plot::kColourMapNames) + "=grey",
+                              std::string("--min-coefficient FLOAT=0.1")})
     EXPECT_NE(all.find(s), std::string::npos) << s << "\n" << all;
   EXPECT_EQ(ea::to_string(d.peak_fit), "parabolic");
   EXPECT_EQ(d.bin_width, 0.01);
@@ -175,9 +191,6 @@ TEST(BadInputCliAnalyze, BadValuesLeaveNoOutputFolder) {
   const std::string o = " -o " + out.string();
   // Checked by the library: exit 1, one line naming the field.
   const std::vector<std::pair<std::string, std::string>> library_checks = {
-      {"pdf " + inputs() + " --bin-width 0", "bin_width = 0 violates > 0"},
-      {"radial " + inputs() + " --rings 0", "rings = 0 violates >= 1"},
-      {"spectrum " + inputs() + " --segment-length 4", "segment_length = 4"},
       {"all " + inputs() + " --slice-s 0", "slice_s = 0"},
       {"all " + inputs() + " --window 30-90", "window = '30-90'"},
       {"all " + inputs() + " --window 30:90", "contains no frame"},
@@ -188,13 +201,6 @@ TEST(BadInputCliAnalyze, BadValuesLeaveNoOutputFolder) {
       {"velocity " + inputs(), "plane spacing"},
       {"velocity " + inputs() + " --plane-spacing-m 0.05 --sliding-s 0.5", "sliding_length = 50"},
       {"velocity " + inputs() + " --plane-spacing-m 0.05 --lower-plane P2 --upper-plane P2", "upper_plane = P2"},
-      // Enum names are converted by the library while parsing (cli/options.hpp), as in
-      // every other command: the message names the field and the allowed names.
-      {"velocity " + inputs() + " --peak-fit cubic", "peak_fit = 'cubic' is not one of parabolic|gaussian"},
-      {"velocity " + inputs() + " --peak-fit 0", "peak_fit = '0' is not one of"},
-      {"velocity " + inputs() + " --region ring2", "region = 'ring2' is not one of plane|ring|pixel"},
-      {"spectrum " + inputs() + " --quantity density", "quantity = 'density'"},
-      {"pdf " + inputs() + " --non-finite ignore", "non_finite = 'ignore'"},
   };
   for (const auto& [args, text] : library_checks) {
     const auto r = run("analyze " + args + o);
@@ -207,6 +213,16 @@ TEST(BadInputCliAnalyze, BadValuesLeaveNoOutputFolder) {
   // this one's, a number option needs a number.
   const std::vector<std::pair<std::string, std::string>> usage = {
       {"all " + inputs() + " --frame-s soon", "--frame-s"},
+      // Bounds and enum names are checked while parsing (cli/options.hpp), in the option's
+      // own name: the message names the option, the value and the bound or the allowed names.
+      {"pdf " + inputs() + " --bin-width 0", "--bin-width 0 must be > 0"},
+      {"radial " + inputs() + " --rings 0", "--rings 0 must be >= 1"},
+      {"spectrum " + inputs() + " --segment-length 4", "--segment-length 4 must be >= 8 frames"},
+      {"velocity " + inputs() + " --peak-fit cubic", "--peak-fit 'cubic' is not one of parabolic|gaussian"},
+      {"velocity " + inputs() + " --peak-fit 0", "--peak-fit '0' is not one of"},
+      {"velocity " + inputs() + " --region ring2", "--region 'ring2' is not one of plane|ring|pixel"},
+      {"spectrum " + inputs() + " --quantity density", "--quantity 'density'"},
+      {"pdf " + inputs() + " --non-finite ignore", "--non-finite 'ignore'"},
       {"pdf " + inputs() + " --max-lag 3", ""},
       {"fluctuation " + inputs() + " --bin-width 0.02", ""},
       {"spectrum " + inputs() + " --frame-s 1", ""},
