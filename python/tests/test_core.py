@@ -68,9 +68,13 @@ def test_reconstruct_equals_the_cli(core, sensor, files, tmp_path, cli_args, kwa
         assert np.all(np.isnan(k[:, ~mask]))
         ok = plane.frame_flags == 0  # flagged frames are NaN in the file
         assert ok.sum() > 0.9 * ok.size
-        # The file holds float32(K_EN): the bindings' K_EN rounds to exactly those values...
-        diff = np.abs(k[ok][:, mask].astype(np.float32) - plane.permittivity[ok][:, mask])
-        assert diff.max() <= 1e-12, (name, diff.max())
+        # The file holds float32(K_EN): the bindings' K_EN rounds to those values, to the last
+        # float32 bit (the CLI multiplies blocks of 256 frames through OpenBLAS, the bindings all
+        # frames at once; a double result a few ulp apart can round to the neighbouring float32)...
+        stored = plane.permittivity[ok][:, mask]
+        diff = np.abs(k[ok][:, mask].astype(np.float32) - stored)
+        assert np.all(diff <= np.spacing(np.abs(stored))), (name, diff.max())
+        assert np.mean(diff > 0) < 1e-4, (name, np.mean(diff > 0))
         # ... and lies within float32 rounding of them.
         np.testing.assert_allclose(k[ok][:, mask], plane.permittivity[ok][:, mask], rtol=1e-7, atol=1e-7)
         # The concentration model on those float32 images gives the file's porosity.

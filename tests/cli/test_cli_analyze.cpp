@@ -18,6 +18,7 @@
 #include "../analysis/twin_plane.hpp"
 #include "ect/analysis/analyze.hpp"
 #include "ect/geometry/sensor.hpp"
+#include "ect/plot/heatmap.hpp"
 #include "ect/io/tomogram_file.hpp"
 #include "support/support.hpp"
 
