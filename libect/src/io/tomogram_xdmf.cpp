@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "ect/core/xml.hpp"
 #include "ect/core/error.hpp"
 #include "ect/geometry/pixel_grid.hpp"
 #include "ect/io/tomogram_file.hpp"
@@ -26,19 +27,6 @@ std::string num(double v) {
   return buf;
 }
 
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 }  // namespace
 

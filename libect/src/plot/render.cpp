@@ -13,6 +13,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "ect/core/xml.hpp"
 #include "ect/core/error.hpp"
 
 namespace ect::plot {
@@ -150,17 +151,6 @@ namespace {
 // SVG <text> elements recorded while render_svg draws (one picture at a time per thread).
 thread_local std::vector<std::string>* g_svg_text = nullptr;
 
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  return out;
-}
 
 std::string fixed(double v) {
   char buf[32];
