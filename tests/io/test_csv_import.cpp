@@ -9,10 +9,12 @@
 #include "ect/io/importer.hpp"
 #include "ect/io/recording_file.hpp"
 #include "io_test_util.hpp"
+#include "support/expect_error.hpp"
 
 using namespace ect;
 using namespace ect::io;
 using namespace ect::io::test;
+using ect::test::expect_error;
 
 namespace {
 
@@ -44,15 +46,6 @@ ImportOptions opts(CapacitanceUnit unit = CapacitanceUnit::kFemtofarad) {
   return o;
 }
 
-void expect_error(const std::function<void()>& f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const Error& e) {
-    const std::string msg = e.what();
-    for (const auto& n : needles) EXPECT_NE(msg.find(n), std::string::npos) << "'" << n << "' not in: " << msg;
-  }
-}
 
 }  // namespace
 

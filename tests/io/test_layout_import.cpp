@@ -13,10 +13,12 @@
 #include "ect/io/importer.hpp"
 #include "ect/io/layout_importer.hpp"
 #include "io_test_util.hpp"
+#include "support/expect_error.hpp"
 
 using namespace ect;
 using namespace ect::io;
 using namespace ect::io::test;
+using ect::test::expect_error;
 
 namespace {
 
@@ -34,15 +36,6 @@ std::string with_comma(double v) {
   return s;
 }
 
-void expect_error(const std::function<void()>& f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const Error& e) {
-    const std::string msg = e.what();
-    for (const auto& n : needles) EXPECT_NE(msg.find(n), std::string::npos) << "'" << n << "' not in: " << msg;
-  }
-}
 
 // Shape A: a vendor block of metadata lines, then "Frame;Time [s];P1 1-2;..;P1 11-12;P2 1-2;..;Status",
 // values in farads with decimal commas, both planes in one row.

@@ -24,12 +24,7 @@ fs::path out_dir() {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string slurp(const fs::path& p) { return ect::test::read_text(p); }
 
 ep::LineChart two_series_chart() {
   ep::LineChart c;

@@ -36,12 +36,7 @@ fs::path out_dir() {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string slurp(const fs::path& p) { return ect::test::read_text(p); }
 
 // "#rrggbb" of a colour, 8 bits per channel.
 std::string hex(const ep::Colour& c) {

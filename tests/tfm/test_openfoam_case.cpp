@@ -14,6 +14,7 @@
 #include "ect/sim/tfm/openfoam_case.hpp"
 #include "ect/sim/tfm/scene.hpp"
 #include "ect/sim/tfm/solver.hpp"
+#include "support/expect_error.hpp"
 
 using namespace ect::sim::tfm;
 namespace fs = std::filesystem;
@@ -40,15 +41,7 @@ TfmScene preset(TfmPreset p) {
   return make_tfm_scene(o);
 }
 
-template <class E = ect::Error, class F>
-void expect_error(F f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception";
-  } catch (const E& e) {
-    for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what() << " / " << n;
-  }
-}
+using ect::test::expect_error;
 
 }  // namespace
 
