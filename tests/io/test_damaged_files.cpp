@@ -342,3 +342,45 @@ TEST(BadInputDamagedFile, FreshFileHasNoChecksumWarning) {
     EXPECT_EQ(w.find("superblock"), std::string::npos) << w;
   }
 }
+
+// A changed byte of the 8-byte HDF5 signature used to be reported as "cannot open as
+// HDF5", as for a file of another kind (seen once in CI, where the corpus drew byte 3).
+TEST(BadInputDamagedFile, ChangedSignatureByteIsDamagedForeignFileIsNot) {
+  ScratchDir dir;
+  const std::string path = dir.path("r.h5");
+  write_recording(path, make_recording(small_sensor(), 16, 2));
+  const std::string original = read_bytes(path);
+  for (int pos = 0; pos < 8; ++pos) {
+    std::string bytes = original;
+    bytes[static_cast<std::size_t>(pos)] ^= 0x40;
+    write_bytes(path, bytes);
+    SCOPED_TRACE("signature byte " + std::to_string(pos));
+    try {
+      (void)read_recording(path);
+      ADD_FAILURE() << "a changed signature was accepted";
+    } catch (const DamagedFileError& e) {
+      EXPECT_NE(std::string(e.what()).find("file " + path + " is damaged: the HDF5 signature"), std::string::npos)
+          << e.what();
+    }
+    // HDF5 cannot open it: the checker throws the same error (check.hpp).
+    EXPECT_THROW((void)check_file(path), DamagedFileError);
+  }
+  write_bytes(path, "time,c1\n0,1\n");
+  try {
+    (void)read_recording(path);
+    ADD_FAILURE() << "a text file was read as a recording";
+  } catch (const DamagedFileError& e) {
+    ADD_FAILURE() << "a foreign file reported as damaged: " << e.what();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot open as HDF5"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(
+      {
+        try {
+          (void)check_file(path);
+        } catch (const DamagedFileError&) {
+          ADD_FAILURE() << "the checker calls a foreign file damaged";
+        }
+      },
+      DataError);
+}

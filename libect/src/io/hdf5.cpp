@@ -91,12 +91,20 @@ std::string write_reason() {
   return r.empty() ? "" : " (" + escape_controls(r) + ")";
 }
 
-// True if the file starts with the HDF5 signature (libect never writes a user block).
-bool has_hdf5_signature(const std::string& path) {
+enum class Signature { kIntact, kChanged, kAbsent };
+
+// The file's first 8 bytes against the HDF5 signature (libect never writes a user
+// block). Up to two changed bytes count as a damaged HDF5 file rather than a file of
+// another kind: a foreign file (CSV, PNG, text) matches at most one or two bytes.
+Signature hdf5_signature(const std::string& path) {
+  static constexpr char kSig[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
   std::ifstream in(path, std::ios::binary);
   char sig[8] = {};
   in.read(sig, 8);
-  return in.gcount() == 8 && std::memcmp(sig, "\x89HDF\r\n\x1a\n", 8) == 0;
+  if (in.gcount() != 8) return Signature::kAbsent;
+  int same = 0;
+  for (int i = 0; i < 8; ++i) same += sig[i] == kSig[i];
+  return same == 8 ? Signature::kIntact : same >= 6 ? Signature::kChanged : Signature::kAbsent;
 }
 
 // Files whose close failed (disk full) stay in HDF5's identifier table, and the
@@ -149,7 +157,7 @@ std::string escape_controls(const std::string& text) {
   return out;
 }
 
-void throw_damaged(const std::string& file, const std::string& what) {
+[[noreturn]] void throw_damaged(const std::string& file, const std::string& what) {
   const StackText st = stack_text();
   const std::string hdf5 = st.innermost.empty() ? "" : " (HDF5: " + escape_controls(st.innermost) + ")";
   throw DamagedFileError("file " + file + " is damaged: " + what + hdf5);
@@ -697,7 +705,11 @@ Node open_file(const std::string& path) {
   if (std::filesystem::is_directory(path, ec)) throw DataError("file " + path + ": is a directory");
   Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   if (!f.valid()) {
-    if (has_hdf5_signature(path)) throw_damaged(path, "cannot open as HDF5");
+    switch (hdf5_signature(path)) {
+      case Signature::kIntact: throw_damaged(path, "cannot open as HDF5");
+      case Signature::kChanged: throw_damaged(path, "the HDF5 signature (bytes 0-7) is changed");
+      case Signature::kAbsent: break;
+    }
     throw DataError("file " + path + ": cannot open as HDF5 (truncated or corrupt?)");
   }
   return Node(std::move(f), path, "/");
