@@ -79,6 +79,9 @@ InterruptScope::InterruptScope(std::vector<std::string> dirs, std::string output
   sigemptyset(&w.set);
   sigaddset(&w.set, SIGINT);
   sigaddset(&w.set, SIGTERM);
+  // SIGUSR1 only wakes the watcher when the scope ends (else the join waits for the tick:
+  // up to 100 ms added to every command).
+  sigaddset(&w.set, SIGUSR1);
   // Blocked here, before the library starts any thread (OpenMP): every later thread inherits
   // the mask, so only the watcher receives the signals, and it may call any function.
   pthread_sigmask(SIG_BLOCK, &w.set, &w.old_mask);
@@ -86,7 +89,7 @@ InterruptScope::InterruptScope(std::vector<std::string> dirs, std::string output
     const timespec tick{0, 100'000'000};  // how often the watcher looks at `stop`
     while (!w.stop.load()) {
       const int sig = sigtimedwait(&w.set, nullptr, &tick);
-      if (sig <= 0) continue;
+      if (sig <= 0 || sig == SIGUSR1) continue;
       clean_up(w);
       std::fprintf(stderr, "%s: interrupted; partial outputs removed\n", g_command_name.c_str());
       std::fflush(stderr);
@@ -108,6 +111,7 @@ void clean_up(const InterruptScope::Watcher& w) {
 InterruptScope::~InterruptScope() {
   if (watcher_) {
     watcher_->stop = true;
+    pthread_kill(watcher_->thread.native_handle(), SIGUSR1);
     watcher_->thread.join();
     if (std::uncaught_exceptions() > watcher_->exceptions) clean_up(*watcher_);  // left by an error
     pthread_sigmask(SIG_SETMASK, &watcher_->old_mask, nullptr);

@@ -194,6 +194,8 @@ SyntheticRun make_synthetic_run(const geometry::Sensor& sensor, const SyntheticR
                       {"ramp", frame_of(opt.packed_start_s), frame_of(t_bub0)},
                       {data::kSegmentAnalysis, frame_of(t_bub0), frame_of(t_bub1)},
                       {data::kSegmentPackedEnd, frame_of(t_bub1), nf}};
+  // A zero-length ramp (ramp_s = 0) has no frames: no segment, rather than an empty one.
+  std::erase_if(out.run.segments, [](const data::Segment& s) { return s.size() <= 0 && s.name == "ramp"; });
 
   Eigen::VectorXd c(npair);
   std::size_t first_bubble = 0;

@@ -154,3 +154,16 @@ TEST(BadInputSyntheticRun, InvalidOptionsAreRejected) {
   o.planes = {"P1", "P9"};
   EXPECT_THROW(sim::make_synthetic_run(pvc(), o), OptionError);
 }
+
+// ramp_s = 0 (a bubbling bed from the first unpacked frame) used to leave an empty
+// "ramp" segment, which the recording's own validation refuses.
+TEST(UnitSyntheticRun, NoRampLeavesNoEmptySegment) {
+  auto o = short_options();
+  o.ramp_s = 0.0;
+  o.bubbling_s = 1.0;
+  o.bubble_shapes = 1;
+  const auto r = sim::make_synthetic_run(pvc(), o);
+  EXPECT_NO_THROW(r.run.validate("synthetic run"));
+  EXPECT_FALSE(r.run.has_segment("ramp"));
+  EXPECT_EQ(r.run.segment(data::kSegmentAnalysis).begin, r.run.segment(data::kSegmentPackedStart).end);
+}

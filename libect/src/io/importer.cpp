@@ -1,6 +1,7 @@
 #include "ect/io/importer.hpp"
 
 #include <algorithm>
+#include <exception>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -103,11 +104,29 @@ data::Recording import_recording(const std::vector<std::string>& files, const st
   const auto importer = find_importer(options.importer);
   ImportOptions opts = options;
   opts.pair_count = sensor.pair_count();
+  // One file per plane: the files are parsed (and hashed) concurrently, one thread each.
+  // The first error in file order is the one reported, as in a serial read.
+  const long nfile = static_cast<long>(files.size());
+  std::vector<ImportedPlane> read(files.size());
+  std::vector<std::string> hashes(files.size());
+  std::vector<std::exception_ptr> failure(files.size());
+#pragma omp parallel for schedule(dynamic, 1) if (nfile > 1)
+  for (long i = 0; i < nfile; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    try {
+      read[k] = importer->read(files[k], opts);
+      hashes[k] = sha256_file_hex(files[k]);
+    } catch (...) {
+      failure[k] = std::current_exception();
+    }
+  }
+  for (const auto& f : failure)
+    if (f) std::rethrow_exception(f);
   std::vector<std::pair<std::string, ImportedPlane>> planes;
   std::string sources;
   for (std::size_t i = 0; i < files.size(); ++i) {
-    planes.emplace_back(names[i], importer->read(files[i], opts));
-    sources += (sources.empty() ? "" : ", ") + files[i] + " (sha256 " + sha256_file_hex(files[i]) + ")";
+    planes.emplace_back(names[i], std::move(read[i]));
+    sources += (sources.empty() ? "" : ", ") + files[i] + " (sha256 " + hashes[i] + ")";
   }
   std::string what = "importer " + importer->name() + ", units " + to_string(options.unit);
   std::vector<std::string> ignored;

@@ -3,6 +3,8 @@
 // Frames are processed in column blocks of `block_frames`; the block partition
 // does not depend on the thread count and every product inside a block runs on
 // one thread (GemmPlan), so the result is bitwise independent of `threads`.
+#include <type_traits>
+#include <cstdint>
 #include <omp.h>
 
 #include <algorithm>
@@ -33,12 +35,15 @@ double column_norm(const T* x, Index m) {
   return std::sqrt(s);
 }
 
-// Branch-free, so that the compiler vectorises it (NaN counts as in range).
+// Branch-free, so that the compiler vectorises it (NaN counts as in range). The counter
+// has the element's width (int32 lanes for float: 16 per AVX-512 vector, not 8 of int64);
+// a column has far fewer than 2^31 pixels.
 template <class T>
 long count_out_of_range(const T* x, Index n) {
-  long c = 0;
-  for (Index i = 0; i < n; ++i) c += static_cast<long>((x[i] < T(0)) | (x[i] > T(1)));
-  return c;
+  using Count = std::conditional_t<sizeof(T) == 4, std::int32_t, std::int64_t>;
+  Count c = 0;
+  for (Index i = 0; i < n; ++i) c += static_cast<Count>((x[i] < T(0)) | (x[i] > T(1)));
+  return static_cast<long>(c);
 }
 
 // y = x (converted to Out); returns the out-of-range count of x in the same pass.
@@ -289,8 +294,13 @@ ReconstructionSummary reconstruct_into(const Reconstructor::Impl& d, const Eigen
   }
   w.finite.resize(static_cast<std::size_t>(frames));
   for (Index f = 0; f < frames; ++f) {
+    // Branch-free test first (v - v is 0 for finite v, NaN for NaN and inf), which the
+    // compiler vectorises; the element-wise search only for a frame that fails it.
+    const double* col = cn.data() + f * cn.outerStride();
+    int bad = 0;
+    for (Index i = 0; i < d.m; ++i) bad |= static_cast<int>(!(col[i] - col[i] == 0.0));
     bool ok = true;
-    for (Index i = 0; i < d.m && ok; ++i) {
+    for (Index i = 0; i < d.m && ok && bad; ++i) {
       if (!std::isfinite(cn(i, f))) {
         ok = false;
         if (o.nonfinite == NonFinitePolicy::kReject)

@@ -90,7 +90,8 @@ class CapacitanceImporter {
   virtual std::string name() const = 0;
   virtual std::string description() const = 0;
   // Reads one file. Throws ect::DataError naming file, line and column for
-  // unparsable or non-finite numbers and wrong column counts.
+  // unparsable or non-finite numbers and wrong column counts. Called concurrently for
+  // the files of one import (one thread per file): must not modify shared state.
   virtual ImportedPlane read(const std::string& path, const ImportOptions& options) const = 0;
 };
 
