@@ -197,6 +197,33 @@ TEST(UnitSensitivityFile, RoundTripIsBitExactAndRebuildsSensor) {
   EXPECT_EQ(s.packing_fraction, sensor.packing_fraction);
 }
 
+// An extrapolated matrix stores its error estimate; a single build stores none (NaN).
+TEST(UnitSensitivityFile, ExtrapolatedErrorEstimateRoundTrips) {
+  ScratchDir dir;
+  const auto sensor = thesis_sensor();
+  auto m = make_sensitivity(sensor);
+  write_sensitivity(dir.path("single.h5"), m);
+  const auto single = read_sensitivity(dir.path("single.h5"));
+  EXPECT_FALSE(single.resolution.extrapolated);
+  EXPECT_TRUE(std::isnan(single.resolution.estimated_error()));
+  EXPECT_EQ(h5::open_file(dir.path("single.h5")).open_group("solver").attr_string("mode"), "single");
+
+  m.resolution.extrapolated = true;
+  m.resolution.base_spacing_m = 14e-3;
+  m.resolution.pair_error_empty = Eigen::VectorXd::LinSpaced(m.pair_count(), 1e-5, 4e-4);
+  m.resolution.pair_error_full = Eigen::VectorXd::LinSpaced(m.pair_count(), 2e-5, 8.9e-4);
+  write_sensitivity(dir.path("x.h5"), m);
+  const auto back = read_sensitivity(dir.path("x.h5"));
+  EXPECT_TRUE(back.resolution.extrapolated);
+  EXPECT_EQ(back.resolution.base_spacing_m, 14e-3);
+  EXPECT_TRUE(bit_equal(back.resolution.pair_error_empty, m.resolution.pair_error_empty));
+  EXPECT_TRUE(bit_equal(back.resolution.pair_error_full, m.resolution.pair_error_full));
+  EXPECT_EQ(back.resolution.estimated_error(), 8.9e-4);
+  const h5::Node solver = h5::open_file(dir.path("x.h5")).open_group("solver");
+  EXPECT_EQ(solver.attr_string("mode"), "extrapolated");
+  EXPECT_EQ(solver.attr_double("estimated_error"), 8.9e-4);
+}
+
 TEST(UnitSensitivityFile, LayoutIsRowMajorPairsByPixels) {
   ScratchDir dir;
   const auto sensor = thesis_sensor();

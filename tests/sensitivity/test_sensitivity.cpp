@@ -185,6 +185,10 @@ TEST(VerificationExtrapolated, EstimateBoundsTheErrorAgainstTheFemReference) {
   RecordProperty("max_error_vs_fem", std::to_string(worst));
   EXPECT_LE(worst, xs.estimated_error);
   EXPECT_LE(worst, opt.extrapolation.accuracy);
+  // The matrix carries the estimate (stored in the sensitivity file).
+  EXPECT_TRUE(s.resolution.extrapolated);
+  EXPECT_EQ(s.resolution.estimated_error(), xs.estimated_error);
+  EXPECT_EQ(s.resolution.base_spacing_m, xs.base_spacing_m);
   EXPECT_LT(worst, 0.1 * xs.correction);
   // The map is formed from the extrapolated values like a single build.
   geometry::PixelGrid grid(sensor);

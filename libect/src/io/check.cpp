@@ -409,6 +409,9 @@ void summarise_sensitivity(const std::string& path, CheckReport& r) {
   m.grid_size = s.sensor.grid_size;
   const geometry::PixelGrid grid(s.sensor);
   m.mask_pixels = grid.mask_count();
+  m.solver_mode = s.resolution.extrapolated ? "extrapolated" : "single";
+  m.solver_spacing_m = s.resolution.spacing_m / std::max(1, s.resolution.refinement);
+  m.estimated_error = s.resolution.estimated_error();
   if (s.sensor.source_sha256.empty()) r.warnings.push_back("/sensor: empty source_sha256 (sensor built in code)");
 }
 
@@ -698,6 +701,9 @@ nlohmann::json to_json(const CheckReport& r) {
             {"mask_pixels", m.mask_pixels},
             {"nonfinite_values", m.nonfinite_values},
             {"flagged_frames", m.flagged_frames},
+            {"solver_mode", m.solver_mode},
+            {"solver_spacing_m", m.solver_spacing_m},
+            {"estimated_error", std::isfinite(m.estimated_error) ? nlohmann::json(m.estimated_error) : nlohmann::json()},
             {"model", m.model},
             {"scene_hash", m.scene_hash},
             {"cells", m.cells},
@@ -720,6 +726,14 @@ std::string to_text(const CheckReport& r) {
   if (m.electrode_count > 0) os << "  " << m.electrode_count << " electrodes, " << m.pair_count << " pairs\n";
   if (!m.planes.empty()) os << "  planes " << join(m.planes, ", ") << "\n";
   if (m.grid_size > 0) os << "  image " << m.grid_size << "x" << m.grid_size << ", " << m.mask_pixels << " pixels in the mask\n";
+  if (!m.solver_mode.empty()) {
+    std::ostringstream line;
+    line.precision(3);
+    line << "  FD solve " << m.solver_mode << ", spacing " << m.solver_spacing_m * 1e3 << " mm";
+    if (std::isfinite(m.estimated_error)) line << ", estimated capacitance error " << 100 * m.estimated_error << " %";
+    os << line.str();
+    os << "\n";
+  }
   if (m.frames > 0)
     os << "  " << m.frames << " frames at " << m.frame_rate_hz << " Hz, spanning " << m.duration_s << " s\n";
   for (const auto& s : m.segments) os << "  segment " << s.name << " [" << s.begin << ", " << s.end << ")\n";

@@ -95,6 +95,14 @@ void write_sensitivity(const std::string& path, const data::SensitivityMatrix& s
     solver.set_attr_int64("nodes", s.resolution.nodes);
     solver.set_attr_int64("radial_nodes", s.resolution.radial_nodes);
     solver.set_attr_int64("angular_nodes", s.resolution.angular_nodes);
+    const auto& r = s.resolution;
+    solver.set_attr("mode", std::string(r.extrapolated ? "extrapolated" : "single"));
+    if (r.extrapolated) {
+      solver.set_attr("base_spacing_m", r.base_spacing_m);
+      solver.set_attr("estimated_error", r.estimated_error());
+      solver.write_dataset("pair_error_empty", r.pair_error_empty.data(), {hsize_t(m)}).set_attr("units", std::string("1"));
+      solver.write_dataset("pair_error_full", r.pair_error_full.data(), {hsize_t(m)}).set_attr("units", std::string("1"));
+    }
   });
 }
 
@@ -147,6 +155,23 @@ data::SensitivityMatrix read_sensitivity(const std::string& path) {
   s.resolution.nodes = static_cast<long>(solver.attr_int("nodes"));
   s.resolution.radial_nodes = static_cast<long>(solver.attr_int("radial_nodes"));
   s.resolution.angular_nodes = static_cast<long>(solver.attr_int("angular_nodes"));
+  // Files written before the extrapolated mode have no "mode": single builds.
+  const std::string mode = solver.has_attr("mode") ? solver.attr_string("mode") : std::string("single");
+  if (mode != "single" && mode != "extrapolated")
+    throw DataError("file " + path + ": /solver: mode = '" + mode + "' violates one of single, extrapolated");
+  if (mode == "extrapolated") {
+    s.resolution.extrapolated = true;
+    s.resolution.base_spacing_m = solver.attr_double("base_spacing_m");
+    s.resolution.pair_error_empty = read_vector(solver, "pair_error_empty", m, "pairs");
+    s.resolution.pair_error_full = read_vector(solver, "pair_error_full", m, "pairs");
+    for (const auto* v : {&s.resolution.pair_error_empty, &s.resolution.pair_error_full})
+      for (Eigen::Index i = 0; i < v->size(); ++i)
+        if (!((*v)[i] >= 0.0))
+          throw DataError("file " + path + ": /solver/" + (v == &s.resolution.pair_error_empty ? "pair_error_empty"
+                                                                                             : "pair_error_full") +
+                          ": pair index " + std::to_string(i) + " = " + ect::detail::to_text((*v)[i]) +
+                          " violates >= 0 (a relative error estimate)");
+  }
   return s;
 }
 

@@ -182,6 +182,10 @@ data::SensitivityMatrix build_extrapolated(const geometry::Sensor& sensor, const
     if (xs.accuracy_met || round == xo.max_rounds) break;
     base *= std::clamp(0.9 * std::cbrt(xo.accuracy / xs.estimated_error), 0.5, 0.95);
   }
+  out.resolution.extrapolated = true;
+  out.resolution.base_spacing_m = xs.base_spacing_m;
+  out.resolution.pair_error_empty = xs.pair_error_empty;
+  out.resolution.pair_error_full = xs.pair_error_full;
   // The finest level's timings and solver figures, with the linearity figures of the extrapolated map.
   normalise(geometry::PixelGrid(sensor), options.rim, out, &finest);
   if (progress) progress(1.0, "done");

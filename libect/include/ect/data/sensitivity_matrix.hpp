@@ -17,6 +17,9 @@
 // that the masked pixels tile the whole cross-section. Rows = pairs in sensor pair order, columns = all n*n
 // pixels in flat order p = row*n + col.
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <string>
 
 #include "ect/geometry/sensor.hpp"
@@ -24,13 +27,31 @@
 namespace ect::data {
 
 // Finite-difference resolution that produced a result (stored as provenance).
+// An extrapolated result (sensitivity.hpp, ExtrapolationOptions) names its finest level here
+// and carries its own error estimate, so that a file says how accurate it is.
 struct SolverResolution {
   double spacing_m = 0.0;  // nominal grid spacing at the electrode radius [m]
   int refinement = 1;      // integer refinement factor applied to every segment count
   long nodes = 0;          // total grid nodes
   long radial_nodes = 0;
   long angular_nodes = 0;
+  bool extrapolated = false;  // Richardson extrapolation of three nested meshes
+  double base_spacing_m = 0.0;  // H of the coarsest level [m] (extrapolated only)
+  // Estimated relative capacitance error per pair (sensor pair order), empty and full
+  // sensor: |C* - C2| / |C*| (sensitivity.hpp); empty vectors for a single build, which
+  // has no estimate of its own.
+  Eigen::VectorXd pair_error_empty, pair_error_full;
+  // Largest of the two vectors; NaN without an estimate.
+  double estimated_error() const;
 };
+
+inline double SolverResolution::estimated_error() const {
+  if (pair_error_empty.size() == 0 && pair_error_full.size() == 0) return std::numeric_limits<double>::quiet_NaN();
+  double e = 0.0;
+  for (const auto* v : {&pair_error_empty, &pair_error_full})
+    for (Eigen::Index i = 0; i < v->size(); ++i) e = std::max(e, (*v)[i]);
+  return e;
+}
 
 struct SensitivityMatrix {
   geometry::Sensor sensor;   // including source file name and SHA-256

@@ -8,6 +8,7 @@
 // outside the mask must be NaN, parameters must be valid JSON; simulation files: the
 // reader's field, series and particle checks, scene hash and summary JSON).
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,12 @@ struct CheckSummary {
   int mask_pixels = 0;
   long nonfinite_values = 0;          // NaN/inf in data (tomograms: inside the mask only)
   long flagged_frames = 0;            // tomograms: frames with non-zero frame_flags, all planes
+  // Sensitivity files: the FD solve ("single" or "extrapolated"; spacing / refinement of the
+  // (finest) mesh [m]) and,
+  // for extrapolated files, the stored estimate of the relative capacitance error (else NaN).
+  std::string solver_mode;
+  double solver_spacing_m = 0.0;
+  double estimated_error = std::numeric_limits<double>::quiet_NaN();
   // Simulation files (frames, frame_rate_hz = 1 / frame_interval_s and duration_s above
   // describe the porosity frames).
   std::string model;                  // "dpm" | "tfm"
