@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <thread>
 
 #include "ect/core/error.hpp"
 #include "ect/version.hpp"
@@ -137,19 +139,40 @@ data::SensitivityMatrix build_extrapolated(const geometry::Sensor& sensor, const
   for (int round = 1; round <= xo.max_rounds; ++round) {
     std::array<data::SensitivityMatrix, 3> lv;
     constexpr std::array<int, 3> kRefinement{1, 2, 4};
-    for (int k = 0; k < 3; ++k) {
-      if (progress) progress((round - 1 + k / 3.0) / xo.max_rounds, "extrapolation level");
+    std::array<SensitivitySummary, 3> level_summary;
+    const auto build_level = [&](int k) {
       const auto tl = Clock::now();
       forward::MeshOptions mesh = options.mesh;
       mesh.spacing_m = base;
       mesh.refinement = kRefinement[k];
       forward::ForwardSolver solver(sensor, mesh);
-      SensitivitySummary level_summary;
-      lv[k] = build_sensitivity(solver, &level_summary, {}, options.rim);
+      lv[k] = build_sensitivity(solver, &level_summary[k], {}, options.rim);
       xs.level_nodes[k] = lv[k].resolution.nodes;
       xs.level_seconds[k] = seconds_since(tl);
-      if (k == 2) finest = level_summary;
+    };
+    // The finest level (about 3/4 of the work) on this thread, the two coarse ones on
+    // another meanwhile: they fill the gaps of the finest level's serial stages (mesh,
+    // pattern, pixel weights). Each level is computed as alone (thread count invariant),
+    // so the result does not depend on the overlap.
+    if (progress) progress((round - 1) / static_cast<double>(xo.max_rounds), "extrapolation levels");
+    std::exception_ptr coarse_failure;
+    std::thread coarse([&] {
+      try {
+        build_level(0);
+        build_level(1);
+      } catch (...) {
+        coarse_failure = std::current_exception();
+      }
+    });
+    try {
+      build_level(2);
+    } catch (...) {
+      coarse.join();
+      throw;
     }
+    coarse.join();
+    if (coarse_failure) std::rethrow_exception(coarse_failure);
+    finest = level_summary[2];
     const auto& w = kRichardsonWeights;
     out = lv[2];
     out.c_empty = w[0] * lv[0].c_empty + w[1] * lv[1].c_empty + w[2] * lv[2].c_empty;

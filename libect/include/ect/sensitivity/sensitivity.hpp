@@ -94,7 +94,8 @@ struct SensitivitySummary {
 
 // Progress callback: overall fraction done in [0, 1] and a stage name: "mesh", "factorisation
 // (empty + full)" (moves as each of the two maps is factorised and solved), "field products",
-// "rim attribution", "pairs" (per pair), "done".
+// "rim attribution", "pairs" (per pair), "done"; the extrapolated mode reports "extrapolation
+// levels" at the start of each round (its three levels are built concurrently) and "done".
 using ProgressFn = std::function<void(double, const char*)>;
 
 // Solves the empty and the full sensor and integrates the field products per pixel; with
