@@ -244,6 +244,29 @@ TEST(VerificationExtrapolated, RoundsShrinkTheSpacingUntilTheTargetIsMet) {
   EXPECT_GT(more.extrapolation.level_nodes[2], one.extrapolation.level_nodes[2]);
 }
 
+// The three levels are built concurrently; the result is the Richardson combination of the
+// same three levels built one after the other (1/21, -12/21, 32/21 on H, H/2, H/4), bit for bit.
+TEST(InvariantExtrapolated, ConcurrentLevelsEqualSerialBuilds) {
+  const auto& sensor = test::thesis_sensor();
+  sensitivity::SensitivityOptions opt;
+  opt.extrapolation.enabled = true;
+  opt.extrapolation.base_spacing_m = 32e-3;
+  opt.extrapolation.max_rounds = 1;
+  const auto x = sensitivity::build_sensitivity(sensor, opt);
+  std::array<data::SensitivityMatrix, 3> lv;
+  for (int k = 0; k < 3; ++k) {
+    forward::MeshOptions mesh = opt.mesh;
+    mesh.spacing_m = 32e-3;
+    mesh.refinement = 1 << k;
+    lv[k] = sensitivity::build_sensitivity(forward::ForwardSolver(sensor, mesh));
+  }
+  const Eigen::VectorXd pe = 1.0 / 21.0 * lv[0].pair_empty + -12.0 / 21.0 * lv[1].pair_empty + 32.0 / 21.0 * lv[2].pair_empty;
+  const Eigen::MatrixXd raw = 1.0 / 21.0 * lv[0].raw + -12.0 / 21.0 * lv[1].raw + 32.0 / 21.0 * lv[2].raw;
+  EXPECT_EQ((x.pair_empty - pe).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((x.raw - raw).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(x.resolution.nodes, lv[2].resolution.nodes);
+}
+
 // The rotated field products (E-1 pairs per cell) equal the products of all M pairs, both from the
 // symmetric solve and from the general E-right-hand-side solve of the same medium.
 TEST(InvariantSensitivity, RotatedProductsEqualAllPairs) {
