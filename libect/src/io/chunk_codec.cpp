@@ -3,6 +3,7 @@
 #include <libdeflate.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cstring>
 #include <string>
 
@@ -97,7 +98,42 @@ void encode_chunk(const ChunkCodec& codec, const void* data, std::size_t bytes, 
     std::memcpy(scratch.data(), in, bytes);
   }
   std::size_t written = 0;
-  if (codec.libdeflate) {
+  const std::size_t stored =
+      element_size > 1 && count > 1 && codec.stored_low_bytes > 0 &&
+              static_cast<std::size_t>(codec.stored_low_bytes) < element_size
+          ? static_cast<std::size_t>(codec.stored_low_bytes) * count
+          : 0;
+  if (codec.libdeflate && stored > 0) {
+    // RFC 1950 header (deflate, 32 KiB window, "fastest"), RFC 1951 stored blocks
+    // (BFINAL = 0, BTYPE = 00, byte-aligned: LEN, NLEN little-endian, the bytes), then the
+    // raw deflate stream of the rest (byte-aligned start, its last block final: its
+    // back-references reach only its own bytes), then the big-endian Adler-32.
+    libdeflate_compressor* c = compressor(codec.level);
+    constexpr std::size_t kStoredMax = 65535;
+    const std::size_t blocks = (stored + kStoredMax - 1) / kStoredMax;
+    out.resize(2 + stored + 5 * blocks + libdeflate_deflate_compress_bound(c, bytes - stored) + 4);
+    unsigned char* o = out.data();
+    *o++ = 0x78;
+    *o++ = 0x01;  // (0x78 * 256 + 0x01) % 31 == 0
+    for (std::size_t off = 0; off < stored; off += kStoredMax) {
+      const std::size_t len = std::min(kStoredMax, stored - off);
+      *o++ = 0x00;
+      *o++ = static_cast<unsigned char>(len & 0xff);
+      *o++ = static_cast<unsigned char>(len >> 8);
+      *o++ = static_cast<unsigned char>(~len & 0xff);
+      *o++ = static_cast<unsigned char>((~len >> 8) & 0xff);
+      std::memcpy(o, scratch.data() + off, len);
+      o += len;
+    }
+    const std::size_t head = static_cast<std::size_t>(o - out.data());
+    const std::size_t tail =
+        libdeflate_deflate_compress(c, scratch.data() + stored, bytes - stored, o, out.size() - head - 4);
+    if (tail == 0) throw Error("deflate: libdeflate failed on a chunk of " + std::to_string(bytes) + " bytes");
+    o += tail;
+    const std::uint32_t adler = libdeflate_adler32(1, scratch.data(), bytes);
+    for (int k = 3; k >= 0; --k) *o++ = static_cast<unsigned char>(adler >> (8 * k));
+    written = static_cast<std::size_t>(o - out.data());
+  } else if (codec.libdeflate) {
     libdeflate_compressor* c = compressor(codec.level);
     out.resize(libdeflate_zlib_compress_bound(c, bytes));
     written = libdeflate_zlib_compress(c, scratch.data(), bytes, out.data(), out.size());

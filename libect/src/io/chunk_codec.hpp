@@ -23,6 +23,13 @@ struct ChunkCodec {
   bool libdeflate = true;  // encoder: libdeflate (level 1..12) or zlib (level 1..9)
   int level = 1;
   bool checksum = true;  // append the Fletcher32 checksum (dataset with H5Z_FILTER_FLETCHER32 last)
+  // libdeflate only: the first `stored_low_bytes` shuffled byte planes (the low-order bytes
+  // of little-endian elements: for float32 images the last 16 mantissa bits, which are
+  // noise and shrink by ~14 % at best) go into deflate "stored" blocks, only the rest is
+  // compressed. Still one standard zlib stream (stored blocks, then libdeflate's blocks,
+  // then the Adler-32 of all bytes), which any inflater decodes; 3x faster to write for
+  // ~13 % more bytes (docs/benchmarks.md).
+  int stored_low_bytes = 0;
 };
 
 // HDF5's Fletcher-32 of `size` bytes.

@@ -372,6 +372,7 @@ struct TomogramWriter::Impl {
 
 // libdeflate level of compression "fast", from the size/speed table of docs/benchmarks.md.
 constexpr int kFastDeflateLevel = 1;
+constexpr int kFastStoredLowBytes = 2;
 
 TomogramWriter::TomogramWriter(std::string path, TomogramWriteOptions options)
     : impl_(std::make_unique<Impl>(std::move(path), options)) {
@@ -381,6 +382,8 @@ TomogramWriter::TomogramWriter(std::string path, TomogramWriteOptions options)
   // fast: libdeflate at kFastDeflateLevel; small: zlib 6 as HDF5's own filter writes it.
   m.codec.libdeflate = options.compression != Compression::kSmall;
   m.codec.level = options.compression == Compression::kSmall ? 6 : kFastDeflateLevel;
+  // fast: the two low mantissa bytes of the float32 images are stored, not compressed.
+  m.codec.stored_low_bytes = options.compression == Compression::kFast ? kFastStoredLowBytes : 0;
   static std::atomic<int> serial{0};  // two writers of one process never share a temporary
   m.tmp = m.path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(serial++);
   m.root.emplace(h5::create_file(m.tmp, m.path), m.path, "/");

@@ -40,10 +40,12 @@ namespace ect::io {
 
 // Compression of the image datasets. Every choice uses only HDF5's built-in
 // filters, so h5py and MATLAB read the files without plugins.
-//  none:  chunked, no filter (fastest to write; 1.75x the size of "fast");
-//  fast:  shuffle + deflate written by libdeflate at level 1 (default: 1.3x the speed
-//         of zlib's level 1 with its run-length strategy, which it replaced, and 1%
-//         smaller; a standard zlib stream, decoded by HDF5's own deflate filter);
+//  none:  chunked, no filter (fastest to write; 1.6x the size of "fast");
+//  fast:  shuffle + deflate, written by libdeflate at level 1 with the two low-order
+//         byte planes (the last 16 mantissa bits of each float32, noise that deflate
+//         shrinks by ~14 % at best) in deflate's stored blocks (default: 3x the encoding
+//         speed of libdeflate on all four planes for 13 % more bytes; one standard zlib
+//         stream, decoded by HDF5's own deflate filter);
 //  small: shuffle + deflate level 6 by zlib, standard strategy (byte for byte what HDF5's
 //         own filter writes when both use the same zlib, as Debian's HDF5 does).
 // Size/speed table of the encoders on the demo's tomograms: docs/benchmarks.md.
