@@ -47,7 +47,8 @@ int run(const ReconstructArgs& a) {
   ProgressReporter reporter(a.progress);
   throw_if_interrupted();
   reporter.update(0.0, "reading inputs");
-  const auto rec = io::read_recording(a.recording);
+  // Frames are read block by block as the run is imaged (memory independent of its length).
+  const io::RecordingReader rec(a.recording);
   const auto s = io::read_sensitivity(a.sensitivity);
   const auto cal = io::read_calibration(a.calibration);
   throw_if_interrupted();

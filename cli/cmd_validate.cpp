@@ -27,7 +27,7 @@ struct ValidateArgs {
 
 int run(const ValidateArgs& a) {
   a.opt.validate();
-  const auto rec = io::read_recording(a.recording);
+  const io::RecordingReader rec(a.recording);  // reads the packed-bed frames only
   const auto cal = io::read_calibration(a.calibration);
   std::optional<data::SensitivityMatrix> s;
   if (!a.sensitivity.empty()) s = io::read_sensitivity(a.sensitivity);

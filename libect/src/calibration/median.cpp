@@ -30,6 +30,30 @@ bool overlaps(const double* a, Eigen::Index a_count, const double* b, Eigen::Ind
   return a0 < b1 && b0 < a1;
 }
 
+// Time axis, frame rate, segments and provenance of the filtered recording `out` (a copy
+// of `in`'s header); returns the names of the segments dropped (decimate).
+std::vector<std::string> filter_header(const data::Recording& in, data::Recording& out, const MedianOptions& options) {
+  std::vector<std::string> dropped;
+  const long n = options.window;
+  if (options.mode == MedianMode::kDecimate) {
+    const long out_frames = median_output_frames(in.frame_count(), options);
+    out.time_s.resize(out_frames);
+    for (long j = 0; j < out_frames; ++j) out.time_s[j] = in.time_s[j * n + n / 2];
+    out.frame_rate_hz = in.frame_rate_hz / static_cast<double>(n);
+    out.segments.clear();
+    for (const auto& seg : in.segments) {
+      data::Segment mapped{seg.name, (seg.begin + n - 1) / n, seg.end / n};  // windows inside [begin, end)
+      if (mapped.begin < mapped.end)
+        out.segments.push_back(mapped);
+      else
+        dropped.push_back(seg.name);
+    }
+  }
+  out.provenance += (out.provenance.empty() ? "" : "; ") + std::string("temporal median over ") + std::to_string(n) +
+                    " frames (" + to_string(options.mode) + ")";
+  return dropped;
+}
+
 }  // namespace
 
 void MedianOptions::validate() const {
@@ -39,6 +63,65 @@ void MedianOptions::validate() const {
 long median_output_frames(long input_frames, const MedianOptions& options) {
   options.validate();
   return options.mode == MedianMode::kDecimate ? input_frames / options.window : input_frames;
+}
+
+MedianSummary median_frames(const Eigen::Ref<const Eigen::MatrixXd>& in, long in_begin, long frames,
+                            Eigen::Ref<Eigen::MatrixXd> out, long out_begin, const MedianOptions& options) {
+  const long out_frames = median_output_frames(frames, options);
+  const int n = options.window;
+  const int h = n / 2;
+  const long in_end = in_begin + in.cols();
+  if (out_begin < 0 || out_begin + out.cols() > out_frames || out.rows() != in.rows())
+    throw DataError("median filter (window " + std::to_string(n) + ", " + to_string(options.mode) + "): output frames [" +
+                    std::to_string(out_begin) + ", " + std::to_string(out_begin + out.cols()) + ") x " +
+                    std::to_string(out.rows()) + " rows violate 0 <= begin <= end <= " + std::to_string(out_frames) +
+                    ", rows = " + std::to_string(in.rows()));
+  std::vector<double> buffer(static_cast<std::size_t>(n));
+  MedianSummary s;
+  s.output_frames = out.cols();
+  const Eigen::Index rows = in.rows();
+  for (long jo = 0; jo < out.cols(); ++jo) {
+    const long j = out_begin + jo;
+    long first;
+    int size;
+    if (options.mode == MedianMode::kDecimate) {
+      first = j * n;
+      size = n;
+    } else {
+      const long hj = std::min<long>({h, j, frames - 1 - j});  // shrink symmetrically at the ends
+      first = j - hj;
+      size = static_cast<int>(2 * hj + 1);
+    }
+    if (first < in_begin || first + size > in_end)
+      throw DataError("median filter: output frame " + std::to_string(j) + " needs input frames [" +
+                      std::to_string(first) + ", " + std::to_string(first + size) + "), the block holds [" +
+                      std::to_string(in_begin) + ", " + std::to_string(in_end) + ")");
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      for (int q = 0; q < size; ++q) buffer[static_cast<std::size_t>(q)] = in(i, first - in_begin + q);
+      const double v = window_median(buffer.data(), size);
+      if (std::isnan(v)) ++s.nan_outputs;
+      out(i, jo) = v;
+    }
+  }
+  return s;
+}
+
+void median_input_range(long out_begin, long out_count, long frames, const MedianOptions& options, long& in_begin,
+                        long& in_count) {
+  const long n = options.window;
+  if (out_count <= 0) {
+    in_begin = 0;
+    in_count = 0;
+    return;
+  }
+  if (options.mode == MedianMode::kDecimate) {
+    in_begin = out_begin * n;
+    in_count = out_count * n;
+  } else {
+    const long h = n / 2;
+    in_begin = std::max<long>(0, out_begin - h);
+    in_count = std::min<long>(frames, out_begin + out_count + h) - in_begin;
+  }
 }
 
 MedianSummary median_filter(const Eigen::Ref<const Eigen::MatrixXd>& in, Eigen::Ref<Eigen::MatrixXd> out,
@@ -52,32 +135,9 @@ MedianSummary median_filter(const Eigen::Ref<const Eigen::MatrixXd>& in, Eigen::
   if (overlaps(in.data(), in.outerStride() * in.cols(), out.data(), out.outerStride() * out.cols()))
     throw Error("median filter: output block overlaps the input block");
 
-  const int n = options.window;
-  const int h = n / 2;
-  std::vector<double> buffer(static_cast<std::size_t>(n));
-  MedianSummary s;
+  MedianSummary s = median_frames(in, 0, frames, out, 0, options);
   s.input_frames = frames;
-  s.output_frames = out_frames;
-  const Eigen::Index rows = in.rows();
-  for (long j = 0; j < out_frames; ++j) {
-    long first;
-    int size;
-    if (options.mode == MedianMode::kDecimate) {
-      first = j * n;
-      size = n;
-    } else {
-      const long hj = std::min<long>({h, j, frames - 1 - j});  // shrink symmetrically at the ends
-      first = j - hj;
-      size = static_cast<int>(2 * hj + 1);
-    }
-    for (Eigen::Index i = 0; i < rows; ++i) {
-      for (int k = 0; k < size; ++k) buffer[static_cast<std::size_t>(k)] = in(i, first + k);
-      const double v = window_median(buffer.data(), size);
-      if (std::isnan(v)) ++s.nan_outputs;
-      out(i, j) = v;
-    }
-  }
-  s.dropped_frames = options.mode == MedianMode::kDecimate ? frames - out_frames * n : 0;
+  s.dropped_frames = options.mode == MedianMode::kDecimate ? frames - out_frames * options.window : 0;
   return s;
 }
 
@@ -106,23 +166,30 @@ MedianRecording median_filter(const data::Recording& recording, const MedianOpti
       r.summary.nan_outputs += s.nan_outputs;
     }
   }
-  const long n = options.window;
-  if (options.mode == MedianMode::kDecimate) {
-    r.recording.time_s.resize(out_frames);
-    for (long j = 0; j < out_frames; ++j) r.recording.time_s[j] = recording.time_s[j * n + n / 2];
-    r.recording.frame_rate_hz = recording.frame_rate_hz / static_cast<double>(n);
-    r.recording.segments.clear();
-    for (const auto& seg : recording.segments) {
-      data::Segment mapped{seg.name, (seg.begin + n - 1) / n, seg.end / n};  // windows inside [begin, end)
-      if (mapped.begin < mapped.end)
-        r.recording.segments.push_back(mapped);
-      else
-        r.dropped_segments.push_back(seg.name);
-    }
-  }
-  r.recording.provenance += (r.recording.provenance.empty() ? "" : "; ") + std::string("temporal median over ") +
-                            std::to_string(n) + " frames (" + to_string(options.mode) + ")";
+  r.dropped_segments = filter_header(recording, r.recording, options);
   return r;
+}
+
+}  // namespace ect::calibration
+
+namespace ect::calibration {
+
+MedianFrames::MedianFrames(std::shared_ptr<const data::FrameSource> input, const MedianOptions& options)
+    : input_(std::move(input)), options_(options) {
+  options_.validate();
+  header_ = input_->header();
+  dropped_segments_ = filter_header(input_->header(), header_, options_);
+}
+
+void MedianFrames::read_frames(std::size_t plane, long begin, Eigen::Ref<Eigen::MatrixXd> out) const {
+  data::check_frame_block(header_, plane, begin, out.cols(), out.rows(), "median filter");
+  long in_begin = 0, in_count = 0;
+  const long frames = input_->header().frame_count();
+  median_input_range(begin, out.cols(), frames, options_, in_begin, in_count);
+  if (buffer_.rows() != out.rows() || buffer_.cols() < in_count) buffer_.resize(out.rows(), in_count);  // grows once
+  auto in = buffer_.leftCols(in_count);
+  input_->read_frames(plane, in_begin, in);
+  median_frames(in, in_begin, frames, out, begin, options_);
 }
 
 }  // namespace ect::calibration

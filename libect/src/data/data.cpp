@@ -29,12 +29,16 @@ const PlaneRecording& Recording::plane(const std::string& name) const {
   throw DataError("recording has no plane '" + name + "' (planes: " + names + ")");
 }
 
-void Recording::validate(const std::string& where) const {
+void Recording::validate(const std::string& where) const { validate_impl(where, true); }
+void Recording::validate_header(const std::string& where) const { validate_impl(where, false); }
+
+void Recording::validate_impl(const std::string& where, bool capacitance) const {
   const long f = frame_count();
   if (electrode_count < 3) throw DataError(where + ": electrode_count = " + std::to_string(electrode_count) + " violates >= 3");
   if (planes.empty()) throw DataError(where + ": recording has no planes");
   if (!(frame_rate_hz > 0)) throw DataError(where + ": frame_rate_hz must be > 0");
   for (const auto& p : planes) {
+    if (!capacitance) break;
     if (p.capacitance.rows() != pair_count())
       throw DataError(where + ": plane " + p.name + " has " + std::to_string(p.capacitance.rows()) +
                       " pairs, expected " + std::to_string(pair_count()) + " for " +

@@ -56,8 +56,15 @@ void write_recording(const std::string& path, const data::Recording& rec) {
   });
 }
 
-data::Recording read_recording(const std::string& path) {
-  const h5::Node root = h5::open_file(path);
+struct RecordingReader::Impl {
+  std::string path;
+  h5::Node root;
+  data::Recording header;
+  std::vector<h5::Node> capacitance;  // per plane, frames x M
+};
+
+RecordingReader::RecordingReader(const std::string& path) {
+  h5::Node root = h5::open_file(path);
   h5::check_format_header(root, kRecordingFormat, kRecordingFormatVersion, "recording");
   data::Recording rec;
   rec.sensor_name = root.attr_string("sensor_name");
@@ -82,17 +89,14 @@ data::Recording read_recording(const std::string& path) {
   const hsize_t frames = static_cast<hsize_t>(rec.time_s.size());
   const hsize_t m = static_cast<hsize_t>(rec.pair_count());
 
+  std::vector<h5::Node> datasets;
   const h5::Node planes = root.open_group("planes");
   for (const auto& name : detail::read_plane_names(planes)) {
     const h5::Node g = planes.open_group(name);
-    const h5::Node ds = detail::dataset_with_shape(
+    datasets.push_back(detail::dataset_with_shape(
         g, "capacitance", {frames, m},
-        "frames x pairs, frames from /time, pairs = E(E-1)/2 for E = " + std::to_string(rec.electrode_count));
-    data::PlaneRecording p;
-    p.name = name;
-    p.capacitance.resize(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(frames));
-    ds.read_all_into(p.capacitance.data());
-    rec.planes.push_back(std::move(p));
+        "frames x pairs, frames from /time, pairs = E(E-1)/2 for E = " + std::to_string(rec.electrode_count)));
+    rec.planes.push_back({name, {}});
   }
 
   const h5::Node segs = root.open_group("segments");
@@ -103,8 +107,30 @@ data::Recording read_recording(const std::string& path) {
                       " elements, expected 2 (begin, end)");
     rec.segments.push_back({name, static_cast<long>(v[0]), static_cast<long>(v[1])});
   }
-  rec.validate("file " + path);
-  return rec;
+  rec.validate_header("file " + path);
+  impl_ = std::make_unique<Impl>(Impl{path, std::move(root), std::move(rec), std::move(datasets)});
+}
+
+RecordingReader::~RecordingReader() = default;
+
+const data::Recording& RecordingReader::header() const { return impl_->header; }
+
+const std::string& RecordingReader::path() const { return impl_->path; }
+
+void RecordingReader::read_frames(std::size_t plane, long begin, Eigen::Ref<Eigen::MatrixXd> out) const {
+  const std::string where = "file " + impl_->path;
+  data::check_frame_block(impl_->header, plane, begin, out.cols(), out.rows(), where);
+  if (out.cols() == 0) return;
+  // pairs x count column-major == count x pairs row-major: one hyperslab into the block.
+  if (out.outerStride() != out.rows())
+    throw Error(where + ": read_frames needs a block with contiguous columns (outer stride " +
+                std::to_string(out.outerStride()) + ", rows " + std::to_string(out.rows()) + ")");
+  impl_->capacitance[plane].read_rows(static_cast<hsize_t>(begin), static_cast<hsize_t>(out.cols()), out.data());
+}
+
+data::Recording read_recording(const std::string& path) {
+  const RecordingReader reader(path);
+  return data::read_all(reader);
 }
 
 }  // namespace ect::io

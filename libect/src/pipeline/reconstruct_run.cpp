@@ -10,6 +10,7 @@
 #include "ect/calibration/gas.hpp"
 #include "ect/calibration/normalise.hpp"
 #include "ect/calibration/quality.hpp"
+#include "ect/calibration/normalise.hpp"
 #include "ect/geometry/pixel_grid.hpp"
 #include "ect/version.hpp"
 
@@ -199,36 +200,77 @@ calibration::ValidationReport judge_packed_beds(const data::Recording& rec, cons
   return report;
 }
 
-PreparedRun prepare_run(const data::Recording& input, const data::Calibration& calibration_in,
-                        const data::SensitivityMatrix* s, const RunPreparationOptions& options) {
+namespace {
+
+// The packed-bed frames of `frames` only: every plane, segments packed-start = [0, n1) and
+// packed-end = [n1, n1 + n2); the rest of the header as frames' header. The drift check and
+// the drift correction read nothing else, so a long run need not be in memory for them.
+// A non-finite packed-bed value is reported as calibration::segment_mean reports it on the
+// whole recording (same order of planes and segments, the frame number of the run).
+data::Recording load_packed_beds(const data::FrameSource& frames) {
+  const data::Recording& h = frames.header();
+  const data::Segment& start = h.segment(data::kSegmentPackedStart);
+  const data::Segment& end = h.segment(data::kSegmentPackedEnd);
+  data::Recording packed = h;
+  const long n1 = start.size(), n2 = end.size();
+  packed.time_s.resize(n1 + n2);
+  packed.time_s << h.time_s.segment(start.begin, n1), h.time_s.segment(end.begin, n2);
+  packed.segments = {{data::kSegmentPackedStart, 0, n1}, {data::kSegmentPackedEnd, n1, n1 + n2}};
+  for (std::size_t p = 0; p < packed.planes.size(); ++p) {
+    auto& c = packed.planes[p].capacitance;
+    c.resize(h.pair_count(), n1 + n2);
+    frames.read_frames(p, start.begin, c.leftCols(n1));
+    frames.read_frames(p, end.begin, c.rightCols(n2));
+  }
+  // validate_calibration takes the start segment of every plane (correct_drift), then
+  // start and end plane by plane: the first non-finite value in that order is the one named.
+  const auto check = [&](std::size_t p, const data::Segment& seg, long offset) {
+    const auto block = packed.planes[p].capacitance.middleCols(offset, seg.size());
+    for (Eigen::Index j = 0; j < block.cols(); ++j)
+      for (Eigen::Index m = 0; m < block.rows(); ++m)
+        if (!std::isfinite(block(m, j)))
+          throw DataError("plane '" + h.planes[p].name + "' pair " +
+                          calibration::pair_label(h.electrode_count, static_cast<int>(m)) +
+                          ": non-finite capacitance " + detail::to_text(block(m, j)) + " at frame " +
+                          std::to_string(seg.begin + j) + " of segment '" + seg.name + "'");
+  };
+  for (std::size_t p = 0; p < packed.planes.size(); ++p) check(p, start, 0);
+  for (std::size_t p = 0; p < packed.planes.size(); ++p) check(p, end, n1);
+  return packed;
+}
+
+PreparedRun prepare_frames(std::shared_ptr<const data::FrameSource> source, const data::Calibration& calibration_in,
+                           const data::SensitivityMatrix* s, const RunPreparationOptions& options) {
   // 1. Consistency.
   options.validate();
-  input.validate("recording");
+  const data::Recording& input = source->header();
+  input.validate_header("recording");
   calibration_in.validate("calibration");
   if (s)
-    check_same_sensor(input, calibration_in, *s);
+    ect::pipeline::check_same_sensor(input, calibration_in, *s);
   else
     check_same_sensor(input, calibration_in);
   calibration::check_compatible(input, calibration_in, "recording and calibration");
   // An empty result is an error, never a 0-frame tomogram with exit 0.
   if (input.frame_count() == 0) throw DataError("recording: no frames to image");
   PreparedRun prep;
-  prep.input = &input;
+  prep.frames = source;
 
-  // 2. Median filter (changes the time axis and the segments consistently).
+  // 2. Median filter (changes the time axis and the segments consistently), block by
+  // block as the frames are read (calibration::MedianFrames).
   if (options.median_window > 1) {
     calibration::MedianOptions mo;
     mo.window = options.median_window;
     mo.mode = options.median_mode;
-    prep.filtered = calibration::median_filter(input, mo).recording;
-    if (prep.filtered->frame_count() == 0)
+    prep.frames = std::make_shared<const calibration::MedianFrames>(source, mo);
+    if (prep.frames->header().frame_count() == 0)
       throw OptionError("median_window = " + std::to_string(mo.window) + " violates <= frames of the recording = " +
                         std::to_string(input.frame_count()) + " (a " + calibration::to_string(mo.mode) +
                         " median over more frames than the run leaves no frames)");
     prep.notes.push_back("median over " + std::to_string(mo.window) + " frames (" + calibration::to_string(mo.mode) +
                          ")");
   }
-  const data::Recording& rec = prep.recording();
+  const data::Recording& rec = prep.header();
 
   // 3. Pressure correction of the calibration to the run's pressure and temperature.
   prep.calibration = calibration_in;
@@ -260,9 +302,10 @@ PreparedRun prepare_run(const data::Recording& input, const data::Calibration& c
     }
   }
 
-  // 4. Drift check.
+  // 4. Drift check, on the packed-bed frames only.
   if (rec.has_segment(data::kSegmentPackedStart) && rec.has_segment(data::kSegmentPackedEnd)) {
-    prep.validation = judge_packed_beds(rec, prep.calibration, options, options.validation);
+    prep.packed_beds = load_packed_beds(*prep.frames);
+    prep.validation = judge_packed_beds(prep.packed_beds, prep.calibration, options, options.validation);
     prep.validated = true;
   } else {
     prep.notes.push_back("no packed-start/packed-end segments: drift check and drift correction skipped");
@@ -270,11 +313,96 @@ PreparedRun prepare_run(const data::Recording& input, const data::Calibration& c
   return prep;
 }
 
-ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::SensitivityMatrix& s,
+// A pointer to the caller's source that does not own it.
+std::shared_ptr<const data::FrameSource> borrowed(const data::FrameSource& source) {
+  return std::shared_ptr<const data::FrameSource>(std::shared_ptr<void>(), &source);
+}
+
+}  // namespace
+
+const data::Recording& PreparedRun::recording() const {
+  if (filtered) return *filtered;
+  if (!input)
+    throw Error("PreparedRun::recording(): prepared from a frame source, not a recording in memory (use frames)");
+  return *input;
+}
+
+PreparedRun prepare_run(const data::FrameSource& source, const data::Calibration& calibration,
+                        const data::SensitivityMatrix* s, const RunPreparationOptions& options) {
+  return prepare_frames(borrowed(source), calibration, s, options);
+}
+
+PreparedRun prepare_run(const data::Recording& input, const data::Calibration& calibration,
+                        const data::SensitivityMatrix* s, const RunPreparationOptions& options) {
+  options.validate();
+  PreparedRun prep = prepare_frames(std::make_shared<const data::RecordingFrames>(input), calibration, s, options);
+  prep.input = &input;
+  if (options.median_window > 1) prep.filtered = data::read_all(*prep.frames);
+  return prep;
+}
+
+namespace {
+
+// Per pair over a frame range, what assess_quality (default options: dead = fewer than two
+// finite values or max = min) and the "others vary" test need, accumulated frame by frame in
+// frame order so that the result does not depend on the block size: finite count, min, max
+// of the finite values, and the sum of all values (the row's mean when all are finite, the
+// same sum as Eigen's row.mean(), which adds a strided row in order).
+struct PairRangeStats {
+  std::vector<long> finite;
+  std::vector<double> lo, hi, sum;
+  long frames = 0;
+  void reset(Eigen::Index pairs) {
+    finite.assign(static_cast<std::size_t>(pairs), 0);
+    lo.assign(static_cast<std::size_t>(pairs), std::numeric_limits<double>::infinity());
+    hi.assign(static_cast<std::size_t>(pairs), -std::numeric_limits<double>::infinity());
+    sum.assign(static_cast<std::size_t>(pairs), 0.0);
+    frames = 0;
+  }
+  void add(const Eigen::Ref<const Eigen::MatrixXd>& block) {
+    for (Eigen::Index f = 0; f < block.cols(); ++f)
+      for (Eigen::Index m = 0; m < block.rows(); ++m) {
+        const double v = block(m, f);
+        const auto mi = static_cast<std::size_t>(m);
+        sum[mi] += v;
+        if (!std::isfinite(v)) continue;
+        lo[mi] = std::min(lo[mi], v);
+        hi[mi] = std::max(hi[mi], v);
+        ++finite[mi];
+      }
+    frames += block.cols();
+  }
+  // Dead pairs of the range if the others vary (the median pair varies by more than 1e-6 of
+  // the median level), else none.
+  std::vector<int> dead_while_others_vary() const {
+    std::vector<int> dead;
+    for (std::size_t m = 0; m < finite.size(); ++m)
+      if (finite[m] < 2 || hi[m] - lo[m] <= 0.0) dead.push_back(static_cast<int>(m));
+    if (dead.empty()) return dead;
+    std::vector<double> spread, level;
+    for (std::size_t m = 0; m < finite.size(); ++m) {
+      if (finite[m] != frames) continue;  // only rows with every value finite
+      spread.push_back(hi[m] - lo[m]);
+      level.push_back(std::abs(sum[m] / static_cast<double>(frames)));
+    }
+    if (spread.empty()) return {};
+    const auto median = [](std::vector<double>& v) {
+      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    if (!(median(spread) > 1e-6 * median(level))) return {};
+    return dead;
+  }
+};
+
+}  // namespace
+
+ReconstructRunSummary reconstruct_run(const data::FrameSource& source, const data::SensitivityMatrix& s,
                                       const data::Calibration& calibration_in, const ReconstructRunOptions& options,
                                       data::TomogramSink& sink, const ProgressFn& progress) {
   options.validate();
   ReconstructRunSummary sum;
+  const data::Recording& input = source.header();
 
   // Planes to image, in recording order.
   std::vector<std::size_t> plane_index;
@@ -285,8 +413,9 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   if (plane_index.empty()) throw OptionError("reconstruct: none of the requested planes is in the recording");
 
   // 1.-4. Consistency, median, pressure correction, drift check: shared with `ect validate`.
-  PreparedRun prep = prepare_run(input, calibration_in, &s, options.preparation);
-  const data::Recording* rec = &prep.recording();
+  PreparedRun prep = prepare_run(source, calibration_in, &s, options.preparation);
+  const data::FrameSource& frames = *prep.frames;
+  const data::Recording* rec = &prep.header();
   data::Calibration cal = std::move(prep.calibration);
   const double alpha = prep.packing_fraction;
   const double p_run = rec->conditions.pressure_pa;
@@ -302,53 +431,54 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   if (nf <= 0) throw DataError("reconstruct: no frames to image (frames [" + std::to_string(f0) + ", " +
                                std::to_string(f1) + ") of the recording)");
 
+  // Stream blocks hold whole GEMM blocks of the reconstructor, so that frames are grouped
+  // exactly as in one call over the whole run: results are bit-identical for any stream_frames.
+  const long gemm = options.reconstruction.block_frames;
+  const long block = std::min<long>((options.stream_frames + gemm - 1) / gemm * gemm, std::max<long>(nf, 1));
+  const Eigen::Index m = rec->pair_count();
+  // Raw frames of the current block, read from the source; allocated once for the run.
+  Eigen::MatrixXd raw(m, block);
+
   // Dead channels: a pair constant over the imaged frames (or over the analysis
   // segment) while other pairs of its plane vary is a broken or stuck channel (0 F, or
   // stuck at a value), which would be imaged as a plausible but false pattern. Refused
   // unless forced; a forced run records the pairs in the tomogram's parameters. (In
-  // noise-free synthetic data the pairs do not vary: nothing is flagged.)
+  // noise-free synthetic data the pairs do not vary: nothing is flagged.) One pass over
+  // the imaged frames per plane, before anything is reconstructed.
   nlohmann::json dead_json = nlohmann::json::object();
   std::vector<std::vector<int>> dead_of(rec->planes.size());  // dead pairs per plane, ascending
   {
-    std::vector<std::pair<long, long>> ranges = {{f0, f1}};
+    long a0 = 0, a1 = 0;  // the analysis segment within [f0, f1), if judged separately
     if (rec->has_segment(data::kSegmentAnalysis)) {
       const auto& a = rec->segment(data::kSegmentAnalysis);
       const long b = std::max(a.begin, f0), e = std::min(a.end, f1);
-      if (e - b >= 2 && (b != f0 || e != f1)) ranges.push_back({b, e});
+      if (e - b >= 2 && (b != f0 || e != f1)) a0 = b, a1 = e;
     }
     const auto pairs_ab = s.sensor.pairs();
     std::string first;
+    PairRangeStats whole, analysis;
     for (const std::size_t pi : plane_index) {
       const auto& plane = rec->planes[pi];
-      std::vector<int> dead;
-      for (const auto& [b, e] : ranges) {
-        const auto q = calibration::assess_quality(plane.capacitance.middleCols(b, e - b));
-        if (q.dead_pairs.empty()) continue;
-        // "The others vary": the median pair varies by more than 1e-6 of the median level
-        // (noise-free synthetic frames differ only in the last bits: no channel is judged).
-        const auto block = plane.capacitance.middleCols(b, e - b);
-        std::vector<double> spread, level;
-        for (Eigen::Index m = 0; m < block.rows(); ++m) {
-          const auto row = block.row(m);
-          if (!row.allFinite()) continue;
-          spread.push_back(row.maxCoeff() - row.minCoeff());
-          level.push_back(std::abs(row.mean()));
-        }
-        if (spread.empty()) continue;
-        const auto median = [](std::vector<double>& v) {
-          std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-          return v[v.size() / 2];
-        };
-        if (!(median(spread) > 1e-6 * median(level))) continue;
-        for (int m : q.dead_pairs)
-          if (std::find(dead.begin(), dead.end(), m) == dead.end()) dead.push_back(m);
+      whole.reset(m);
+      analysis.reset(m);
+      for (long b0 = f0; b0 < f1; b0 += block) {
+        const long cnt = std::min(block, f1 - b0);
+        auto rb = raw.leftCols(cnt);
+        frames.read_frames(pi, b0, rb);
+        whole.add(rb);
+        const long b = std::max(b0, a0), e = std::min(b0 + cnt, a1);
+        if (b < e) analysis.add(rb.middleCols(b - b0, e - b));
       }
+      std::vector<int> dead = whole.dead_while_others_vary();
+      if (a1 > a0)
+        for (int d : analysis.dead_while_others_vary())
+          if (std::find(dead.begin(), dead.end(), d) == dead.end()) dead.push_back(d);
       if (dead.empty()) continue;
       std::sort(dead.begin(), dead.end());
       dead_of[pi] = dead;
       std::string list;
-      for (int m : dead) {
-        const auto& [a, b] = pairs_ab[static_cast<std::size_t>(m)];
+      for (int d : dead) {
+        const auto& [a, b] = pairs_ab[static_cast<std::size_t>(d)];
         const std::string ab = "(" + std::to_string(a + 1) + "," + std::to_string(b + 1) + ")";
         list += (list.empty() ? "" : ", ") + ab;
         dead_json[plane.name].push_back(ab);
@@ -371,7 +501,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
     calibration::ValidationOptions vo = options.preparation.validation;
     for (std::size_t pi = 0; pi < rec->planes.size(); ++pi)
       if (!dead_of[pi].empty()) vo.excluded_pairs[rec->planes[pi].name] = dead_of[pi];
-    if (!vo.excluded_pairs.empty()) prep.validation = judge_packed_beds(*rec, cal, options.preparation, vo);
+    if (!vo.excluded_pairs.empty()) prep.validation = judge_packed_beds(prep.packed_beds, cal, options.preparation, vo);
   }
 
   const bool have_segments = prep.validated;
@@ -388,7 +518,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   if (options.drift_correction && have_segments) {
     calibration::DriftOptions dopt;
     dopt.reference = options.drift_reference;
-    const auto dc = calibration::correct_drift(*rec, cal, dopt);
+    const auto dc = calibration::correct_drift(prep.packed_beds, cal, dopt);
     cal = dc.calibration;
     for (std::size_t p = 0; p < dc.planes.size(); ++p) drift_mean[p] = dc.planes[p].mean_normalised;
     sum.notes.push_back("drift-corrected calibration (C_H from the " + calibration::to_string(dopt.reference) +
@@ -486,11 +616,6 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   const auto& px = grid.masked_pixels();
   const int np = grid.pixel_count(), nm = grid.mask_count();
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  // Stream blocks hold whole GEMM blocks of the reconstructor, so that frames are grouped
-  // exactly as in one call over the whole run: results are bit-identical for any stream_frames.
-  const long gemm = options.reconstruction.block_frames;
-  const long block = std::min<long>((options.stream_frames + gemm - 1) / gemm * gemm, std::max<long>(nf, 1));
-  const Eigen::Index m = rec->planes.front().capacitance.rows();
   // Block buffers, allocated once for the whole run. Pixels outside the mask stay NaN.
   Eigen::MatrixXd cn(m, block);
   Eigen::MatrixXf k(nm, block);  // images as stored (float32), written by the reconstructor
@@ -511,7 +636,6 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
     PlaneRunSummary ps;
     ps.name = plane.name;
     ps.drift_mean_normalised = drift_mean[plane_index[oi]];
-    const auto raw = plane.capacitance.middleCols(f0, nf);
     // Saturation limits from the calibration; pairs judged dead (forced or excluded) are
     // not judged again (a channel at 0 F would flag every frame).
     calibration::QualityOptions qopt = calibration::quality_options(options.preparation.saturation, cal.plane(plane.name));
@@ -520,21 +644,9 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
         qopt.pair_low_f(d) = -std::numeric_limits<double>::infinity();
         qopt.pair_high_f(d) = std::numeric_limits<double>::infinity();
       }
-    const auto quality = calibration::assess_quality(raw, qopt);
-    ps.saturated_frames = quality.saturated_frames;
-    if (quality.saturated_frames > 0) {
-      std::string list;
-      for (const int m : quality.saturated_pairs) {
-        if (list.size() > 60) {
-          list += ", ...";
-          break;
-        }
-        const auto& [a, b] = pairs[static_cast<std::size_t>(m)];
-        list += (list.empty() ? "" : ", ") + ("(" + std::to_string(a + 1) + "," + std::to_string(b + 1) + ")");
-      }
-      sum.notes.push_back("plane " + plane.name + ": " + std::to_string(quality.saturated_frames) +
-                          " frames flagged saturated (imaged as NaN), pairs " + list);
-    }
+    // Frame flags block by block (they depend on the frame only); the saturated pairs of the
+    // plane are collected over its blocks.
+    std::vector<unsigned char> saturated_pair(static_cast<std::size_t>(m), 0);
     const reconstruct::Reconstructor& plane_recon = reduced[plane_index[oi]] ? *reduced[plane_index[oi]] : recon;
     const std::vector<Eigen::Index>& kept = kept_rows[plane_index[oi]];
     if (reduced[plane_index[oi]])
@@ -545,7 +657,12 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
     for (long b0 = 0; b0 < nf; b0 += block) {
       const long cnt = std::min(block, nf - b0);
       auto cnb = cn.leftCols(cnt);
-      normaliser.apply(raw.middleCols(b0, cnt), cnb);
+      auto rb = raw.leftCols(cnt);
+      frames.read_frames(plane_index[oi], f0 + b0, rb);
+      const auto quality = calibration::assess_quality(rb, qopt);
+      ps.saturated_frames += quality.saturated_frames;
+      for (const int q : quality.saturated_pairs) saturated_pair[static_cast<std::size_t>(q)] = 1;
+      normaliser.apply(rb, cnb);
       if (!kept.empty()) {
         cn_kept = cnb(kept, Eigen::all);  // the rows of the kept pairs
         for (const int d : dead_of[plane_index[oi]]) cnb.row(d).setZero();  // not checked below
@@ -558,7 +675,7 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
       else
         reconstruct::append(ps.reconstruction, plane_recon.reconstruct(cn_kept, k, workspace));
       for (long f = 0; f < cnt; ++f) {
-        unsigned char fl = quality.frame_flags[static_cast<std::size_t>(b0 + f)];
+        unsigned char fl = quality.frame_flags[static_cast<std::size_t>(f)];
         if (!k.col(f).allFinite()) fl |= calibration::kFrameNonFinite;
         flags[static_cast<std::size_t>(f)] = fl;
         if (fl) ++ps.flagged_frames;
@@ -578,6 +695,20 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
       seconds_output += seconds_since(t_out);
       if (progress) progress((static_cast<double>(oi) + static_cast<double>(b0 + cnt) / nf) / plane_index.size());
     }
+    if (ps.saturated_frames > 0) {
+      std::string list;
+      for (std::size_t q = 0; q < saturated_pair.size(); ++q) {
+        if (!saturated_pair[q]) continue;
+        if (list.size() > 60) {
+          list += ", ...";
+          break;
+        }
+        const auto& [a, b] = pairs[q];
+        list += (list.empty() ? "" : ", ") + ("(" + std::to_string(a + 1) + "," + std::to_string(b + 1) + ")");
+      }
+      sum.notes.push_back("plane " + plane.name + ": " + std::to_string(ps.saturated_frames) +
+                          " frames flagged saturated (imaged as NaN), pairs " + list);
+    }
     const auto& cs = ps.concentration;
     ranges.push_back({cs.values, cs.clamped_low, cs.clamped_high, cs.non_finite, cs.clamped()});
     sum.planes.push_back(std::move(ps));
@@ -590,6 +721,14 @@ ReconstructRunSummary reconstruct_run(const data::Recording& input, const data::
   sum.frames = nf;
   sum.frame_rate_hz = rec->frame_rate_hz;
   return sum;
+}
+
+ReconstructRunSummary reconstruct_run(const data::Recording& recording, const data::SensitivityMatrix& s,
+                                      const data::Calibration& calibration, const ReconstructRunOptions& options,
+                                      data::TomogramSink& sink, const ProgressFn& progress) {
+  options.validate();
+  const data::RecordingFrames frames(recording);
+  return reconstruct_run(frames, s, calibration, options, sink, progress);
 }
 
 ReconstructRunResult reconstruct_run(const data::Recording& recording, const data::SensitivityMatrix& s,

@@ -12,12 +12,14 @@
 // A window containing NaN gives NaN (never a silently filtered value); +-inf is ordered.
 #include <Eigen/Core>
 #include <array>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
 
 #include "ect/core/enum_names.hpp"
+#include "ect/data/frame_source.hpp"
 #include "ect/data/recording.hpp"
 
 namespace ect::calibration {
@@ -53,6 +55,17 @@ long median_output_frames(long input_frames, const MedianOptions& options);
 MedianSummary median_filter(const Eigen::Ref<const Eigen::MatrixXd>& in, Eigen::Ref<Eigen::MatrixXd> out,
                             const MedianOptions& options);
 
+// Output frames [out_begin, out_begin + out.cols()) of the filter over a run of `frames`
+// input frames, from `in` = input frames [in_begin, in_begin + in.cols()), which must hold
+// every frame of their windows (median_input_range); the values equal those of the
+// whole-run filter above (the same windows). Throws DataError on a range outside the run
+// or a block missing a window's frame. Summary: output_frames and nan_outputs of the range.
+MedianSummary median_frames(const Eigen::Ref<const Eigen::MatrixXd>& in, long in_begin, long frames,
+                            Eigen::Ref<Eigen::MatrixXd> out, long out_begin, const MedianOptions& options);
+// Input frames [in_begin, in_begin + in_count) that output frames [out_begin, out_begin + out_count) need.
+void median_input_range(long out_begin, long out_count, long frames, const MedianOptions& options, long& in_begin,
+                        long& in_count);
+
 struct MedianResult {
   Eigen::MatrixXd frames;
   MedianSummary summary;
@@ -67,5 +80,25 @@ struct MedianRecording {
 // Decimate maps segment [b, e) to the windows lying completely inside it:
 // [ceil(b/N), floor(e/N)). Sliding keeps time axis and segments.
 MedianRecording median_filter(const data::Recording& recording, const MedianOptions& options);
+
+// The filtered recording as a data::FrameSource, computed block by block from `input`:
+// header (time axis, frame rate, segments, provenance) and values as in
+// median_filter(Recording) above, bit for bit. A block of c output frames reads c N
+// (decimate) or c + N - 1 (sliding) input frames into a buffer that grows to the largest
+// block once. Not thread-safe (one buffer), as the file readers are not.
+class MedianFrames final : public data::FrameSource {
+ public:
+  MedianFrames(std::shared_ptr<const data::FrameSource> input, const MedianOptions& options);
+  const data::Recording& header() const override { return header_; }
+  void read_frames(std::size_t plane, long begin, Eigen::Ref<Eigen::MatrixXd> out) const override;
+  const std::vector<std::string>& dropped_segments() const { return dropped_segments_; }
+
+ private:
+  std::shared_ptr<const data::FrameSource> input_;
+  MedianOptions options_;
+  data::Recording header_;
+  std::vector<std::string> dropped_segments_;
+  mutable Eigen::MatrixXd buffer_;
+};
 
 }  // namespace ect::calibration

@@ -62,6 +62,12 @@ struct Recording {
   // capacitances are not an error here: they are flagged per frame downstream
   // (calibration::assess_quality) and imaged as NaN, never silently.
   void validate(const std::string& where) const;
+  // The same without the capacitances (a header, data::FrameSource::header()): electrode
+  // count, planes present, frame rate, segments in range of the time axis.
+  void validate_header(const std::string& where) const;
+
+ private:
+  void validate_impl(const std::string& where, bool capacitance) const;
 };
 
 }  // namespace ect::data

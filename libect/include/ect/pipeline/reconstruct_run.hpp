@@ -23,7 +23,15 @@
 //  8. the images go to a TomogramSink block by block (a file writer, or memory).
 // Frames with non-finite or saturated inputs are flagged (Tomogram::frame_flags) and
 // imaged as NaN, never silently.
+// Memory does not grow with the run's length when the frames come from a file
+// (io::RecordingReader as the data::FrameSource): the median filters block by block
+// (calibration::MedianFrames), the drift check and correction read only the packed-bed
+// frames (PreparedRun::packed_beds), the dead-pair test is one pass over the imaged frames
+// accumulating per-pair statistics, and the frame flags are judged block by block. A
+// Recording in memory goes through the same code (data::RecordingFrames): both give
+// bit-identical tomograms.
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,6 +44,7 @@
 #include "ect/concentration/concentration.hpp"
 #include "ect/core/error.hpp"
 #include "ect/data/calibration.hpp"
+#include "ect/data/frame_source.hpp"
 #include "ect/data/recording.hpp"
 #include "ect/data/tomogram.hpp"
 #include "ect/reconstruct/reconstructor.hpp"
@@ -177,11 +186,21 @@ struct ReconstructRunResult {
 
 // Steps 1-4 of a run, the recording and calibration as the reconstruction sees them.
 struct PreparedRun {
-  // The recording after the temporal median, if one ran; else recording() is the
-  // caller's recording, which must then outlive this object.
+  // The frames as the reconstruction sees them: the caller's source, or the temporal median
+  // over it (calibration::MedianFrames) if one ran. Refers to the caller's source (or
+  // recording), which must outlive this object.
+  std::shared_ptr<const data::FrameSource> frames;
+  const data::Recording& header() const { return frames->header(); }
+  // The packed-bed frames of `frames` only, if validated: every plane, segments packed-start
+  // = [0, n1) and packed-end = [n1, n1 + n2), the rest of the header as header()'s. What the
+  // drift check and the drift correction read.
+  data::Recording packed_beds;
+  // prepare_run(Recording) only: the recording after the temporal median (all of it in
+  // memory), if one ran; else recording() is the caller's recording. recording() throws
+  // ect::Error for a run prepared from a FrameSource.
   std::optional<data::Recording> filtered;
   const data::Recording* input = nullptr;
-  const data::Recording& recording() const { return filtered ? *filtered : *input; }
+  const data::Recording& recording() const;
   data::Calibration calibration;  // moved to the run's pressure if step 3 ran
   bool pressure_corrected = false;
   // alpha used: options.packing_fraction, else the sensor file's; 0 if neither is known
@@ -198,6 +217,11 @@ struct PreparedRun {
 // packed-bed segments are not validated (validated = false, with a note). Does NOT throw
 // for a failed drift check (reconstruct_run does, unless forced). Throws DataError for
 // inconsistent inputs or a gas without a permittivity model, OptionError for options.
+// Reads only the packed-bed frames of the source (through the median, if one runs).
+PreparedRun prepare_run(const data::FrameSource& source, const data::Calibration& calibration,
+                        const data::SensitivityMatrix* s, const RunPreparationOptions& options);
+// The same for a recording in memory (validated first); with a median, `filtered` holds
+// the filtered recording.
 PreparedRun prepare_run(const data::Recording& recording, const data::Calibration& calibration,
                         const data::SensitivityMatrix* s, const RunPreparationOptions& options);
 
@@ -211,10 +235,18 @@ double concentration_gas_permittivity(const data::Recording& recording, bool con
 
 using ProgressFn = std::function<void(double fraction)>;
 
-// Streams the tomogram block by block into `sink` (e.g. io::TomogramWriter), so that
-// memory does not grow with the run's length. Nothing reaches the sink before the
-// checks and the drift verdict have passed. Throws DataError for inconsistent
-// inputs, ValidationFailed for a drifted run, and whatever the sink throws.
+// Streams the tomogram block by block into `sink` (e.g. io::TomogramWriter), reading
+// the frames block by block from `source` (e.g. io::RecordingReader), so that memory does
+// not grow with the run's length: buffers of stream_frames frames, allocated once per run.
+// The imaged frames are read twice (the dead-pair pass, then the reconstruction), the
+// packed-bed frames once more. Nothing reaches the sink before the checks and the drift
+// verdict have passed. Throws DataError for inconsistent inputs, ValidationFailed for a
+// drifted run, and whatever the source or the sink throws.
+ReconstructRunSummary reconstruct_run(const data::FrameSource& source, const data::SensitivityMatrix& s,
+                                      const data::Calibration& calibration, const ReconstructRunOptions& options,
+                                      data::TomogramSink& sink, const ProgressFn& progress = {});
+
+// The same for a recording in memory (data::RecordingFrames): bit-identical results.
 ReconstructRunSummary reconstruct_run(const data::Recording& recording, const data::SensitivityMatrix& s,
                                       const data::Calibration& calibration, const ReconstructRunOptions& options,
                                       data::TomogramSink& sink, const ProgressFn& progress = {});
