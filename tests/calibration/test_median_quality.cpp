@@ -190,3 +190,54 @@ TEST(UnitQuality, SaturationLimitsFromTheCalibrationSpan) {
   s.high_f = 0.5e-12;  // below low_f
   EXPECT_THROW(s.validate(), ect::OptionError);
 }
+
+TEST(InvariantMedian, BlockwiseFramesEqualTheWholeFilter) {
+  // MedianFrames (the filter `ect reconstruct` streams through) gives the header and the
+  // values of median_filter(Recording) for any block size, NaN included, at both ends.
+  ect::data::Recording r;
+  r.electrode_count = 3;
+  r.frame_rate_hz = 100.0;
+  r.time_s = Eigen::VectorXd::LinSpaced(53, 0.0, 0.52);
+  r.planes.push_back({"P1", Eigen::MatrixXd::Random(3, 53)});
+  r.planes.push_back({"P2", Eigen::MatrixXd::Random(3, 53)});
+  r.planes[1].capacitance(2, 20) = kNaN;
+  r.segments = {{"packed-start", 0, 10}, {"analysis", 10, 33}, {"packed-end", 41, 44}};
+  r.provenance = "test";
+  const auto source = std::make_shared<const ect::data::RecordingFrames>(r);
+  for (const auto mode : {MedianMode::kDecimate, MedianMode::kSliding})
+    for (const int n : {3, 5}) {
+      SCOPED_TRACE(to_string(mode) + " " + std::to_string(n));
+      const auto whole = median_filter(r, opts(n, mode));
+      const MedianFrames frames(source, opts(n, mode));
+      const auto& h = frames.header();
+      EXPECT_EQ(h.time_s, whole.recording.time_s);
+      EXPECT_EQ(h.frame_rate_hz, whole.recording.frame_rate_hz);
+      EXPECT_EQ(h.provenance, whole.recording.provenance);
+      ASSERT_EQ(h.segments.size(), whole.recording.segments.size());
+      for (std::size_t k = 0; k < h.segments.size(); ++k) {
+        EXPECT_EQ(h.segments[k].begin, whole.recording.segments[k].begin);
+        EXPECT_EQ(h.segments[k].end, whole.recording.segments[k].end);
+      }
+      EXPECT_EQ(frames.dropped_segments(), whole.dropped_segments);
+      const long out = h.frame_count();
+      for (const long block : {1L, 4L, 7L, out})
+        for (std::size_t p = 0; p < 2; ++p) {
+          Eigen::MatrixXd got(3, out);
+          for (long b = 0; b < out; b += block) {
+            auto cols = got.middleCols(b, std::min(block, out - b));
+            frames.read_frames(p, b, cols);
+          }
+          const auto& want = whole.recording.planes[p].capacitance;
+          EXPECT_TRUE(((got.array() == want.array()) || (got.array().isNaN() && want.array().isNaN())).all())
+              << "plane " << p << ", block " << block;
+        }
+    }
+  const MedianFrames frames(source, opts(5, MedianMode::kDecimate));
+  Eigen::MatrixXd block(3, 4);
+  try {
+    frames.read_frames(0, 8, block);  // 10 output frames
+    FAIL() << "expected DataError";
+  } catch (const ect::DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("plane P1: frames [8, 12) violate"), std::string::npos) << e.what();
+  }
+}
