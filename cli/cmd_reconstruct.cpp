@@ -155,7 +155,7 @@ const CommandRegistrar kRegistrar("reconstruct", [](CLI::App& app) {
   within(bind.value("--threads", r.threads, "reconstruction.threads", "Threads for iterative methods"), 1, 1024);
   Binder write(sub, "io::TomogramWriteOptions");
   write.choice("--compression", a->write.compression, io::kCompressionNames, "compression",
-               "Image datasets: fast (shuffle + deflate 1 by libdeflate) | small (deflate 6 by zlib) | none");
+               "Image datasets: fast (shuffle + deflate 1 by libdeflate, low mantissa bytes stored) | small (deflate 6 by zlib) | none");
   at_least(write.value("--write-threads", a->write.threads, "threads", "Threads compressing the output (0 = all cores)"), 0);
   sub->add_flag("--json", a->json, "Print a machine-readable JSON summary");
   add_progress_options(sub, a->progress);
