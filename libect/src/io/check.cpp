@@ -164,9 +164,10 @@ std::string join(const std::vector<std::string>& v, const char* sep) {
   return s;
 }
 
-void count_nonfinite(const Eigen::MatrixXd& m, long& count) {
-  for (Eigen::Index i = 0; i < m.size(); ++i)
-    if (!std::isfinite(m.data()[i])) ++count;
+void count_nonfinite(const Eigen::Ref<const Eigen::MatrixXd>& m, long& count) {
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+      if (!std::isfinite(m(i, j))) ++count;
 }
 
 // The sensor group of sensitivity and tomogram files (data-schema/sensitivity.md).
@@ -416,15 +417,24 @@ void summarise_sensitivity(const std::string& path, CheckReport& r) {
 }
 
 void summarise_recording(const std::string& path, CheckReport& r) {
-  const auto rec = read_recording(path);
+  // Read block by block: memory does not grow with the run's length.
+  const RecordingReader reader(path);
+  const data::Recording& rec = reader.header();
   auto& m = r.summary;
   m.sensor_name = rec.sensor_name;
   m.sensor_sha256 = rec.sensor_sha256;
   m.electrode_count = rec.electrode_count;
   m.pair_count = rec.pair_count();
-  for (const auto& p : rec.planes) {
-    m.planes.push_back(p.name);
-    count_nonfinite(p.capacitance, m.nonfinite_values);
+  constexpr long kBlock = 4096;
+  Eigen::MatrixXd block(rec.pair_count(), std::min<long>(kBlock, std::max<long>(rec.frame_count(), 1)));
+  for (std::size_t p = 0; p < rec.planes.size(); ++p) {
+    m.planes.push_back(rec.planes[p].name);
+    for (long b = 0; b < rec.frame_count(); b += kBlock) {
+      const long n = std::min(kBlock, rec.frame_count() - b);
+      auto cols = block.leftCols(n);
+      reader.read_frames(p, b, cols);
+      count_nonfinite(cols, m.nonfinite_values);
+    }
   }
   m.frames = rec.frame_count();
   m.frame_rate_hz = rec.frame_rate_hz;
