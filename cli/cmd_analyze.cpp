@@ -26,7 +26,7 @@
 #include "ect/core/error.hpp"
 #include "ect/figures/analysis_figures.hpp"
 #include "ect/geometry/sensor.hpp"
-#include "ect/io/tomogram_file.hpp"
+#include "ect/io/tomogram_reader.hpp"
 
 namespace ect::cli {
 namespace {
@@ -68,18 +68,19 @@ int run(K kind, const AnalyzeArgs& a) {
   }
   std::optional<geometry::Sensor> sensor;
   if (!a.sensor.empty()) sensor = geometry::load_sensor(a.sensor);
-  // Progress per run: the library loads each run just before analysing it; the runs share
-  // 90 % of the bar equally, the charts and tables the rest.
+  // Progress per run: the library opens each run just before analysing it; the runs share
+  // 90 % of the bar equally, the charts and tables the rest. Each run is streamed from its
+  // file block by block (memory independent of the run's length).
   const double runs = static_cast<double>(a.tomograms.size());
   long loaded = 0;
-  const ea::AnalysisReport report = ea::analyse(
+  const ea::AnalysisReport report = ea::analyse_sources(
       kind, a.opt, a.tomograms,
-      [&](const ea::RunSpec& s) {
+      [&](const ea::RunSpec& s) -> std::unique_ptr<data::TomogramSource> {
         reporter.update(0.9 * static_cast<double>(loaded) / runs, "run " + std::to_string(loaded + 1) + " of " +
                                                                       std::to_string(a.tomograms.size()) + ": " +
                                                                       s.label);
         ++loaded;
-        return io::read_tomogram(s.file);
+        return std::make_unique<io::TomogramReader>(s.file);
       },
       sensor ? &*sensor : nullptr);
   reporter.update(0.9, "charts and tables");

@@ -5,11 +5,13 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "ect/analysis/format.hpp"
 #include "ect/core/error.hpp"
+#include "internal.hpp"
 #include "json_internal.hpp"
 
 namespace ect::analysis {
@@ -70,12 +72,18 @@ TimeWindow parse_time_window(const std::string& text) {
   return w;
 }
 
-FrameWindow frame_window(const data::Tomogram& tomo, const TimeWindow& window) {
+namespace {
+FrameWindow frame_window(const data::Tomogram& tomo, long frames, const TimeWindow& window) {
   if (!window.begin_s && !window.end_s) return {};
-  const long frames = frame_count(tomo);
   if (frames == 0) throw DataError("window: the tomogram has no frames");
   const double first = frame_time(tomo, 0), last = frame_time(tomo, frames - 1);
-  return window_from_seconds(tomo, window.begin_s.value_or(first), window.end_s.value_or(last + 1.0 / tomo.frame_rate_hz));
+  return detail_analysis::window_from_seconds(tomo, frames, window.begin_s.value_or(first),
+                                              window.end_s.value_or(last + 1.0 / tomo.frame_rate_hz));
+}
+}  // namespace
+
+FrameWindow frame_window(const data::Tomogram& tomo, const TimeWindow& window) {
+  return frame_window(tomo, frame_count(tomo), window);
 }
 
 std::string file_label(const std::string& label) {
@@ -109,6 +117,14 @@ std::vector<RunSpec> plan_runs(const std::vector<std::string>& files, const Anal
 RunPlan plan_run(const data::Tomogram& tomo, const RunSpec& spec, AnalysisKind kind, const AnalyzeOptions& options,
                  const geometry::Sensor* sensor) {
   check_tomogram(tomo, spec.file);
+  return plan_run(data::InMemoryTomogramSource(tomo), spec, kind, options, sensor);
+}
+
+RunPlan plan_run(const data::TomogramSource& source, const RunSpec& spec, AnalysisKind kind,
+                 const AnalyzeOptions& options, const geometry::Sensor* sensor) {
+  const data::Tomogram& tomo = source.header();
+  const long frames = source.frame_count();
+  check_tomogram_header(tomo, frames, spec.file);
   RunPlan plan;
   RunOptions& ro = plan.run;
   if (!options.segment.empty()) {
@@ -124,7 +140,7 @@ RunPlan plan_run(const data::Tomogram& tomo, const RunSpec& spec, AnalysisKind k
     ro.window.begin = g.begin;
     ro.window.end = g.end;
   } else {
-    ro.window = frame_window(tomo, parse_time_window(options.window));
+    ro.window = frame_window(tomo, frames, parse_time_window(options.window));
   }
   ro.non_finite = options.non_finite;
   ro.planes = options.planes;
@@ -181,10 +197,9 @@ RunPlan plan_run(const data::Tomogram& tomo, const RunSpec& spec, AnalysisKind k
 namespace {
 
 // The frame nearest `t_s`; OptionError if it is more than one frame period away.
-long frame_near(const data::Tomogram& tomo, double t_s) {
+long frame_near(const data::Tomogram& tomo, long frames, double t_s) {
   long frame = -1;
   double best = std::numeric_limits<double>::infinity();
-  const long frames = frame_count(tomo);
   for (long f = 0; f < frames; ++f) {
     const double d = std::abs(frame_time(tomo, f) - t_s);
     if (d < best) {
@@ -199,69 +214,104 @@ long frame_near(const data::Tomogram& tomo, double t_s) {
   return frame;
 }
 
-PlanePicture picture(const data::Tomogram& tomo, const data::PlaneTomogram& p, const RunOptions& ro,
-                     const AnalyzeOptions& options) {
-  const ResolvedWindow w = resolve_window(tomo, ro.window, "picture");
+// What a plane's pictures collect during the pass.
+struct PictureWork {
+  std::size_t index;                      // into the header's planes
   PlanePicture pic;
-  pic.plane = p.name;
-  if (options.frame_s) {
-    pic.frame = frame_near(tomo, *options.frame_s);
-  } else {  // the frame with the highest plane-averaged porosity: the biggest bubble
-    const auto s = plane_series(tomo, p.name, Quantity::kPorosity, ro.window, ro.non_finite);
-    Eigen::Index k = 0;
-    s.values.maxCoeff(&k);
-    pic.frame = w.begin + k;
-  }
-  pic.frame_time_s = frame_time(tomo, pic.frame);
-  const int n = tomo.grid_size;
-  pic.frame_porosity.resize(static_cast<std::size_t>(n) * n);
-  for (int i = 0; i < n * n; ++i) pic.frame_porosity[i] = p.porosity(i, pic.frame);
-  pic.slice_begin = w.begin;
-  pic.slice_end = std::min(w.end, w.begin + std::max(1L, std::lround(options.slice_s * tomo.frame_rate_hz)));
-  pic.slice_begin_s = frame_time(tomo, pic.slice_begin);
-  pic.slice_end_s = frame_time(tomo, pic.slice_end - 1) + 1.0 / tomo.frame_rate_hz;
-  const int row = n / 2;
-  pic.slice.resize(n, pic.slice_end - pic.slice_begin);
-  for (int col = 0; col < n; ++col)
-    for (long f = pic.slice_begin; f < pic.slice_end; ++f)
-      pic.slice(col, f - pic.slice_begin) = p.porosity(row * n + col, f);
-  return pic;
-}
+  std::optional<SeriesAccumulator> series;  // plane porosity, for the frame of the biggest bubble
+};
 
 }  // namespace
 
-RunReport analyse_tomogram(const data::Tomogram& tomo, const RunSpec& spec, AnalysisKind kind,
-                           const AnalyzeOptions& options, const geometry::Sensor* sensor,
-                           std::vector<std::string>& notes) {
-  RunPlan plan = plan_run(tomo, spec, kind, options, sensor);
+RunReport analyse_source(data::TomogramSource& source, const RunSpec& spec, AnalysisKind kind,
+                         const AnalyzeOptions& options, const geometry::Sensor* sensor, std::vector<std::string>& notes,
+                         long block_frames) {
+  RunPlan plan = plan_run(source, spec, kind, options, sensor);
+  const data::Tomogram& tomo = source.header();
+  const long frames = source.frame_count();
+  const ResolvedWindow w = resolve_window(frames, plan.run.window, spec.file);
+  const int n = tomo.grid_size;
+  const double fr = tomo.frame_rate_hz;
+  // Pictures (kAll): one per analysed plane, in the tomogram's plane order.
+  std::vector<PictureWork> pictures;
+  if (kind == AnalysisKind::kAll) {
+    const std::vector<int> pixels = masked_pixels(tomo);
+    for (std::size_t i = 0; i < tomo.planes.size(); ++i) {
+      const std::string& name = tomo.planes[i].name;
+      const auto& planes = plan.run.planes;
+      if (!planes.empty() && std::find(planes.begin(), planes.end(), name) == planes.end()) continue;
+      PictureWork pw{i, {}, std::nullopt};
+      pw.pic.plane = name;
+      if (options.frame_s)
+        pw.pic.frame = frame_near(tomo, frames, *options.frame_s);  // before the pass: a bad time fails fast
+      else
+        pw.series.emplace(name, Quantity::kPorosity, pixels, plan.run.non_finite, w.size());
+      pw.pic.slice_begin = w.begin;
+      pw.pic.slice_end = std::min(w.end, w.begin + std::max(1L, std::lround(options.slice_s * fr)));
+      pw.pic.slice.resize(n, pw.pic.slice_end - pw.pic.slice_begin);
+      pictures.push_back(std::move(pw));
+    }
+  }
+  // The pictures' series and slice rows (pixel (row n/2, col) of each frame) from the pass.
+  const BlockCallback collect = [&](std::size_t plane, long first, const Eigen::Ref<const Eigen::MatrixXf>&,
+                                    const Eigen::Ref<const Eigen::MatrixXf>& porosity) {
+    for (auto& pw : pictures) {
+      if (pw.index != plane) continue;
+      if (pw.series) pw.series->add(porosity, first);
+      PlanePicture& pic = pw.pic;
+      const long lo = std::max(first, pic.slice_begin), hi = std::min(first + porosity.cols(), pic.slice_end);
+      const int row = n / 2;
+      for (long f = lo; f < hi; ++f)
+        for (int col = 0; col < n; ++col) pic.slice(col, f - pic.slice_begin) = porosity(row * n + col, f - first);
+    }
+  };
+
   RunReport r;
   r.spec = spec;
   r.pressure_pa = spec.pressure_pa.value_or(tomo.pressure_pa);
-  r.analysis = analyse_run(tomo, spec.label, r.pressure_pa, plan.run);
+  r.analysis = analyse_run(source, spec.label, r.pressure_pa, plan.run, block_frames,
+                           pictures.empty() ? BlockCallback{} : collect);
   for (auto& rp : r.analysis.radial) rp.mean_image.resize(0);  // not reported; keeps the series small
   r.sensor_name = tomo.sensor_name;
-  r.frames = frame_count(tomo);
-  r.frame_rate_hz = tomo.frame_rate_hz;
-  r.window = resolve_window(tomo, plan.run.window, spec.file);
+  r.frames = frames;
+  r.frame_rate_hz = fr;
+  r.window = w;
   r.window_begin_s = frame_time(tomo, r.window.begin);
-  r.window_end_s = frame_time(tomo, r.window.end - 1) + 1.0 / tomo.frame_rate_hz;
-  r.grid_size = tomo.grid_size;
+  r.window_end_s = frame_time(tomo, r.window.end - 1) + 1.0 / fr;
+  r.grid_size = n;
   r.mask = tomo.mask;
   r.packing_fraction = tomo.packing_fraction;
-  if (kind == AnalysisKind::kAll)
-    for (const auto& p : tomo.planes) {
-      const bool analysed = std::any_of(r.analysis.pdfs.begin(), r.analysis.pdfs.end(),
-                                        [&](const PorosityPdf& q) { return q.plane == p.name; });
-      if (analysed) r.pictures.push_back(picture(tomo, p, plan.run, options));
+  for (auto& pw : pictures) {
+    PlanePicture& pic = pw.pic;
+    if (pw.series) {  // the frame with the highest plane-averaged porosity: the biggest bubble
+      const PlaneSeries s = pw.series->finish();
+      Eigen::Index k = 0;
+      s.values.maxCoeff(&k);
+      pic.frame = w.begin + k;
     }
+    pic.frame_time_s = frame_time(tomo, pic.frame);
+    const data::PlaneBlock one = source.frames(pw.index, pic.frame, pic.frame + 1);  // read again, alone
+    pic.frame_porosity.assign(one.porosity, one.porosity + static_cast<std::ptrdiff_t>(n) * n);
+    pic.slice_begin_s = frame_time(tomo, pic.slice_begin);
+    pic.slice_end_s = frame_time(tomo, pic.slice_end - 1) + 1.0 / fr;
+    r.pictures.push_back(std::move(pic));
+  }
   if (r.analysis.velocity && r.analysis.velocity->region == CcfRegion::kRing)
-    r.velocity_ring_radius = RingPartition(tomo.grid_size, tomo.mask, plan.run.velocity.ring_count).mean_radius();
+    r.velocity_ring_radius = RingPartition(n, tomo.mask, plan.run.velocity.ring_count).mean_radius();
   notes.insert(notes.end(), plan.notes.begin(), plan.notes.end());
   return r;
 }
 
-AnalysisReport analyse(AnalysisKind kind, const AnalyzeOptions& options, const std::vector<std::string>& files,
-                       const TomogramLoader& load, const geometry::Sensor* sensor) {
+RunReport analyse_tomogram(const data::Tomogram& tomo, const RunSpec& spec, AnalysisKind kind,
+                           const AnalyzeOptions& options, const geometry::Sensor* sensor,
+                           std::vector<std::string>& notes) {
+  check_tomogram(tomo, spec.file);
+  data::InMemoryTomogramSource source(tomo);
+  return analyse_source(source, spec, kind, options, sensor, notes, std::max(1L, frame_count(tomo)));
+}
+
+AnalysisReport analyse_sources(AnalysisKind kind, const AnalyzeOptions& options, const std::vector<std::string>& files,
+                               const SourceOpener& open, const geometry::Sensor* sensor, long block_frames) {
   options.validate();
   const std::vector<RunSpec> specs = plan_runs(files, options);
   AnalysisReport report;
@@ -277,12 +327,13 @@ AnalysisReport analyse(AnalysisKind kind, const AnalyzeOptions& options, const s
     electrodes(*sensor);
   }
   for (const auto& spec : specs) {
-    const data::Tomogram tomo = load(spec);
+    const std::unique_ptr<data::TomogramSource> source = open(spec);
+    const data::Tomogram& tomo = source->header();
     if (!report.pipe_radius_m && tomo.sensor) {
       report.pipe_radius_m = tomo.sensor->pipe_inner_radius_m;
       electrodes(*tomo.sensor);
     }
-    report.runs.push_back(analyse_tomogram(tomo, spec, kind, options, sensor, report.notes));
+    report.runs.push_back(analyse_source(*source, spec, kind, options, sensor, report.notes, block_frames));
   }
   // Planes analysed in every run, in the first run's order.
   std::vector<RunAnalysis> runs;
@@ -294,6 +345,17 @@ AnalysisReport analyse(AnalysisKind kind, const AnalyzeOptions& options, const s
     if (everywhere) report.series.push_back(compare_runs(runs, p.plane));
   }
   return report;
+}
+
+AnalysisReport analyse(AnalysisKind kind, const AnalyzeOptions& options, const std::vector<std::string>& files,
+                       const TomogramLoader& load, const geometry::Sensor* sensor) {
+  // One block per run: the analyses read the tomogram in place.
+  const SourceOpener open = [&](const RunSpec& spec) -> std::unique_ptr<data::TomogramSource> {
+    data::Tomogram tomo = load(spec);
+    check_tomogram(tomo, spec.file);
+    return std::make_unique<data::InMemoryTomogramSource>(std::move(tomo));
+  };
+  return analyse_sources(kind, options, files, open, sensor, std::numeric_limits<long>::max());
 }
 
 nlohmann::json to_json(const RunReport& r, AnalysisKind kind) {

@@ -172,28 +172,48 @@ CcfResult cross_correlate(const Eigen::Ref<const Eigen::VectorXd>& lower_x,
   return r;
 }
 
-VelocityAnalysis twin_plane_velocity(const data::Tomogram& tomo, const std::string& lower_plane,
-                                     const std::string& upper_plane, double plane_spacing_m,
-                                     const VelocityOptions& options) {
-  options.validate();
-  check_tomogram(tomo, "tomogram");
-  if (tomo.planes.size() < 2)
-    throw DataError("twin-plane velocity needs two planes; the tomogram has " + std::to_string(tomo.planes.size()) +
-                    " plane (" + tomo.planes.front().name + ")");
+namespace detail_analysis {
+
+ResolvedWindow check_velocity(const data::Tomogram& header, long frames, const std::string& lower_plane,
+                              const std::string& upper_plane, double plane_spacing_m, const VelocityOptions& options) {
+  if (header.planes.size() < 2)
+    throw DataError("twin-plane velocity needs two planes; the tomogram has " + std::to_string(header.planes.size()) +
+                    " plane (" + header.planes.front().name + ")");
   if (lower_plane == upper_plane)
     throw OptionError("twin-plane velocity: lower plane = upper plane = '" + lower_plane +
                       "' violates two different planes");
-  tomo.plane(lower_plane);  // DataError naming a missing plane
-  tomo.plane(upper_plane);
+  header.plane(lower_plane);  // DataError naming a missing plane
+  header.plane(upper_plane);
   require(plane_spacing_m > 0 && std::isfinite(plane_spacing_m), "twin-plane velocity", "plane_spacing_m",
           plane_spacing_m, "> 0 (z_upper - z_lower; pass the lower plane first)");
-  const ResolvedWindow w = resolve_window(tomo, options.window, "velocity " + lower_plane + "-" + upper_plane);
+  const ResolvedWindow w = resolve_window(frames, options.window, "velocity " + lower_plane + "-" + upper_plane);
   require(w.size() > 2L * options.ccf.max_lag, "velocity", "window frames", w.size(),
           "> 2 * max_lag = " + std::to_string(2L * options.ccf.max_lag));
+  return w;
+}
 
-  const double fr = tomo.frame_rate_hz;
-  const PlaneSeries lo = plane_series(tomo, lower_plane, Quantity::kPermittivity, options.window, options.non_finite);
-  const PlaneSeries up = plane_series(tomo, upper_plane, Quantity::kPermittivity, options.window, options.non_finite);
+void velocity_regions(const data::Tomogram& header, const VelocityOptions& options,
+                      std::vector<std::vector<int>>& groups, std::vector<int>& ids) {
+  groups.clear();
+  ids.clear();
+  if (options.region == CcfRegion::kRing) {
+    const RingPartition rings(header.grid_size, header.mask, options.ring_count);
+    groups = rings.rings();
+    for (int k = 0; k < rings.ring_count(); ++k) ids.push_back(k);
+  } else if (options.region == CcfRegion::kPixel) {
+    for (int p : masked_pixels(header)) {
+      groups.push_back({p});
+      ids.push_back(p);
+    }
+  }
+}
+
+VelocityAnalysis velocity_from_series(const data::Tomogram& header, const ResolvedWindow& w,
+                                      const std::string& lower_plane, const std::string& upper_plane,
+                                      double plane_spacing_m, const VelocityOptions& options, const PlaneSeries& lo,
+                                      const PlaneSeries& up, const std::vector<PlaneSeries>& region_lo,
+                                      const std::vector<PlaneSeries>& region_up, std::vector<int> region_ids) {
+  const double fr = header.frame_rate_hz;
   VelocityAnalysis out;
   out.lower_plane = lower_plane;
   out.upper_plane = upper_plane;
@@ -203,7 +223,6 @@ VelocityAnalysis twin_plane_velocity(const data::Tomogram& tomo, const std::stri
   out.non_finite_frames_lower = lo.non_finite_frames;
   out.non_finite_frames_upper = up.non_finite_frames;
   out.overall = cross_correlate(lo.values, up.values, fr, plane_spacing_m, options.ccf);
-
   if (options.sliding_length > 0) {
     const long len = std::min(options.sliding_length, w.size());
     const long step = options.sliding_step > 0 ? options.sliding_step : std::max(1L, len / 2);
@@ -212,7 +231,7 @@ VelocityAnalysis twin_plane_velocity(const data::Tomogram& tomo, const std::stri
       SlidingCcf s;
       s.begin_frame = w.begin + b;
       s.end_frame = w.begin + b + len;
-      s.centre_time_s = 0.5 * (frame_time(tomo, s.begin_frame) + frame_time(tomo, s.end_frame - 1));
+      s.centre_time_s = 0.5 * (frame_time(header, s.begin_frame) + frame_time(header, s.end_frame - 1));
       s.ccf = cross_correlate(lo.values.segment(b, len), up.values.segment(b, len), fr, plane_spacing_m, options.ccf);
       if (s.ccf.valid) {
         ++out.sliding_valid;
@@ -226,40 +245,56 @@ VelocityAnalysis twin_plane_velocity(const data::Tomogram& tomo, const std::stri
       out.sliding_median_velocity_m_s = v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
     }
   }
-
   out.region = options.region;
-  if (options.region != CcfRegion::kPlane) {
-    std::vector<std::vector<int>> groups;
-    if (options.region == CcfRegion::kRing) {
-      const RingPartition rings(tomo.grid_size, tomo.mask, options.ring_count);
-      groups = rings.rings();
-      for (int k = 0; k < rings.ring_count(); ++k) out.region_ids.push_back(k);
-    } else {
-      for (int p : masked_pixels(tomo)) {
-        groups.push_back({p});
-        out.region_ids.push_back(p);
-      }
-    }
-    out.regions.resize(groups.size());
-    // Regions are independent: correlate them in parallel. Exceptions cannot
-    // leave an OpenMP region, so the first one is kept and rethrown.
-    std::exception_ptr error;
+  out.region_ids = std::move(region_ids);
+  out.regions.resize(region_lo.size());
+  // Regions are independent: correlate them in parallel. Exceptions cannot
+  // leave an OpenMP region, so the first one is kept and rethrown.
+  std::exception_ptr error;
 #pragma omp parallel for schedule(dynamic, 8)
-    for (long g = 0; g < static_cast<long>(groups.size()); ++g) {
-      try {
-        const PlaneSeries a =
-            region_series(tomo, lower_plane, Quantity::kPermittivity, groups[g], options.window, options.non_finite);
-        const PlaneSeries b =
-            region_series(tomo, upper_plane, Quantity::kPermittivity, groups[g], options.window, options.non_finite);
-        out.regions[g] = cross_correlate(a.values, b.values, fr, plane_spacing_m, options.ccf);
-      } catch (...) {
+  for (long g = 0; g < static_cast<long>(region_lo.size()); ++g) {
+    try {
+      out.regions[g] = cross_correlate(region_lo[g].values, region_up[g].values, fr, plane_spacing_m, options.ccf);
+    } catch (...) {
 #pragma omp critical(ect_analysis_ccf_error)
-        if (!error) error = std::current_exception();
-      }
+      if (!error) error = std::current_exception();
     }
-    if (error) std::rethrow_exception(error);
   }
+  if (error) std::rethrow_exception(error);
   return out;
+}
+
+}  // namespace detail_analysis
+
+VelocityAnalysis twin_plane_velocity(const data::Tomogram& tomo, const std::string& lower_plane,
+                                     const std::string& upper_plane, double plane_spacing_m,
+                                     const VelocityOptions& options) {
+  options.validate();
+  check_tomogram(tomo, "tomogram");
+  const ResolvedWindow w =
+      detail_analysis::check_velocity(tomo, frame_count(tomo), lower_plane, upper_plane, plane_spacing_m, options);
+  const PlaneSeries lo = plane_series(tomo, lower_plane, Quantity::kPermittivity, options.window, options.non_finite);
+  const PlaneSeries up = plane_series(tomo, upper_plane, Quantity::kPermittivity, options.window, options.non_finite);
+  std::vector<std::vector<int>> groups;
+  std::vector<int> ids;
+  detail_analysis::velocity_regions(tomo, options, groups, ids);
+  std::vector<PlaneSeries> region_lo(groups.size()), region_up(groups.size());
+  std::exception_ptr error;
+#pragma omp parallel for schedule(dynamic, 8)
+  for (long g = 0; g < static_cast<long>(groups.size()); ++g) {
+    try {
+      region_lo[g] =
+          region_series(tomo, lower_plane, Quantity::kPermittivity, groups[g], options.window, options.non_finite);
+      region_up[g] =
+          region_series(tomo, upper_plane, Quantity::kPermittivity, groups[g], options.window, options.non_finite);
+    } catch (...) {
+#pragma omp critical(ect_analysis_ccf_error)
+      if (!error) error = std::current_exception();
+    }
+  }
+  if (error) std::rethrow_exception(error);
+  return detail_analysis::velocity_from_series(tomo, w, lower_plane, upper_plane, plane_spacing_m, options, lo, up,
+                                               region_lo, region_up, std::move(ids));
 }
 
 double plane_spacing(const geometry::Sensor& sensor, const std::string& lower_plane, const std::string& upper_plane) {

@@ -10,61 +10,74 @@
 
 namespace ect::analysis {
 
-PlaneFluctuation plane_fluctuation(const data::Tomogram& tomo, const std::string& plane,
-                                   const FluctuationOptions& options) {
+FluctuationAccumulator::FluctuationAccumulator(std::string plane, const FluctuationOptions& options,
+                                               std::vector<int> pixels)
+    : plane_(std::move(plane)), policy_(options.non_finite), pixels_(std::move(pixels)) {
   options.validate();
-  check_tomogram(tomo, "tomogram");
-  const auto& pt = tomo.plane(plane);
-  const ResolvedWindow w = resolve_window(tomo, options.window, "fluctuation of plane " + plane);
-  const std::vector<int> pixels = masked_pixels(tomo);
-  const double inv_n = 1.0 / static_cast<double>(pixels.size());
+}
 
+void FluctuationAccumulator::add(const Eigen::Ref<const Eigen::MatrixXf>& porosity,
+                                 const Eigen::Ref<const Eigen::MatrixXf>& permittivity, long first_frame) {
+  const double inv_n = 1.0 / static_cast<double>(pixels_.size());
   // Shifted moments (shift = first used frame's average) for an accurate variance.
-  double s_eps = 0, s2_eps = 0, s_x = 0, s2_x = 0, shift_eps = 0, shift_x = 0;
-  long used = 0;
-  for (long f = w.begin; f < w.end; ++f) {
-    const float* ce = pt.porosity.col(f).data();
-    const float* cx = pt.permittivity.col(f).data();
+  for (Eigen::Index c = 0; c < porosity.cols(); ++c) {
+    const float* ce = porosity.col(c).data();
+    const float* cx = permittivity.col(c).data();
+    ++frames_;
     double ae = 0, ax = 0;
     bool ok = true;
-    for (int p : pixels) {
+    for (int p : pixels_) {
       ok &= std::isfinite(ce[p]) && std::isfinite(cx[p]);
       ae += ce[p];
       ax += cx[p];
     }
     if (!ok) {
-      if (options.non_finite == NonFinitePolicy::kError)
-        throw DataError("fluctuation of plane " + plane + " frame " + std::to_string(f) +
+      if (policy_ == NonFinitePolicy::kError)
+        throw DataError("fluctuation of plane " + plane_ + " frame " + std::to_string(first_frame + c) +
                         ": non-finite porosity or permittivity in a masked pixel "
                         "(use non_finite = skip to leave such frames out)");
       continue;
     }
     ae *= inv_n;
     ax *= inv_n;
-    if (used == 0) {
-      shift_eps = ae;
-      shift_x = ax;
+    if (used_ == 0) {
+      shift_eps_ = ae;
+      shift_x_ = ax;
     }
-    const double de = ae - shift_eps, dx = ax - shift_x;
-    s_eps += de;
-    s2_eps += de * de;
-    s_x += dx;
-    s2_x += dx * dx;
-    ++used;
+    const double de = ae - shift_eps_, dx = ax - shift_x_;
+    s_eps_ += de;
+    s2_eps_ += de * de;
+    s_x_ += dx;
+    s2_x_ += dx * dx;
+    ++used_;
   }
-  if (used == 0)
-    throw DataError("fluctuation of plane " + plane + ": all " + std::to_string(w.size()) +
+}
+
+PlaneFluctuation FluctuationAccumulator::finish() const {
+  if (used_ == 0)
+    throw DataError("fluctuation of plane " + plane_ + ": all " + std::to_string(frames_) +
                     " frames of the window have non-finite values");
-  const double t = static_cast<double>(used);
+  const double t = static_cast<double>(used_);
   PlaneFluctuation r;
-  r.plane = plane;
-  r.frames_used = used;
-  r.frames_skipped = w.size() - used;
-  r.mean_porosity = shift_eps + s_eps / t;
-  r.std_porosity = std::sqrt(std::max(0.0, s2_eps / t - (s_eps / t) * (s_eps / t)));
-  r.mean_permittivity = shift_x + s_x / t;
-  r.std_permittivity = std::sqrt(std::max(0.0, s2_x / t - (s_x / t) * (s_x / t)));
+  r.plane = plane_;
+  r.frames_used = used_;
+  r.frames_skipped = frames_ - used_;
+  r.mean_porosity = shift_eps_ + s_eps_ / t;
+  r.std_porosity = std::sqrt(std::max(0.0, s2_eps_ / t - (s_eps_ / t) * (s_eps_ / t)));
+  r.mean_permittivity = shift_x_ + s_x_ / t;
+  r.std_permittivity = std::sqrt(std::max(0.0, s2_x_ / t - (s_x_ / t) * (s_x_ / t)));
   return r;
+}
+
+PlaneFluctuation plane_fluctuation(const data::Tomogram& tomo, const std::string& plane,
+                                   const FluctuationOptions& options) {
+  options.validate();
+  check_tomogram(tomo, "tomogram");
+  const auto& pt = tomo.plane(plane);
+  const ResolvedWindow w = resolve_window(tomo, options.window, "fluctuation of plane " + plane);
+  FluctuationAccumulator acc(plane, options, masked_pixels(tomo));
+  acc.add(pt.porosity.middleCols(w.begin, w.size()), pt.permittivity.middleCols(w.begin, w.size()), w.begin);
+  return acc.finish();
 }
 
 nlohmann::json to_json(const PlaneFluctuation& f) {

@@ -33,9 +33,6 @@ double PorosityPdf::integral() const { return density.sum() * bin_width; }
 
 namespace {
 
-// Absolute bin index of value v for width w: bins are [i w, (i+1) w).
-inline long absolute_bin(double v, double w) { return static_cast<long>(std::floor(v / w)); }
-
 // Nominal absolute bin range [i0, i1) of the options. A tiny tolerance keeps
 // range edges that are multiples of w (0, 1.2 for w = 0.01) from moving a bin.
 void nominal_range(const PdfOptions& o, long& i0, long& i1) {
@@ -44,124 +41,150 @@ void nominal_range(const PdfOptions& o, long& i0, long& i1) {
   if (i1 <= i0) i1 = i0 + 1;
 }
 
-// First pass statistics over all finite values.
-struct Moments {
-  std::int64_t n = 0;
-  double shift = 0.0, sum = 0.0, sum2 = 0.0;
-  double min = std::numeric_limits<double>::infinity();
-  double max = -std::numeric_limits<double>::infinity();
-  std::int64_t above_one = 0, below_packed = 0;
-  void add(double v, double packed) {
-    if (n == 0) shift = v;  // shifted sums keep the variance accurate
-    ++n;
-    const double d = v - shift;
-    sum += d;
-    sum2 += d * d;
-    min = std::min(min, v);
-    max = std::max(max, v);
-    above_one += (v > 1.0);
-    below_packed += (v < packed);
-  }
-};
+}  // namespace
 
-// Builds the PDF given a callable for_each(f) that calls f(value) for every sample.
-template <class ForEach>
-PorosityPdf build_pdf(const PdfOptions& o, const Moments& m, ForEach&& for_each) {
-  PorosityPdf pdf;
-  pdf.bin_width = o.bin_width;
-  long i0 = 0, i1 = 0;
-  nominal_range(o, i0, i1);
-  if (o.extend_range && m.n > 0) {
-    const long e0 = std::min(i0, absolute_bin(m.min, o.bin_width));
-    const long e1 = std::max(i1, absolute_bin(m.max, o.bin_width) + 1);
-    if (e1 - e0 <= o.max_bins) {
-      i0 = e0;
-      i1 = e1;
-    }
-  }
-  const long nb = i1 - i0;
-  pdf.lower_edge = static_cast<double>(i0) * o.bin_width;
-  pdf.counts.assign(nb, 0);
-  for_each([&](double v) {
-    const long b = absolute_bin(v, o.bin_width) - i0;
-    if (b < 0)
-      ++pdf.below_range;
-    else if (b >= nb)
-      ++pdf.above_range;
-    else
-      ++pdf.counts[b];
-  });
-  pdf.total_count = m.n;
-  pdf.density.resize(nb);
-  const double norm = m.n > 0 ? 1.0 / (static_cast<double>(m.n) * o.bin_width) : 0.0;
-  for (long k = 0; k < nb; ++k) pdf.density[k] = static_cast<double>(pdf.counts[k]) * norm;
-  if (m.n > 0) {
-    const double n = static_cast<double>(m.n);
-    const double mean_d = m.sum / n;
-    pdf.mean = m.shift + mean_d;
-    pdf.variance = std::max(0.0, m.sum2 / n - mean_d * mean_d);
-    pdf.min_value = m.min;
-    pdf.max_value = m.max;
-    pdf.fraction_above_one = static_cast<double>(m.above_one) / n;
-    pdf.fraction_below_packed = static_cast<double>(m.below_packed) / n;
-  }
-  return pdf;
+PdfAccumulator::PdfAccumulator(std::string plane, const PdfOptions& options, std::vector<int> pixels)
+    : plane_(std::move(plane)), o_(options), pixels_(std::move(pixels)) {
+  o_.validate();
+  nominal_range(o_, i0_, i1_);
+  // Bins [e0, e1) of an extended range satisfy e1 - e0 <= max_bins and contain
+  // [i0, i1), hence lie inside [i1 - max_bins, i0 + max_bins): values beyond are
+  // only ever counted as below/above the range.
+  lo_bound_ = static_cast<double>(i1_) - static_cast<double>(o_.max_bins);
+  hi_bound_ = static_cast<double>(i0_) + static_cast<double>(o_.max_bins);
+  base_ = i0_;
+  counts_.assign(static_cast<std::size_t>(i1_ - i0_), 0);
 }
 
-}  // namespace
+void PdfAccumulator::grow(long bin) {
+  // At least double the kept span (amortised), never beyond the bounds.
+  const long span = static_cast<long>(counts_.size());
+  const long lo_b = static_cast<long>(lo_bound_), hi_b = static_cast<long>(hi_bound_);
+  long lo = base_, hi = base_ + span;
+  if (bin < lo) lo = std::max(lo_b, std::min(bin, lo - span));
+  if (bin >= hi) hi = std::min(hi_b, std::max(bin + 1, hi + span));
+  std::vector<std::int64_t> c(static_cast<std::size_t>(hi - lo), 0);
+  std::copy(counts_.begin(), counts_.end(), c.begin() + (base_ - lo));
+  counts_.swap(c);
+  base_ = lo;
+}
+
+inline void PdfAccumulator::add_value(double v) {
+  if (n_ == 0) {
+    shift_ = v;  // shifted sums keep the variance accurate
+    min_ = max_ = v;
+  }
+  ++n_;
+  const double d = v - shift_;
+  sum_ += d;
+  sum2_ += d * d;
+  min_ = std::min(min_, v);
+  max_ = std::max(max_, v);
+  above_one_ += (v > 1.0);
+  below_packed_ += (v < o_.packed_porosity);
+  const double q = std::floor(v / o_.bin_width);  // absolute bin: [i w, (i+1) w)
+  if (q < lo_bound_) {
+    ++far_below_;
+  } else if (q >= hi_bound_) {
+    ++far_above_;
+  } else {
+    const long b = static_cast<long>(q);
+    if (b < base_ || b >= base_ + static_cast<long>(counts_.size())) grow(b);
+    ++counts_[static_cast<std::size_t>(b - base_)];
+  }
+}
+
+void PdfAccumulator::add(const Eigen::Ref<const Eigen::MatrixXf>& porosity, long first_frame) {
+  if (first_frame_ < 0) first_frame_ = first_frame;
+  for (Eigen::Index k = 0; k < porosity.cols(); ++k) {
+    const float* col = porosity.col(k).data();
+    ++frames_;
+    if (!detail_analysis::frame_finite(col, pixels_)) {
+      if (o_.non_finite == NonFinitePolicy::kError)
+        throw DataError(detail_analysis::non_finite_message(plane_, first_frame + k, Quantity::kPorosity));
+      continue;
+    }
+    ++frames_used_;
+    for (int p : pixels_) add_value(col[p]);
+  }
+}
+
+void PdfAccumulator::add_samples(std::span<const float> values) {
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i]))
+      throw DataError("pdf: sample " + std::to_string(i) + " = " + detail::to_text(values[i]) + " is not finite");
+    add_value(values[i]);
+  }
+}
+
+PorosityPdf PdfAccumulator::finish() const {
+  if (frames_ > 0 && frames_used_ == 0) {
+    const long b = std::max(0L, first_frame_);
+    throw DataError("pdf of plane " + plane_ + ": all " + std::to_string(frames_) + " frames of window [" +
+                    std::to_string(b) + ", " + std::to_string(b + frames_) + ") have non-finite porosity values");
+  }
+  PorosityPdf pdf;
+  pdf.plane = plane_;
+  pdf.bin_width = o_.bin_width;
+  long lo = i0_, hi = i1_;
+  if (o_.extend_range && n_ > 0) {
+    const double w = o_.bin_width;
+    const double e0 = std::min(static_cast<double>(i0_), std::floor(min_ / w));
+    const double e1 = std::max(static_cast<double>(i1_), std::floor(max_ / w) + 1.0);
+    if (e1 - e0 <= static_cast<double>(o_.max_bins)) {
+      lo = static_cast<long>(e0);
+      hi = static_cast<long>(e1);
+    }
+  }
+  const long nb = hi - lo;
+  pdf.lower_edge = static_cast<double>(lo) * o_.bin_width;
+  pdf.counts.assign(static_cast<std::size_t>(nb), 0);
+  pdf.below_range = far_below_;
+  pdf.above_range = far_above_;
+  for (std::size_t k = 0; k < counts_.size(); ++k) {
+    const long b = base_ + static_cast<long>(k);
+    if (b < lo)
+      pdf.below_range += counts_[k];
+    else if (b >= hi)
+      pdf.above_range += counts_[k];
+    else
+      pdf.counts[static_cast<std::size_t>(b - lo)] = counts_[k];
+  }
+  pdf.total_count = n_;
+  pdf.density.resize(nb);
+  const double norm = n_ > 0 ? 1.0 / (static_cast<double>(n_) * o_.bin_width) : 0.0;
+  for (long k = 0; k < nb; ++k) pdf.density[k] = static_cast<double>(pdf.counts[k]) * norm;
+  if (n_ > 0) {
+    const double n = static_cast<double>(n_);
+    const double mean_d = sum_ / n;
+    pdf.mean = shift_ + mean_d;
+    pdf.variance = std::max(0.0, sum2_ / n - mean_d * mean_d);
+    pdf.min_value = min_;
+    pdf.max_value = max_;
+    pdf.fraction_above_one = static_cast<double>(above_one_) / n;
+    pdf.fraction_below_packed = static_cast<double>(below_packed_) / n;
+  }
+  pdf.frames_used = frames_used_;
+  pdf.frames_skipped = frames_ - frames_used_;
+  return pdf;
+}
 
 PorosityPdf porosity_pdf(const data::Tomogram& tomo, const std::string& plane, const PdfOptions& options) {
   options.validate();
   check_tomogram(tomo, "tomogram");
   const auto& pt = tomo.plane(plane);
   const ResolvedWindow w = resolve_window(tomo, options.window, "pdf of plane " + plane);
-  const std::vector<int> pixels = masked_pixels(tomo);
-  const Eigen::MatrixXf& m = pt.porosity;
-
-  // Pass 1: finiteness per frame and moments of the finite frames.
-  std::vector<long> good;
-  good.reserve(w.size());
-  Moments mom;
-  for (long f = w.begin; f < w.end; ++f) {
-    const float* col = m.col(f).data();
-    if (!detail_analysis::frame_finite(col, pixels)) {
-      if (options.non_finite == NonFinitePolicy::kError)
-        throw DataError(detail_analysis::non_finite_message(plane, f, Quantity::kPorosity));
-      continue;
-    }
-    good.push_back(f);
-    for (int p : pixels) mom.add(col[p], options.packed_porosity);
-  }
-  if (good.empty())
-    throw DataError("pdf of plane " + plane + ": all " + std::to_string(w.size()) + " frames of window [" +
-                    std::to_string(w.begin) + ", " + std::to_string(w.end) + ") have non-finite porosity values");
-  // Pass 2: histogram.
-  PorosityPdf pdf = build_pdf(options, mom, [&](auto&& add) {
-    for (long f : good) {
-      const float* col = m.col(f).data();
-      for (int p : pixels) add(col[p]);
-    }
-  });
-  pdf.plane = plane;
-  pdf.frames_used = static_cast<long>(good.size());
-  pdf.frames_skipped = w.size() - pdf.frames_used;
-  return pdf;
+  PdfAccumulator acc(plane, options, masked_pixels(tomo));
+  acc.add(pt.porosity.middleCols(w.begin, w.size()), w.begin);
+  return acc.finish();
 }
 
 PorosityPdf porosity_pdf(std::span<const float> values, const PdfOptions& options) {
   options.validate();
   if (values.empty()) throw DataError("pdf: no samples");
-  Moments mom;
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    if (!std::isfinite(values[i]))
-      throw DataError("pdf: sample " + std::to_string(i) + " = " + detail::to_text(values[i]) + " is not finite");
-    mom.add(values[i], options.packed_porosity);
-  }
-  PorosityPdf pdf = build_pdf(options, mom, [&](auto&& add) {
-    for (float v : values) add(v);
-  });
-  pdf.plane = "";
-  return pdf;
+  PdfAccumulator acc("", options, {});
+  acc.add_samples(values);
+  return acc.finish();
 }
 
 double pdf_l1_distance(const PorosityPdf& a, const PorosityPdf& b) {

@@ -59,64 +59,88 @@ void RadialProfileOptions::validate() const {
   require(ring_count >= 1, "radial profile options", "ring_count", ring_count, ">= 1");
 }
 
+namespace {
+std::vector<int> mask_pixels(const std::vector<unsigned char>& mask) {
+  std::vector<int> out;
+  for (std::size_t p = 0; p < mask.size(); ++p)
+    if (mask[p]) out.push_back(static_cast<int>(p));
+  return out;
+}
+}  // namespace
+
+RadialAccumulator::RadialAccumulator(std::string plane, const RadialProfileOptions& options, int grid_size,
+                                     const std::vector<unsigned char>& mask)
+    : plane_(std::move(plane)),
+      policy_(options.non_finite),
+      rings_((options.validate(), grid_size), mask, options.ring_count),
+      pixels_(mask_pixels(mask)) {
+  const int nr = rings_.ring_count();
+  pixel_sum_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(mask.size()));
+  ring_s1_ = Eigen::VectorXd::Zero(nr);
+  ring_s2_ = Eigen::VectorXd::Zero(nr);
+  shift_.resize(nr);
+}
+
+void RadialAccumulator::add(const Eigen::Ref<const Eigen::MatrixXf>& porosity, long first_frame) {
+  // Per-pixel time sums, and per-ring per-frame averages accumulated into first
+  // and second moments (shifted by the first frame's ring mean to keep the
+  // variance accurate).
+  const int nr = rings_.ring_count();
+  for (Eigen::Index c = 0; c < porosity.cols(); ++c) {
+    const float* col = porosity.col(c).data();
+    ++frames_;
+    if (!detail_analysis::frame_finite(col, pixels_)) {
+      if (policy_ == NonFinitePolicy::kError)
+        throw DataError(detail_analysis::non_finite_message(plane_, first_frame + c, Quantity::kPorosity));
+      continue;
+    }
+    for (int p : pixels_) pixel_sum_[p] += col[p];
+    for (int k = 0; k < nr; ++k) {
+      double s = 0.0;
+      for (int p : rings_.ring(k)) s += col[p];
+      const double avg = s / static_cast<double>(rings_.ring(k).size());
+      if (used_ == 0) shift_[k] = avg;
+      const double d = avg - shift_[k];
+      ring_s1_[k] += d;
+      ring_s2_[k] += d * d;
+    }
+    ++used_;
+  }
+}
+
+RadialProfile RadialAccumulator::finish() const {
+  if (used_ == 0)
+    throw DataError("radial profile of plane " + plane_ + ": all " + std::to_string(frames_) +
+                    " frames of the window have non-finite porosity values");
+  const int nr = rings_.ring_count();
+  RadialProfile out;
+  out.plane = plane_;
+  out.frames_used = used_;
+  out.frames_skipped = frames_ - used_;
+  out.mean_radius = rings_.mean_radius();
+  out.porosity.resize(nr);
+  out.porosity_std.resize(nr);
+  out.pixel_count.resize(nr);
+  out.mean_image = Eigen::VectorXd::Constant(pixel_sum_.size(), std::numeric_limits<double>::quiet_NaN());
+  for (int p : pixels_) out.mean_image[p] = pixel_sum_[p] / static_cast<double>(used_);
+  for (int k = 0; k < nr; ++k) {
+    const double mean_d = ring_s1_[k] / static_cast<double>(used_);
+    out.porosity[k] = shift_[k] + mean_d;
+    out.porosity_std[k] = std::sqrt(std::max(0.0, ring_s2_[k] / static_cast<double>(used_) - mean_d * mean_d));
+    out.pixel_count[k] = static_cast<int>(rings_.ring(k).size());
+  }
+  return out;
+}
+
 RadialProfile radial_profile(const data::Tomogram& tomo, const std::string& plane,
                              const RadialProfileOptions& options) {
   options.validate();
   check_tomogram(tomo, "tomogram");
   const auto& pt = tomo.plane(plane);
   const ResolvedWindow w = resolve_window(tomo, options.window, "radial profile of plane " + plane);
-  const RingPartition rings(tomo.grid_size, tomo.mask, options.ring_count);
-  const std::vector<int> pixels = masked_pixels(tomo);
-  const int nr = rings.ring_count();
-  const Eigen::MatrixXf& m = pt.porosity;
-
-  // One pass over the window: per-pixel time sums, and per-ring per-frame
-  // averages accumulated into first and second moments (shifted by the first
-  // frame's ring mean to keep the variance accurate).
-  Eigen::VectorXd pixel_sum = Eigen::VectorXd::Zero(m.rows());
-  Eigen::VectorXd ring_s1 = Eigen::VectorXd::Zero(nr), ring_s2 = Eigen::VectorXd::Zero(nr);
-  Eigen::VectorXd shift(nr);
-  long used = 0;
-  for (long f = w.begin; f < w.end; ++f) {
-    const float* col = m.col(f).data();
-    if (!detail_analysis::frame_finite(col, pixels)) {
-      if (options.non_finite == NonFinitePolicy::kError)
-        throw DataError(detail_analysis::non_finite_message(plane, f, Quantity::kPorosity));
-      continue;
-    }
-    for (int p : pixels) pixel_sum[p] += col[p];
-    for (int k = 0; k < nr; ++k) {
-      double s = 0.0;
-      for (int p : rings.ring(k)) s += col[p];
-      const double avg = s / static_cast<double>(rings.ring(k).size());
-      if (used == 0) shift[k] = avg;
-      const double d = avg - shift[k];
-      ring_s1[k] += d;
-      ring_s2[k] += d * d;
-    }
-    ++used;
-  }
-  if (used == 0)
-    throw DataError("radial profile of plane " + plane + ": all " + std::to_string(w.size()) +
-                    " frames of the window have non-finite porosity values");
-
-  RadialProfile out;
-  out.plane = plane;
-  out.frames_used = used;
-  out.frames_skipped = w.size() - used;
-  out.mean_radius = rings.mean_radius();
-  out.porosity.resize(nr);
-  out.porosity_std.resize(nr);
-  out.pixel_count.resize(nr);
-  out.mean_image = Eigen::VectorXd::Constant(m.rows(), std::numeric_limits<double>::quiet_NaN());
-  for (int p : pixels) out.mean_image[p] = pixel_sum[p] / static_cast<double>(used);
-  for (int k = 0; k < nr; ++k) {
-    const double mean_d = ring_s1[k] / static_cast<double>(used);
-    out.porosity[k] = shift[k] + mean_d;
-    out.porosity_std[k] = std::sqrt(std::max(0.0, ring_s2[k] / static_cast<double>(used) - mean_d * mean_d));
-    out.pixel_count[k] = static_cast<int>(rings.ring(k).size());
-  }
-  return out;
+  RadialAccumulator acc(plane, options, tomo.grid_size, tomo.mask);
+  acc.add(pt.porosity.middleCols(w.begin, w.size()), w.begin);
+  return acc.finish();
 }
 
 nlohmann::json to_json(const RadialProfile& r) {

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "ect/analysis/format.hpp"
 #include "ect/core/error.hpp"
+#include "internal.hpp"
 #include "json_internal.hpp"
 
 namespace ect::analysis {
@@ -41,12 +43,45 @@ RunAnalysis analyse_run(const data::Tomogram& tomo, const std::string& label, do
                         const RunOptions& options) {
   options.validate();
   check_tomogram(tomo, "run '" + label + "'");
+  data::InMemoryTomogramSource source(tomo);
+  return analyse_run(source, label, pressure_pa, options, std::max(1L, frame_count(tomo)));
+}
+
+namespace {
+
+// The accumulators of one analysed plane.
+struct PlaneWork {
+  std::size_t index;
+  PdfAccumulator pdf;
+  RadialAccumulator radial;
+  FluctuationAccumulator fluctuation;
+  std::optional<SeriesAccumulator> spectrum;
+};
+
+std::size_t plane_index(const data::Tomogram& header, const std::string& name) {
+  header.plane(name);  // DataError naming the planes
+  for (std::size_t i = 0; i < header.planes.size(); ++i)
+    if (header.planes[i].name == name) return i;
+  return 0;  // not reached
+}
+
+}  // namespace
+
+RunAnalysis analyse_run(data::TomogramSource& source, const std::string& label, double pressure_pa,
+                        const RunOptions& options, long block_frames, const BlockCallback& on_block) {
+  options.validate();
+  require(block_frames >= 1, "run '" + label + "'", "block_frames", block_frames, ">= 1");
+  const data::Tomogram& h = source.header();
+  const long frames = source.frame_count();
+  check_tomogram_header(h, frames, "run '" + label + "'");
   RunAnalysis run;
   run.label = label;
   run.pressure_pa = pressure_pa;
   std::vector<std::string> planes = options.planes;
   if (planes.empty())
-    for (const auto& p : tomo.planes) planes.push_back(p.name);
+    for (const auto& p : h.planes) planes.push_back(p.name);
+  std::vector<std::size_t> indices;
+  for (const auto& name : planes) indices.push_back(plane_index(h, name));
 
   PdfOptions po = options.pdf;
   po.window = options.window;
@@ -60,24 +95,113 @@ RunAnalysis analyse_run(const data::Tomogram& tomo, const std::string& label, do
   SpectrumOptions so = options.spectra;
   so.window = options.window;
   so.non_finite = options.non_finite;
+  const ResolvedWindow w = resolve_window(frames, options.window, "pdf of plane " + planes.front());
+  const std::vector<int> pixels = masked_pixels(h);
   std::optional<WelchEstimator> est;
-  if (options.spectrum) est.emplace(so.welch);  // one FFT plan for all planes
-  for (const auto& name : planes) {
-    run.pdfs.push_back(porosity_pdf(tomo, name, po));
-    run.radial.push_back(analysis::radial_profile(tomo, name, ro));
-    run.fluctuation.push_back(analysis::plane_fluctuation(tomo, name, fo));
-    if (est) run.spectra.push_back(plane_spectrum(tomo, name, so, *est));
+  if (options.spectrum) {
+    est.emplace(so.welch);  // one FFT plan for all planes
+    est->check_length(w.size());
   }
+  std::vector<PlaneWork> work;
+  work.reserve(planes.size());
+  for (std::size_t k = 0; k < planes.size(); ++k) {
+    work.push_back({indices[k], PdfAccumulator(planes[k], po, pixels),
+                    RadialAccumulator(planes[k], ro, h.grid_size, h.mask), FluctuationAccumulator(planes[k], fo, pixels),
+                    std::nullopt});
+    if (est) work.back().spectrum.emplace(planes[k], so.quantity, pixels, so.non_finite, w.size());
+  }
+
+  // Velocity: the permittivity series of both planes (and of each region).
+  std::string lo_name, up_name;
+  VelocityOptions vo = options.velocity;
+  vo.window = options.window;
+  vo.non_finite = options.non_finite;
+  std::optional<SeriesAccumulator> lo_acc, up_acc;
+  std::vector<SeriesAccumulator> region_lo, region_up;
+  std::vector<int> region_ids;
+  std::size_t lo_index = h.planes.size(), up_index = h.planes.size();
+  ResolvedWindow wv;
   if (options.plane_spacing_m) {
-    if (tomo.planes.size() < 2)
+    if (h.planes.size() < 2)
       throw DataError("run '" + label + "': twin-plane velocity needs two planes; the tomogram has 1 plane (" +
-                      tomo.planes.front().name + ")");
-    const std::string lo = options.lower_plane.empty() ? tomo.planes[0].name : options.lower_plane;
-    const std::string up = options.upper_plane.empty() ? tomo.planes[1].name : options.upper_plane;
-    VelocityOptions vo = options.velocity;
-    vo.window = options.window;
-    vo.non_finite = options.non_finite;
-    run.velocity = twin_plane_velocity(tomo, lo, up, *options.plane_spacing_m, vo);
+                      h.planes.front().name + ")");
+    lo_name = options.lower_plane.empty() ? h.planes[0].name : options.lower_plane;
+    up_name = options.upper_plane.empty() ? h.planes[1].name : options.upper_plane;
+    vo.validate();
+    wv = detail_analysis::check_velocity(h, frames, lo_name, up_name, *options.plane_spacing_m, vo);
+    lo_index = plane_index(h, lo_name);
+    up_index = plane_index(h, up_name);
+    lo_acc.emplace(lo_name, Quantity::kPermittivity, pixels, vo.non_finite, wv.size());
+    up_acc.emplace(up_name, Quantity::kPermittivity, pixels, vo.non_finite, wv.size());
+    std::vector<std::vector<int>> groups;
+    detail_analysis::velocity_regions(h, vo, groups, region_ids);
+    region_lo.reserve(groups.size());
+    region_up.reserve(groups.size());
+    for (const auto& g : groups) {
+      region_lo.emplace_back(lo_name, Quantity::kPermittivity, g, vo.non_finite, wv.size());
+      region_up.emplace_back(up_name, Quantity::kPermittivity, g, vo.non_finite, wv.size());
+    }
+  }
+
+  // The pass: per block, each plane that is needed, in the header's order.
+  std::vector<char> needed(h.planes.size(), 0);
+  for (std::size_t i : indices) needed[i] = 1;
+  if (lo_acc) needed[lo_index] = needed[up_index] = 1;
+  const Eigen::Index np = static_cast<Eigen::Index>(h.grid_size) * h.grid_size;
+  for (long b = w.begin; b < w.end;) {
+    const long room = block_frames - b % block_frames;  // to the next multiple of block_frames
+    const long e = w.end - b <= room ? w.end : b + room;
+    for (std::size_t pi = 0; pi < h.planes.size(); ++pi) {
+      if (!needed[pi]) continue;
+      const data::PlaneBlock blk = source.frames(pi, b, e);
+      const Eigen::Map<const Eigen::MatrixXf> perm(blk.permittivity, np, e - b);
+      const Eigen::Map<const Eigen::MatrixXf> por(blk.porosity, np, e - b);
+      for (auto& pw : work) {
+        if (pw.index != pi) continue;
+        pw.pdf.add(por, b);
+        pw.radial.add(por, b);
+        pw.fluctuation.add(por, perm, b);
+        if (pw.spectrum) {
+          if (so.quantity == Quantity::kPorosity)
+            pw.spectrum->add(por, b);
+          else
+            pw.spectrum->add(perm, b);
+        }
+      }
+      if (pi == lo_index || pi == up_index) {
+        (pi == lo_index ? *lo_acc : *up_acc).add(perm, b);
+        for (auto& r : pi == lo_index ? region_lo : region_up) r.add(perm, b);
+      }
+      if (on_block) on_block(pi, b, perm, por);
+    }
+    b = e;
+  }
+
+  for (auto& pw : work) {
+    run.pdfs.push_back(pw.pdf.finish());
+    run.radial.push_back(pw.radial.finish());
+    run.fluctuation.push_back(pw.fluctuation.finish());
+    if (pw.spectrum) {
+      const PlaneSeries s = pw.spectrum->finish();
+      PlaneSpectrum ps;
+      ps.plane = s.plane;
+      ps.quantity = so.quantity;
+      ps.non_finite_frames = s.non_finite_frames;
+      ps.spectrum = est->estimate(s.values, h.frame_rate_hz);
+      run.spectra.push_back(std::move(ps));
+    }
+  }
+  if (lo_acc) {
+    const PlaneSeries lo = lo_acc->finish(), up = up_acc->finish();
+    std::vector<PlaneSeries> rl, ru;
+    rl.reserve(region_lo.size());
+    ru.reserve(region_up.size());
+    for (std::size_t g = 0; g < region_lo.size(); ++g) {
+      rl.push_back(region_lo[g].finish());
+      ru.push_back(region_up[g].finish());
+    }
+    run.velocity = detail_analysis::velocity_from_series(h, wv, lo_name, up_name, *options.plane_spacing_m, vo, lo,
+                                                         up, rl, ru, std::move(region_ids));
   }
   return run;
 }

@@ -69,14 +69,18 @@ WelchEstimator& WelchEstimator::operator=(WelchEstimator&&) noexcept = default;
 
 const WelchOptions& WelchEstimator::options() const { return impl_->options; }
 
+void WelchEstimator::check_length(long samples) const {
+  require(samples >= impl_->n, "spectrum", "segment_length", impl_->n,
+          "<= samples in the window = " + std::to_string(samples) + " (shorten the segment or lengthen the window)");
+}
+
 PowerSpectrum WelchEstimator::estimate(const Eigen::Ref<const Eigen::VectorXd>& signal, double sample_rate_hz) {
   Impl& m = *impl_;
   const int n = m.n;
   const long len = signal.size();
   const std::string at = "spectrum";
   require(sample_rate_hz > 0 && std::isfinite(sample_rate_hz), at, "sample_rate_hz", sample_rate_hz, "> 0");
-  require(len >= n, at, "segment_length", n,
-          "<= samples in the window = " + std::to_string(len) + " (shorten the segment or lengthen the window)");
+  check_length(len);
   if (!signal.allFinite()) throw DataError(at + ": the signal contains non-finite samples");
 
   const int step = n - static_cast<int>(std::lround(m.options.overlap * n));

@@ -1,5 +1,6 @@
 #include "ect/analysis/window.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -9,7 +10,7 @@
 
 namespace ect::analysis {
 
-void check_tomogram(const data::Tomogram& tomo, const std::string& where) {
+void check_tomogram_header(const data::Tomogram& tomo, long frames, const std::string& where) {
   const std::string at = where.empty() ? "tomogram" : where;
   const int n = tomo.grid_size;
   if (n < 2) throw DataError(at + ": grid_size = " + std::to_string(n) + " violates >= 2");
@@ -23,7 +24,15 @@ void check_tomogram(const data::Tomogram& tomo, const std::string& where) {
   if (tomo.planes.empty()) throw DataError(at + ": tomogram has no planes");
   if (!(tomo.frame_rate_hz > 0) || !std::isfinite(tomo.frame_rate_hz))
     throw DataError(at + ": frame_rate_hz = " + detail::to_text(tomo.frame_rate_hz) + " violates > 0");
-  const long frames = tomo.planes.front().porosity.cols();
+  if (tomo.time_s.size() != 0 && tomo.time_s.size() != frames)
+    throw DataError(at + ": time axis has " + std::to_string(tomo.time_s.size()) + " entries, planes have " +
+                    std::to_string(frames) + " frames");
+}
+
+void check_tomogram(const data::Tomogram& tomo, const std::string& where) {
+  const std::string at = where.empty() ? "tomogram" : where;
+  const long np = static_cast<long>(tomo.grid_size) * tomo.grid_size;
+  const long frames = frame_count(tomo);
   for (const auto& p : tomo.planes) {
     for (const auto* m : {&p.porosity, &p.permittivity}) {
       const char* what = m == &p.porosity ? "porosity" : "permittivity";
@@ -35,9 +44,7 @@ void check_tomogram(const data::Tomogram& tomo, const std::string& where) {
                         " frames, plane " + tomo.planes.front().name + " porosity has " + std::to_string(frames));
     }
   }
-  if (tomo.time_s.size() != 0 && tomo.time_s.size() != frames)
-    throw DataError(at + ": time axis has " + std::to_string(tomo.time_s.size()) + " entries, planes have " +
-                    std::to_string(frames) + " frames");
+  check_tomogram_header(tomo, frames, where);
 }
 
 long frame_count(const data::Tomogram& tomo) {
@@ -57,9 +64,13 @@ double frame_time(const data::Tomogram& tomo, long k) {
 }
 
 FrameWindow window_from_seconds(const data::Tomogram& tomo, double begin_s, double end_s) {
+  return detail_analysis::window_from_seconds(tomo, frame_count(tomo), begin_s, end_s);
+}
+
+FrameWindow detail_analysis::window_from_seconds(const data::Tomogram& tomo, long frames, double begin_s,
+                                                 double end_s) {
   require(std::isfinite(begin_s) && std::isfinite(end_s), "window", "begin_s", begin_s, "finite bounds");
   require(begin_s < end_s, "window", "begin_s", begin_s, "< end_s = " + detail::to_text(end_s) + " (empty window)");
-  const long frames = frame_count(tomo);
   FrameWindow w{-1, -1};
   for (long k = 0; k < frames; ++k) {
     const double t = frame_time(tomo, k);
@@ -82,7 +93,10 @@ FrameWindow window_from_seconds(const data::Tomogram& tomo, double begin_s, doub
 }
 
 ResolvedWindow resolve_window(const data::Tomogram& tomo, const FrameWindow& w, const std::string& where) {
-  const long frames = frame_count(tomo);
+  return resolve_window(frame_count(tomo), w, where);
+}
+
+ResolvedWindow resolve_window(long frames, const FrameWindow& w, const std::string& where) {
   const long end = w.end < 0 ? frames : w.end;
   require(w.begin >= 0, where, "window.begin", w.begin, ">= 0");
   require(w.begin < frames, where, "window.begin", w.begin,
@@ -120,46 +134,63 @@ long bridge_non_finite(Eigen::VectorXd& v, const std::vector<unsigned char>& fin
 
 }  // namespace detail_analysis
 
-PlaneSeries region_series(const data::Tomogram& tomo, const std::string& plane, Quantity quantity,
-                          const std::vector<int>& pixels, const FrameWindow& window, NonFinitePolicy policy) {
-  check_tomogram(tomo, "tomogram");
-  const auto& pt = tomo.plane(plane);
-  const ResolvedWindow w = resolve_window(tomo, window, "plane " + plane);
-  if (pixels.empty()) throw OptionError("plane " + plane + ": region has no pixels");
-  const Eigen::MatrixXf& m = quantity_matrix(pt, quantity);
-  PlaneSeries s;
-  s.plane = plane;
-  s.quantity = quantity;
-  s.window = w;
-  s.values.resize(w.size());
-  s.finite.assign(w.size(), 1);
-  long good = 0;
-  for (long k = 0; k < w.size(); ++k) {
-    const float* col = m.col(w.begin + k).data();
+SeriesAccumulator::SeriesAccumulator(std::string plane, Quantity quantity, std::vector<int> pixels,
+                                     NonFinitePolicy policy, long expected_frames)
+    : plane_(std::move(plane)), quantity_(quantity), pixels_(std::move(pixels)), policy_(policy) {
+  if (pixels_.empty()) throw OptionError("plane " + plane_ + ": region has no pixels");
+  values_.reserve(static_cast<std::size_t>(std::max(0L, expected_frames)));
+  finite_.reserve(static_cast<std::size_t>(std::max(0L, expected_frames)));
+}
+
+void SeriesAccumulator::add(const Eigen::Ref<const Eigen::MatrixXf>& block, long first_frame) {
+  if (first_ < 0) first_ = first_frame;
+  for (Eigen::Index k = 0; k < block.cols(); ++k) {
+    const float* col = block.col(k).data();
     double sum = 0.0;
     bool ok = true;
-    for (int p : pixels) {
+    for (int p : pixels_) {
       const float x = col[p];
       ok &= std::isfinite(x);
       sum += x;
     }
     if (!ok) {
-      if (policy == NonFinitePolicy::kError)
-        throw DataError("plane " + plane + " frame " + std::to_string(w.begin + k) + ": non-finite " +
-                        to_string(quantity) + " value in a masked pixel (use non_finite = skip to bridge it)");
-      s.finite[k] = 0;
-      s.values[k] = 0.0;
+      if (policy_ == NonFinitePolicy::kError)
+        throw DataError("plane " + plane_ + " frame " + std::to_string(first_frame + k) + ": non-finite " +
+                        to_string(quantity_) + " value in a masked pixel (use non_finite = skip to bridge it)");
+      values_.push_back(0.0);
+      finite_.push_back(0);
     } else {
-      s.values[k] = sum / static_cast<double>(pixels.size());
-      ++good;
+      values_.push_back(sum / static_cast<double>(pixels_.size()));
+      finite_.push_back(1);
+      ++good_;
     }
   }
-  if (good == 0)
-    throw DataError("plane " + plane + ": all " + std::to_string(w.size()) + " frames of window [" +
-                    std::to_string(w.begin) + ", " + std::to_string(w.end) + ") have non-finite " +
-                    to_string(quantity) + " values");
+}
+
+PlaneSeries SeriesAccumulator::finish() const {
+  const long n = static_cast<long>(values_.size());
+  const long begin = std::max(0L, first_);
+  if (good_ == 0)
+    throw DataError("plane " + plane_ + ": all " + std::to_string(n) + " frames of window [" + std::to_string(begin) +
+                    ", " + std::to_string(begin + n) + ") have non-finite " + to_string(quantity_) + " values");
+  PlaneSeries s;
+  s.plane = plane_;
+  s.quantity = quantity_;
+  s.window = {begin, begin + n};
+  s.values = Eigen::Map<const Eigen::VectorXd>(values_.data(), n);
+  s.finite = finite_;
   s.non_finite_frames = detail_analysis::bridge_non_finite(s.values, s.finite);
   return s;
+}
+
+PlaneSeries region_series(const data::Tomogram& tomo, const std::string& plane, Quantity quantity,
+                          const std::vector<int>& pixels, const FrameWindow& window, NonFinitePolicy policy) {
+  check_tomogram(tomo, "tomogram");
+  const auto& pt = tomo.plane(plane);
+  const ResolvedWindow w = resolve_window(tomo, window, "plane " + plane);
+  SeriesAccumulator acc(plane, quantity, pixels, policy, w.size());
+  acc.add(quantity_matrix(pt, quantity).middleCols(w.begin, w.size()), w.begin);
+  return acc.finish();
 }
 
 PlaneSeries plane_series(const data::Tomogram& tomo, const std::string& plane, Quantity quantity,

@@ -22,6 +22,7 @@
 #include "ect/core/error.hpp"
 #include "ect/geometry/pixel_grid.hpp"
 #include "ect/io/formats.hpp"
+#include "ect/io/tomogram_reader.hpp"
 
 namespace ect::io {
 namespace {
@@ -646,6 +647,66 @@ data::Tomogram read_tomogram_frames(const std::string& path, const std::string& 
   t.planes.clear();
   t.planes.push_back(std::move(p));
   return t;
+}
+
+
+// ---- block reader (reader part) ---------------------------------------------
+
+struct TomogramReader::Impl {
+  // The frames of one plane read last: whole chunks [begin, end), both quantities.
+  struct Cache {
+    long begin = 0, end = 0;
+    std::vector<float> permittivity, porosity;
+  };
+  h5::Node root;
+  data::Tomogram header;
+  std::vector<PlaneDatasets> planes;
+  std::vector<long> chunk_frames;  // per plane (of its porosity dataset; 64 as written)
+  std::vector<Cache> cache;
+  explicit Impl(const std::string& path) : root(h5::open_file(path)), header(read_header(root)) {
+    for (const auto& p : header.planes) {
+      planes.push_back(open_plane(root, header, p.name));
+      hsize_t cf = 0;
+      bool checksum = false;
+      chunk_frames.push_back(decodable_here(planes.back().porosity, cf, checksum) ? static_cast<long>(cf) : 64L);
+    }
+    cache.resize(planes.size());
+  }
+};
+
+TomogramReader::TomogramReader(const std::string& path) : impl_(std::make_unique<Impl>(path)) {}
+TomogramReader::~TomogramReader() = default;
+
+const data::Tomogram& TomogramReader::header() const { return impl_->header; }
+
+long TomogramReader::frame_count() const { return static_cast<long>(impl_->header.time_s.size()); }
+
+data::PlaneBlock TomogramReader::frames(std::size_t plane, long begin, long end) {
+  Impl& m = *impl_;
+  const long frames = frame_count();
+  data::check_block_request("file " + m.root.file(), plane, m.planes.size(), begin, end, frames);
+  const std::size_t np = static_cast<std::size_t>(m.header.grid_size) * static_cast<std::size_t>(m.header.grid_size);
+  Impl::Cache& c = m.cache[plane];
+  if (begin < c.begin || end > c.end) {
+    // Whole chunks: a chunk is decoded whole anyway, and the next block (or frame)
+    // usually starts in the last one.
+    const long cf = m.chunk_frames[plane];
+    c.begin = begin / cf * cf;
+    c.end = std::min(frames, (end + cf - 1) / cf * cf);
+    const std::size_t need = np * static_cast<std::size_t>(c.end - c.begin);
+    if (c.permittivity.size() < need) c.permittivity.resize(need);  // grows to the largest block, then stays
+    if (c.porosity.size() < need) c.porosity.resize(need);
+    const hsize_t b = static_cast<hsize_t>(c.begin), count = static_cast<hsize_t>(c.end - c.begin);
+    try {
+      read_frames(m.planes[plane].permittivity, b, count, c.permittivity.data());
+      read_frames(m.planes[plane].porosity, b, count, c.porosity.data());
+    } catch (...) {
+      c.begin = c.end = 0;  // nothing valid cached
+      throw;
+    }
+  }
+  const std::size_t offset = np * static_cast<std::size_t>(begin - c.begin);
+  return {c.permittivity.data() + offset, c.porosity.data() + offset, end - begin};
 }
 
 }  // namespace ect::io

@@ -29,6 +29,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <functional>
+#include <memory>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
@@ -43,6 +44,7 @@
 #include "ect/analysis/window.hpp"
 #include "ect/core/enum_names.hpp"
 #include "ect/data/tomogram.hpp"
+#include "ect/data/tomogram_source.hpp"
 #include "ect/geometry/sensor.hpp"
 
 namespace ect::analysis {
@@ -135,6 +137,9 @@ struct RunPlan {
 // kVelocity, bad window).
 RunPlan plan_run(const data::Tomogram& tomo, const RunSpec& spec, AnalysisKind kind, const AnalyzeOptions& options,
                  const geometry::Sensor* sensor);
+// Same from a source's header (nothing is read but the header).
+RunPlan plan_run(const data::TomogramSource& source, const RunSpec& spec, AnalysisKind kind,
+                 const AnalyzeOptions& options, const geometry::Sensor* sensor);
 
 // Frame and slice-versus-time picture of one plane (thesis Fig. 6.6).
 struct PlanePicture {
@@ -178,16 +183,34 @@ struct AnalysisReport {
   std::vector<std::string> notes;
 };
 
-// Analyses one tomogram (plan_run, analyse_run, pictures).
+// Analyses one tomogram streamed from `source` (plan_run, the streamed analyse_run
+// with block_frames frames per block, pictures): one pass over the window, in which
+// the pictures' per-frame series (plane porosity for the pictured frame) and the
+// slice rows are collected too; the pictured frame is read again alone afterwards.
+// Memory does not grow with the run (series.hpp, analyse_run); the report is the
+// same, to the bit, for any block_frames and as analyse_tomogram's.
+RunReport analyse_source(data::TomogramSource& source, const RunSpec& spec, AnalysisKind kind,
+                         const AnalyzeOptions& options, const geometry::Sensor* sensor, std::vector<std::string>& notes,
+                         long block_frames = kDefaultBlockFrames);
+
+// Analyses one tomogram in memory: analyse_source over an InMemoryTomogramSource, in one block.
 RunReport analyse_tomogram(const data::Tomogram& tomo, const RunSpec& spec, AnalysisKind kind,
                            const AnalyzeOptions& options, const geometry::Sensor* sensor,
                            std::vector<std::string>& notes);
 
 // Loads the tomogram of a run (e.g. io::read_tomogram(spec.file)).
 using TomogramLoader = std::function<data::Tomogram(const RunSpec& spec)>;
+// Opens the tomogram of a run for streaming (e.g. an io::TomogramReader of spec.file).
+using SourceOpener = std::function<std::unique_ptr<data::TomogramSource>(const RunSpec& spec)>;
 
 // Validates the options, plans the runs, analyses them one after the other
-// (one tomogram in memory at a time) and compares them. `sensor` may be null.
+// (one source open at a time, analyse_source) and compares them. `sensor` may be
+// null. What `ect analyze` runs, with io::TomogramReader sources.
+AnalysisReport analyse_sources(AnalysisKind kind, const AnalyzeOptions& options, const std::vector<std::string>& files,
+                               const SourceOpener& open, const geometry::Sensor* sensor = nullptr,
+                               long block_frames = kDefaultBlockFrames);
+
+// Same with each tomogram loaded whole (one in memory at a time), in one block.
 AnalysisReport analyse(AnalysisKind kind, const AnalyzeOptions& options, const std::vector<std::string>& files,
                        const TomogramLoader& load, const geometry::Sensor* sensor = nullptr);
 

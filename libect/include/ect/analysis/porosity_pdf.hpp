@@ -68,6 +68,45 @@ struct PorosityPdf {
   double integral() const;
 };
 
+// The PDF accumulated block by block (one pass: the histogram is kept on absolute
+// bins i*w and cut to the final range at finish(), which is what the two-pass
+// build over min/max gives; the same counts and, the values being added in the
+// same order, the same moments to the bit). porosity_pdf(tomo, ...) is this over
+// the whole window; streamed analyses feed it the blocks of a data::TomogramSource.
+// Memory: the bins between the smallest and largest value (at most about
+// 2 max_bins + the nominal range), grown when a new extreme arrives.
+class PdfAccumulator {
+ public:
+  // `pixels`: the masked flat indices (ascending). Validates the options.
+  PdfAccumulator(std::string plane, const PdfOptions& options, std::vector<int> pixels);
+  // Frames first_frame .. first_frame + porosity.cols() - 1, (n*n) x frames, in
+  // order without gaps. Frames with a non-finite masked pixel are skipped, or a
+  // DataError under NonFinitePolicy::kError (options.window is not used here).
+  void add(const Eigen::Ref<const Eigen::MatrixXf>& porosity, long first_frame);
+  // Samples that are all finite (DataError naming the first that is not).
+  void add_samples(std::span<const float> values);
+  // DataError if frames were added and none was finite.
+  PorosityPdf finish() const;
+
+ private:
+  void add_value(double v);
+  void grow(long bin);
+
+  std::string plane_;
+  PdfOptions o_;
+  std::vector<int> pixels_;
+  long i0_ = 0, i1_ = 0;        // nominal absolute bin range [i0, i1)
+  double lo_bound_ = 0.0, hi_bound_ = 0.0;  // absolute bins kept: [i1 - max_bins, i0 + max_bins)
+  long base_ = 0;               // absolute bin of counts_[0]
+  std::vector<std::int64_t> counts_;
+  std::int64_t far_below_ = 0, far_above_ = 0;  // values outside the kept bins
+  // Shifted moments (shift = first value) for an accurate variance.
+  std::int64_t n_ = 0;
+  double shift_ = 0.0, sum_ = 0.0, sum2_ = 0.0, min_ = 0.0, max_ = 0.0;
+  std::int64_t above_one_ = 0, below_packed_ = 0;
+  long first_frame_ = -1, frames_ = 0, frames_used_ = 0;
+};
+
 // PDF of the porosity of one plane of a tomogram over options.window.
 // Throws OptionError for bad options/windows, DataError for inconsistent data,
 // non-finite frames under kError, or a window without any finite frame.

@@ -73,6 +73,29 @@ struct RadialProfile {
 RadialProfile radial_profile(const data::Tomogram& tomo, const std::string& plane,
                              const RadialProfileOptions& options);
 
+// The radial profile accumulated block by block (per-pixel time sums and per-ring
+// shifted moments, frame by frame as radial_profile, which is this over the whole
+// window: the same bits for any split into blocks). Memory: n*n + 3 rings doubles.
+class RadialAccumulator {
+ public:
+  // Validates the options; OptionError / DataError as RingPartition.
+  RadialAccumulator(std::string plane, const RadialProfileOptions& options, int grid_size,
+                    const std::vector<unsigned char>& mask);
+  // Frames first_frame .. first_frame + porosity.cols() - 1, (n*n) x frames, in
+  // order without gaps; non-finite frames skipped or DataError (kError).
+  void add(const Eigen::Ref<const Eigen::MatrixXf>& porosity, long first_frame);
+  // DataError if no frame was finite.
+  RadialProfile finish() const;
+
+ private:
+  std::string plane_;
+  NonFinitePolicy policy_;
+  RingPartition rings_;
+  std::vector<int> pixels_;
+  Eigen::VectorXd pixel_sum_, ring_s1_, ring_s2_, shift_;
+  long frames_ = 0, used_ = 0;
+};
+
 // JSON object: plane, rings, mean_radius_r_over_R, porosity, porosity_std,
 // pixel_count (arrays, one entry per ring, centre first), frames_used,
 // frames_skipped. mean_image is not included. Non-finite numbers are null.

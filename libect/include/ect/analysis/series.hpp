@@ -5,6 +5,7 @@
 // fluctuation and bubble velocity versus pressure.
 #include <Eigen/Core>
 #include <nlohmann/json_fwd.hpp>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -17,6 +18,7 @@
 #include "ect/analysis/spectrum.hpp"
 #include "ect/analysis/window.hpp"
 #include "ect/data/tomogram.hpp"
+#include "ect/data/tomogram_source.hpp"
 
 namespace ect::analysis {
 
@@ -53,8 +55,39 @@ struct RunAnalysis {
   const PlaneFluctuation& plane_fluctuation(const std::string& plane) const;
 };
 
+// All analyses of a tomogram in memory: the streamed analyse_run below over an
+// InMemoryTomogramSource of it, in one block.
 RunAnalysis analyse_run(const data::Tomogram& tomo, const std::string& label, double pressure_pa,
                         const RunOptions& options);
+
+// Frames per block of a streamed run: 8 chunks of a tomogram file (64 frames each),
+// 8 MB of blocks for two 32 x 32 planes.
+inline constexpr long kDefaultBlockFrames = 512;
+
+// Sees each block the streamed analyse_run reads, after the analyses: frames
+// [first_frame, first_frame + cols) of header().planes[plane], (n*n) x cols each.
+using BlockCallback =
+    std::function<void(std::size_t plane, long first_frame, const Eigen::Ref<const Eigen::MatrixXf>& permittivity,
+                       const Eigen::Ref<const Eigen::MatrixXf>& porosity)>;
+
+// The analyses of a run in one pass over the window of a source, block_frames frames
+// at a time, so that memory does not grow with the run: the PDF, radial profile and
+// fluctuation accumulate over frames (PdfAccumulator, RadialAccumulator,
+// FluctuationAccumulator), the plane-averaged series (spectra, velocity; one per ring
+// or per masked pixel for VelocityOptions::region) are collected in the same pass and
+// the spectra and correlations formed from them afterwards (sliding windows included).
+// Block boundaries lie at multiples of block_frames (on the file's 64-frame chunks
+// when it is a multiple of 64). The result does not depend on block_frames, to the
+// bit: every accumulator adds the frames in frame order whatever the blocks.
+// Blocks of the analysed planes and of the velocity planes are read, in the header's
+// plane order per block, and passed to on_block if set. Memory: the source's blocks,
+// n*n + O(rings + bins) doubles per plane, and per frame a few doubles per series
+// (2 per masked pixel and frame with region = pixel). Throws as analyse_run, and
+// OptionError for block_frames < 1; the spectrum's and velocity's window checks
+// come before the pass.
+RunAnalysis analyse_run(data::TomogramSource& source, const std::string& label, double pressure_pa,
+                        const RunOptions& options, long block_frames = kDefaultBlockFrames,
+                        const BlockCallback& on_block = {});
 
 struct SeriesRow {
   std::string label;

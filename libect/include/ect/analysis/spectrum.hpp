@@ -77,6 +77,9 @@ class WelchEstimator {
   // Throws OptionError if the signal is shorter than one segment or
   // sample_rate_hz <= 0; DataError for non-finite samples.
   PowerSpectrum estimate(const Eigen::Ref<const Eigen::VectorXd>& signal, double sample_rate_hz);
+  // The OptionError estimate() throws for a signal of `samples` samples shorter than
+  // one segment (checked before a streamed pass forms the signal).
+  void check_length(long samples) const;
 
  private:
   struct Impl;

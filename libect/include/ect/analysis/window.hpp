@@ -88,6 +88,12 @@ FrameWindow window_from_seconds(const data::Tomogram& tomo, double begin_s, doub
 // Checks `w` against the tomogram; throws ect::OptionError ("<where>: window.begin
 // = 7000 violates < frames = 6000") for empty windows or windows beyond the recording.
 ResolvedWindow resolve_window(const data::Tomogram& tomo, const FrameWindow& w, const std::string& where);
+// Same against a frame count (a tomogram streamed from a data::TomogramSource).
+ResolvedWindow resolve_window(long frames, const FrameWindow& w, const std::string& where);
+
+// check_tomogram without the images: for the header of a data::TomogramSource
+// with `frames` frames (time_s empty or one entry per frame).
+void check_tomogram_header(const data::Tomogram& header, long frames, const std::string& where);
 
 // Plane-averaged time series of one quantity over a window.
 struct PlaneSeries {
@@ -108,6 +114,33 @@ PlaneSeries plane_series(const data::Tomogram& tomo, const std::string& plane, Q
 // must be masked flat indices. Used for per-ring cross-correlation.
 PlaneSeries region_series(const data::Tomogram& tomo, const std::string& plane, Quantity quantity,
                           const std::vector<int>& pixels, const FrameWindow& window, NonFinitePolicy policy);
+
+// The plane (or region) average per frame, accumulated block by block over a
+// window: region_series and plane_series are this over the whole window; streamed
+// analyses feed it the blocks of a data::TomogramSource. Frames must be added in
+// order without gaps; memory: one double and one flag per frame (reserved up
+// front from expected_frames).
+class SeriesAccumulator {
+ public:
+  // `pixels`: masked flat indices (OptionError if empty).
+  SeriesAccumulator(std::string plane, Quantity quantity, std::vector<int> pixels, NonFinitePolicy policy,
+                    long expected_frames = 0);
+  // Frames first_frame .. first_frame + block.cols() - 1 of the quantity, (n*n) x frames.
+  // Throws DataError at a non-finite frame under NonFinitePolicy::kError.
+  void add(const Eigen::Ref<const Eigen::MatrixXf>& block, long first_frame);
+  // The series with non-finite frames bridged; DataError if no frame was finite.
+  PlaneSeries finish() const;
+
+ private:
+  std::string plane_;
+  Quantity quantity_;
+  std::vector<int> pixels_;
+  NonFinitePolicy policy_;
+  long first_ = -1;
+  std::vector<double> values_;
+  std::vector<unsigned char> finite_;
+  long good_ = 0;
+};
 
 // The matrix of `quantity` of a plane.
 const Eigen::MatrixXf& quantity_matrix(const data::PlaneTomogram& plane, Quantity quantity);
