@@ -50,7 +50,9 @@ const ect::data::Tomogram& tomo() {
 
 const std::string& tomo_file() {
   static const std::string path = [] {
-    const auto dir = ect::test::fresh_output_dir("analysis_streaming");
+    // One folder per test: ctest runs the tests of this file in parallel processes.
+    const auto dir = ect::test::fresh_output_dir(std::string("analysis_streaming_") +
+                                                 ::testing::UnitTest::GetInstance()->current_test_info()->name());
     const std::string p = (dir / "run.h5").string();
     ect::io::write_tomogram(p, tomo());
     return p;

@@ -121,8 +121,15 @@ bool decodable_here(const h5::Node& ds, hsize_t& chunk_frames, bool& checksum) {
 // Frames [begin, begin + count) of an image dataset into `out` (count * n * n floats).
 // Shuffle + deflate chunks are read raw (H5Dread_chunk, one thread: HDF5 is not
 // thread-safe) and decoded on all cores, 32 chunks at a time; any other layout, or a
-// chunk HDF5 did not store whole, goes through H5Dread.
-void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
+// chunk HDF5 did not store whole, goes through H5Dread. Chunks wholly inside the range
+// are decoded straight into `out`. `scratch` keeps the buffers from one call to the
+// next (a block reader calls this once per block).
+struct ReadScratch {
+  std::vector<std::vector<unsigned char>> raw, inflate;
+  std::vector<std::vector<float>> decoded;
+};
+
+void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out, ReadScratch& work) {
   hsize_t cf = 0;
   bool checksum = false;
   if (count == 0) return;
@@ -134,10 +141,13 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
   const std::size_t chunk_bytes = static_cast<std::size_t>(cf) * frame_floats * sizeof(float);
   const hsize_t first = begin / cf, last = (begin + count - 1) / cf;
   constexpr hsize_t kBatch = 32;
-  std::vector<std::vector<unsigned char>> raw(kBatch);
   const int threads = omp_get_max_threads();
-  std::vector<std::vector<unsigned char>> scratch(static_cast<std::size_t>(threads));
-  std::vector<std::vector<float>> decoded(static_cast<std::size_t>(threads), std::vector<float>(chunk_bytes / sizeof(float)));
+  auto& raw = work.raw;
+  auto& scratch = work.inflate;
+  auto& decoded = work.decoded;
+  raw.resize(kBatch);
+  scratch.resize(static_cast<std::size_t>(threads));
+  decoded.resize(static_cast<std::size_t>(threads));
   for (hsize_t b0 = first; b0 <= last; b0 += kBatch) {
     const hsize_t nb = std::min(kBatch, last + 1 - b0);
     for (hsize_t j = 0; j < nb; ++j) {
@@ -155,14 +165,20 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
     for (long j = 0; j < static_cast<long>(nb); ++j) {
       try {
         const int t = omp_get_thread_num();
-        auto& buf = decoded[static_cast<std::size_t>(t)];
         const auto& r = raw[static_cast<std::size_t>(j)];
-        detail::decode_chunk(r.data(), r.size(), chunk_bytes, sizeof(float), checksum,
-                             scratch[static_cast<std::size_t>(t)], buf.data());
         const hsize_t c0 = (b0 + static_cast<hsize_t>(j)) * cf;
         const hsize_t lo = std::max(begin, c0), hi = std::min({begin + count, c0 + cf, dims[0]});
-        std::memcpy(out + (lo - begin) * frame_floats, buf.data() + (lo - c0) * frame_floats,
-                    static_cast<std::size_t>(hi - lo) * frame_floats * sizeof(float));
+        if (lo == c0 && hi == c0 + cf) {  // the whole chunk is wanted
+          detail::decode_chunk(r.data(), r.size(), chunk_bytes, sizeof(float), checksum,
+                               scratch[static_cast<std::size_t>(t)], out + (lo - begin) * frame_floats);
+        } else {
+          auto& buf = decoded[static_cast<std::size_t>(t)];
+          if (buf.size() < chunk_bytes / sizeof(float)) buf.resize(chunk_bytes / sizeof(float));
+          detail::decode_chunk(r.data(), r.size(), chunk_bytes, sizeof(float), checksum,
+                               scratch[static_cast<std::size_t>(t)], buf.data());
+          std::memcpy(out + (lo - begin) * frame_floats, buf.data() + (lo - c0) * frame_floats,
+                      static_cast<std::size_t>(hi - lo) * frame_floats * sizeof(float));
+        }
       } catch (...) {
 #pragma omp critical(ect_tomogram_reader)
         if (!failure) failure = std::current_exception();
@@ -176,6 +192,11 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
       }
     }
   }
+}
+
+void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
+  ReadScratch work;
+  read_frames(ds, begin, count, out, work);
 }
 
 data::Tomogram read_header(const h5::Node& root) {
@@ -658,6 +679,7 @@ struct TomogramReader::Impl {
     long begin = 0, end = 0;
     std::vector<float> permittivity, porosity;
   };
+  ReadScratch scratch;
   h5::Node root;
   data::Tomogram header;
   std::vector<PlaneDatasets> planes;
@@ -698,8 +720,8 @@ data::PlaneBlock TomogramReader::frames(std::size_t plane, long begin, long end)
     if (c.porosity.size() < need) c.porosity.resize(need);
     const hsize_t b = static_cast<hsize_t>(c.begin), count = static_cast<hsize_t>(c.end - c.begin);
     try {
-      read_frames(m.planes[plane].permittivity, b, count, c.permittivity.data());
-      read_frames(m.planes[plane].porosity, b, count, c.porosity.data());
+      read_frames(m.planes[plane].permittivity, b, count, c.permittivity.data(), m.scratch);
+      read_frames(m.planes[plane].porosity, b, count, c.porosity.data(), m.scratch);
     } catch (...) {
       c.begin = c.end = 0;  // nothing valid cached
       throw;
