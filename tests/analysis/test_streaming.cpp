@@ -43,6 +43,7 @@ const ect::data::Tomogram& tomo() {
     x.planes[1].permittivity(masked, 130) = std::numeric_limits<float>::quiet_NaN();
     x.planes[1].porosity(masked, 300) = 1.9f;
     x.planes[1].porosity(masked, 301) = -0.35f;
+    x.segments.push_back({"analysis", 41, 377});  // not on any block boundary but 1's
     return x;
   }();
   return t;
@@ -168,7 +169,6 @@ TEST(InvariantAnalysisStreaming, PixelRegionAndWholeRunFromFileEqualInMemory) {
 
 TEST(InvariantAnalysisStreaming, EveryKindFromFileEqualsInMemoryIncludingPictures) {
   ea::AnalyzeOptions o;
-  o.window = "0.365:3.885";  // frames [37, 389)
   o.segment_length = 64;
   o.max_lag = 20;
   o.sliding_s = 1.01;
@@ -177,6 +177,11 @@ TEST(InvariantAnalysisStreaming, EveryKindFromFileEqualsInMemoryIncludingPicture
   o.slice_s = 1.3;
   for (auto kind : {ea::AnalysisKind::kPdf, ea::AnalysisKind::kRadial, ea::AnalysisKind::kFluctuation,
                     ea::AnalysisKind::kVelocity, ea::AnalysisKind::kSpectrum, ea::AnalysisKind::kAll}) {
+    // The window in seconds for PDF, radial and spectrum, the named segment for the others.
+    const bool by_segment = kind == ea::AnalysisKind::kFluctuation || kind == ea::AnalysisKind::kVelocity ||
+                            kind == ea::AnalysisKind::kAll;
+    o.window = by_segment ? "" : "0.365:3.885";  // frames [37, 389)
+    o.segment = by_segment ? "analysis" : "";
     const auto memory = ea::analyse(kind, o, {tomo_file()}, [](const ea::RunSpec&) { return tomo(); });
     const nlohmann::json expected = ea::to_json(memory);
     for (long block : kBlocks) {
@@ -201,11 +206,13 @@ TEST(InvariantAnalysisStreaming, EveryKindFromFileEqualsInMemoryIncludingPicture
         EXPECT_EQ(0, std::memcmp(a.slice.data(), b.slice.data(), a.slice.size() * sizeof(double)));
       }
     }
+    EXPECT_EQ(memory.runs[0].window.begin, by_segment ? 41 : 37);
+    EXPECT_EQ(memory.runs[0].window.end, by_segment ? 377 : 389);
     if (kind == ea::AnalysisKind::kAll) {
       ASSERT_EQ(memory.runs[0].pictures.size(), 2u);
       const auto& p = memory.runs[0].pictures[0];
-      EXPECT_GE(p.frame, 37);  // the biggest bubble of the window
-      EXPECT_LT(p.frame, 389);
+      EXPECT_GE(p.frame, 41);  // the biggest bubble of the segment
+      EXPECT_LT(p.frame, 377);
       EXPECT_EQ(p.slice_end - p.slice_begin, 130);  // 1.3 s: not a multiple of any block size but 1
     }
   }

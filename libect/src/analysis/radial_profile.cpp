@@ -60,6 +60,11 @@ void RadialProfileOptions::validate() const {
 }
 
 namespace {
+int checked_ring_count(const RadialProfileOptions& options) {
+  options.validate();
+  return options.ring_count;
+}
+
 std::vector<int> mask_pixels(const std::vector<unsigned char>& mask) {
   std::vector<int> out;
   for (std::size_t p = 0; p < mask.size(); ++p)
@@ -72,7 +77,7 @@ RadialAccumulator::RadialAccumulator(std::string plane, const RadialProfileOptio
                                      const std::vector<unsigned char>& mask)
     : plane_(std::move(plane)),
       policy_(options.non_finite),
-      rings_((options.validate(), grid_size), mask, options.ring_count),
+      rings_(grid_size, mask, checked_ring_count(options)),
       pixels_(mask_pixels(mask)) {
   const int nr = rings_.ring_count();
   pixel_sum_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(mask.size()));
