@@ -129,7 +129,7 @@ struct ReadScratch {
   std::vector<std::vector<float>> decoded;
 };
 
-void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out, ReadScratch& work) {
+void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out, ReadScratch& work, int threads) {
   hsize_t cf = 0;
   bool checksum = false;
   if (count == 0) return;
@@ -141,7 +141,7 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out, R
   const std::size_t chunk_bytes = static_cast<std::size_t>(cf) * frame_floats * sizeof(float);
   const hsize_t first = begin / cf, last = (begin + count - 1) / cf;
   constexpr hsize_t kBatch = 32;
-  const int threads = omp_get_max_threads();
+  if (threads <= 0) threads = omp_get_max_threads();
   auto& raw = work.raw;
   auto& scratch = work.inflate;
   auto& decoded = work.decoded;
@@ -161,7 +161,7 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out, R
         return ds.read_rows(begin, count, out);
     }
     std::exception_ptr failure;
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1) if (threads > 1)
     for (long j = 0; j < static_cast<long>(nb); ++j) {
       try {
         const int t = omp_get_thread_num();
@@ -196,7 +196,7 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out, R
 
 void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
   ReadScratch work;
-  read_frames(ds, begin, count, out, work);
+  read_frames(ds, begin, count, out, work, 0);
 }
 
 data::Tomogram read_header(const h5::Node& root) {
@@ -685,7 +685,9 @@ struct TomogramReader::Impl {
   std::vector<PlaneDatasets> planes;
   std::vector<long> chunk_frames;  // per plane (of its porosity dataset; 64 as written)
   std::vector<Cache> cache;
-  explicit Impl(const std::string& path) : root(h5::open_file(path)), header(read_header(root)) {
+  int threads = 1;
+  Impl(const std::string& path, int decode_threads)
+      : root(h5::open_file(path)), header(read_header(root)), threads(decode_threads) {
     for (const auto& p : header.planes) {
       planes.push_back(open_plane(root, header, p.name));
       hsize_t cf = 0;
@@ -696,7 +698,11 @@ struct TomogramReader::Impl {
   }
 };
 
-TomogramReader::TomogramReader(const std::string& path) : impl_(std::make_unique<Impl>(path)) {}
+TomogramReader::TomogramReader(const std::string& path, int decode_threads) {
+  require(decode_threads >= 0 && decode_threads <= 1024, "TomogramReader", "decode_threads", decode_threads,
+          "in [0, 1024] (0 = OpenMP's default)");
+  impl_ = std::make_unique<Impl>(path, decode_threads);
+}
 TomogramReader::~TomogramReader() = default;
 
 const data::Tomogram& TomogramReader::header() const { return impl_->header; }
@@ -720,8 +726,8 @@ data::PlaneBlock TomogramReader::frames(std::size_t plane, long begin, long end)
     if (c.porosity.size() < need) c.porosity.resize(need);
     const hsize_t b = static_cast<hsize_t>(c.begin), count = static_cast<hsize_t>(c.end - c.begin);
     try {
-      read_frames(m.planes[plane].permittivity, b, count, c.permittivity.data(), m.scratch);
-      read_frames(m.planes[plane].porosity, b, count, c.porosity.data(), m.scratch);
+      read_frames(m.planes[plane].permittivity, b, count, c.permittivity.data(), m.scratch, m.threads);
+      read_frames(m.planes[plane].porosity, b, count, c.porosity.data(), m.scratch, m.threads);
     } catch (...) {
       c.begin = c.end = 0;  // nothing valid cached
       throw;

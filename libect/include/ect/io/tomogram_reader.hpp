@@ -17,8 +17,13 @@ namespace ect::io {
 
 class TomogramReader final : public data::TomogramSource {
  public:
-  // Opens the file and reads its header (read_tomogram_header). Throws DataError.
-  explicit TomogramReader(const std::string& path);
+  // Opens the file and reads its header (read_tomogram_header). Throws DataError, and
+  // OptionError unless 0 <= decode_threads <= 1024.
+  // decode_threads: threads inflating a block's chunks; 0 = OpenMP's default (all
+  // cores). 1, the default, decodes on the calling thread: between the blocks of an
+  // analysis, idle OpenMP workers spin-wait, and on the demo minute of `ect analyze
+  // all` that cost more CPU (0.3 s) than parallel decoding saved (docs/benchmarks.md).
+  explicit TomogramReader(const std::string& path, int decode_threads = 1);
   ~TomogramReader() override;
   TomogramReader(const TomogramReader&) = delete;
   TomogramReader& operator=(const TomogramReader&) = delete;
