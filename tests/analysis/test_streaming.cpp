@@ -266,6 +266,12 @@ TEST(InvariantAnalysisStreaming, ReaderBlocksEqualTheFramesOfTheFile) {
         EXPECT_TRUE(u == z || (std::isnan(u) && std::isnan(z)));
       }
   }
+  // Decoding on all cores reads the same bits as on the calling thread.
+  ect::io::TomogramReader parallel(tomo_file(), 0);
+  const auto a = file.frames(0, 30, 300), b = parallel.frames(0, 30, 300);
+  EXPECT_EQ(0, std::memcmp(a.porosity, b.porosity, 270 * 1024 * sizeof(float)));
+  EXPECT_EQ(0, std::memcmp(a.permittivity, b.permittivity, 270 * 1024 * sizeof(float)));
+  EXPECT_THROW(ect::io::TomogramReader(tomo_file(), -1), ect::OptionError);
 }
 
 // The one-pass histogram (absolute bins, cut at the end) against a direct count over
