@@ -33,6 +33,7 @@ void check_tomogram(const data::Tomogram& tomo, const std::string& where) {
   const std::string at = where.empty() ? "tomogram" : where;
   const long np = static_cast<long>(tomo.grid_size) * tomo.grid_size;
   const long frames = frame_count(tomo);
+  check_tomogram_header(tomo, frames, where);  // grid, mask, planes, frame rate, time axis
   for (const auto& p : tomo.planes) {
     for (const auto* m : {&p.porosity, &p.permittivity}) {
       const char* what = m == &p.porosity ? "porosity" : "permittivity";
@@ -44,7 +45,6 @@ void check_tomogram(const data::Tomogram& tomo, const std::string& where) {
                         " frames, plane " + tomo.planes.front().name + " porosity has " + std::to_string(frames));
     }
   }
-  check_tomogram_header(tomo, frames, where);
 }
 
 long frame_count(const data::Tomogram& tomo) {
