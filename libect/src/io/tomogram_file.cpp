@@ -22,6 +22,7 @@
 #include "ect/core/error.hpp"
 #include "ect/geometry/pixel_grid.hpp"
 #include "ect/io/formats.hpp"
+#include "ect/io/tomogram_reader.hpp"
 
 namespace ect::io {
 namespace {
@@ -120,8 +121,15 @@ bool decodable_here(const h5::Node& ds, hsize_t& chunk_frames, bool& checksum) {
 // Frames [begin, begin + count) of an image dataset into `out` (count * n * n floats).
 // Shuffle + deflate chunks are read raw (H5Dread_chunk, one thread: HDF5 is not
 // thread-safe) and decoded on all cores, 32 chunks at a time; any other layout, or a
-// chunk HDF5 did not store whole, goes through H5Dread.
-void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
+// chunk HDF5 did not store whole, goes through H5Dread. Chunks wholly inside the range
+// are decoded straight into `out`. `scratch` keeps the buffers from one call to the
+// next (a block reader calls this once per block).
+struct ReadScratch {
+  std::vector<std::vector<unsigned char>> raw, inflate;
+  std::vector<std::vector<float>> decoded;
+};
+
+void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out, ReadScratch& work, int threads) {
   hsize_t cf = 0;
   bool checksum = false;
   if (count == 0) return;
@@ -133,10 +141,13 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
   const std::size_t chunk_bytes = static_cast<std::size_t>(cf) * frame_floats * sizeof(float);
   const hsize_t first = begin / cf, last = (begin + count - 1) / cf;
   constexpr hsize_t kBatch = 32;
-  std::vector<std::vector<unsigned char>> raw(kBatch);
-  const int threads = omp_get_max_threads();
-  std::vector<std::vector<unsigned char>> scratch(static_cast<std::size_t>(threads));
-  std::vector<std::vector<float>> decoded(static_cast<std::size_t>(threads), std::vector<float>(chunk_bytes / sizeof(float)));
+  if (threads <= 0) threads = omp_get_max_threads();
+  auto& raw = work.raw;
+  auto& scratch = work.inflate;
+  auto& decoded = work.decoded;
+  raw.resize(kBatch);
+  scratch.resize(static_cast<std::size_t>(threads));
+  decoded.resize(static_cast<std::size_t>(threads));
   for (hsize_t b0 = first; b0 <= last; b0 += kBatch) {
     const hsize_t nb = std::min(kBatch, last + 1 - b0);
     for (hsize_t j = 0; j < nb; ++j) {
@@ -150,18 +161,24 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
         return ds.read_rows(begin, count, out);
     }
     std::exception_ptr failure;
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1) if (threads > 1)
     for (long j = 0; j < static_cast<long>(nb); ++j) {
       try {
         const int t = omp_get_thread_num();
-        auto& buf = decoded[static_cast<std::size_t>(t)];
         const auto& r = raw[static_cast<std::size_t>(j)];
-        detail::decode_chunk(r.data(), r.size(), chunk_bytes, sizeof(float), checksum,
-                             scratch[static_cast<std::size_t>(t)], buf.data());
         const hsize_t c0 = (b0 + static_cast<hsize_t>(j)) * cf;
         const hsize_t lo = std::max(begin, c0), hi = std::min({begin + count, c0 + cf, dims[0]});
-        std::memcpy(out + (lo - begin) * frame_floats, buf.data() + (lo - c0) * frame_floats,
-                    static_cast<std::size_t>(hi - lo) * frame_floats * sizeof(float));
+        if (lo == c0 && hi == c0 + cf) {  // the whole chunk is wanted
+          detail::decode_chunk(r.data(), r.size(), chunk_bytes, sizeof(float), checksum,
+                               scratch[static_cast<std::size_t>(t)], out + (lo - begin) * frame_floats);
+        } else {
+          auto& buf = decoded[static_cast<std::size_t>(t)];
+          if (buf.size() < chunk_bytes / sizeof(float)) buf.resize(chunk_bytes / sizeof(float));
+          detail::decode_chunk(r.data(), r.size(), chunk_bytes, sizeof(float), checksum,
+                               scratch[static_cast<std::size_t>(t)], buf.data());
+          std::memcpy(out + (lo - begin) * frame_floats, buf.data() + (lo - c0) * frame_floats,
+                      static_cast<std::size_t>(hi - lo) * frame_floats * sizeof(float));
+        }
       } catch (...) {
 #pragma omp critical(ect_tomogram_reader)
         if (!failure) failure = std::current_exception();
@@ -175,6 +192,11 @@ void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
       }
     }
   }
+}
+
+void read_frames(const h5::Node& ds, hsize_t begin, hsize_t count, float* out) {
+  ReadScratch work;
+  read_frames(ds, begin, count, out, work, 0);
 }
 
 data::Tomogram read_header(const h5::Node& root) {
@@ -649,6 +671,73 @@ data::Tomogram read_tomogram_frames(const std::string& path, const std::string& 
   t.planes.clear();
   t.planes.push_back(std::move(p));
   return t;
+}
+
+
+// ---- block reader (reader part) ---------------------------------------------
+
+struct TomogramReader::Impl {
+  // The frames of one plane read last: whole chunks [begin, end), both quantities.
+  struct Cache {
+    long begin = 0, end = 0;
+    std::vector<float> permittivity, porosity;
+  };
+  ReadScratch scratch;
+  h5::Node root;
+  data::Tomogram header;
+  std::vector<PlaneDatasets> planes;
+  std::vector<long> chunk_frames;  // per plane (of its porosity dataset; 64 as written)
+  std::vector<Cache> cache;
+  int threads = 1;
+  Impl(const std::string& path, int decode_threads)
+      : root(h5::open_file(path)), header(read_header(root)), threads(decode_threads) {
+    for (const auto& p : header.planes) {
+      planes.push_back(open_plane(root, header, p.name));
+      hsize_t cf = 0;
+      bool checksum = false;
+      chunk_frames.push_back(decodable_here(planes.back().porosity, cf, checksum) ? static_cast<long>(cf) : 64L);
+    }
+    cache.resize(planes.size());
+  }
+};
+
+TomogramReader::TomogramReader(const std::string& path, int decode_threads) {
+  require(decode_threads >= 0 && decode_threads <= 1024, "TomogramReader", "decode_threads", decode_threads,
+          "in [0, 1024] (0 = OpenMP's default)");
+  impl_ = std::make_unique<Impl>(path, decode_threads);
+}
+TomogramReader::~TomogramReader() = default;
+
+const data::Tomogram& TomogramReader::header() const { return impl_->header; }
+
+long TomogramReader::frame_count() const { return static_cast<long>(impl_->header.time_s.size()); }
+
+data::PlaneBlock TomogramReader::frames(std::size_t plane, long begin, long end) {
+  Impl& m = *impl_;
+  const long frames = frame_count();
+  data::check_block_request("file " + m.root.file(), plane, m.planes.size(), begin, end, frames);
+  const std::size_t np = static_cast<std::size_t>(m.header.grid_size) * static_cast<std::size_t>(m.header.grid_size);
+  Impl::Cache& c = m.cache[plane];
+  if (begin < c.begin || end > c.end) {
+    // Whole chunks: a chunk is decoded whole anyway, and the next block (or frame)
+    // usually starts in the last one.
+    const long cf = m.chunk_frames[plane];
+    c.begin = begin / cf * cf;
+    c.end = std::min(frames, (end + cf - 1) / cf * cf);
+    const std::size_t need = np * static_cast<std::size_t>(c.end - c.begin);
+    if (c.permittivity.size() < need) c.permittivity.resize(need);  // grows to the largest block, then stays
+    if (c.porosity.size() < need) c.porosity.resize(need);
+    const hsize_t b = static_cast<hsize_t>(c.begin), count = static_cast<hsize_t>(c.end - c.begin);
+    try {
+      read_frames(m.planes[plane].permittivity, b, count, c.permittivity.data(), m.scratch, m.threads);
+      read_frames(m.planes[plane].porosity, b, count, c.porosity.data(), m.scratch, m.threads);
+    } catch (...) {
+      c.begin = c.end = 0;  // nothing valid cached
+      throw;
+    }
+  }
+  const std::size_t offset = np * static_cast<std::size_t>(begin - c.begin);
+  return {c.permittivity.data() + offset, c.porosity.data() + offset, end - begin};
 }
 
 }  // namespace ect::io
