@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "ect/core/error.hpp"
@@ -19,9 +20,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// One folder per test: ctest runs the tests of this file as concurrent processes, and a
+// shared folder made fresh by each of them was emptied under the others' feet.
 fs::path out_dir() {
-  static const fs::path d = ect::test::fresh_output_dir("plot");
-  return d;
+  static std::map<std::string, fs::path> dirs;
+  const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  auto it = dirs.find(name);
+  if (it == dirs.end()) it = dirs.emplace(name, ect::test::fresh_output_dir("plot/" + name)).first;
+  return it->second;
 }
 
 std::string slurp(const fs::path& p) { return ect::test::read_text(p); }

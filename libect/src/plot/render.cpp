@@ -384,6 +384,11 @@ cairo_status_t write_png_with_dpi(cairo_surface_t* s, const std::string& path, d
                PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   const auto ppm = static_cast<png_uint_32>(std::lround(dpi / 0.0254));  // pixels per metre
   png_set_pHYs(png, info, ppm, ppm, PNG_RESOLUTION_METER);
+  // Charts are flat colours and antialiased edges: the "up" filter alone and zlib level 3
+  // write them 35 % faster than libpng's defaults (every filter tried per row, level 6)
+  // for 16 % more bytes (`ect analyze all` of the demo, docs/benchmarks.md).
+  png_set_compression_level(png, 3);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
   png_set_rows(png, info, rows.data());
   png_write_png(png, info, PNG_TRANSFORM_IDENTITY, nullptr);
   png_destroy_write_struct(&png, &info);
