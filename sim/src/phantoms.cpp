@@ -4,8 +4,11 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <numbers>
 #include <random>
+#include <tuple>
 
 #include "ect/calibration/normalise.hpp"
 #include "ect/core/error.hpp"
@@ -193,6 +196,21 @@ Phantom::Phantom(PhantomKind kind, const PhantomParameters& p) : kind_(kind), pa
       break;
     }
     case PhantomKind::kRandomSmooth: {
+      // The waves and their range depend on (seed, modes, max_wavenumber) only; the range
+      // scan costs ~40 k cosines per mode, and every command of the CLI builds the method
+      // study's default phantoms when it starts: each set is computed once per process.
+      using Key = std::tuple<std::uint64_t, int, double>;
+      static std::mutex cache_mutex;
+      static std::map<Key, std::pair<std::vector<Wave>, double>> cache;
+      const Key key{p.seed, p.modes, p.max_wavenumber};
+      {
+        const std::lock_guard<std::mutex> lock(cache_mutex);
+        if (const auto it = cache.find(key); it != cache.end()) {
+          waves_ = it->second.first;
+          wave_norm_ = it->second.second;
+          break;
+        }
+      }
       std::mt19937_64 rng(p.seed);
       std::uniform_real_distribution<double> uni(0.0, 1.0);
       for (int j = 0; j < p.modes; ++j) {
@@ -217,6 +235,8 @@ Phantom::Phantom(PhantomKind kind, const PhantomParameters& p) : kind_(kind), pa
       // Store the affine map in the amplitudes: X = clamp(sum a_j cos(.) / norm + offset).
       wave_norm_ = hi - lo;
       waves_.push_back({-lo, 0.0, 0.0, 0.0});  // constant term (cos 0 = 1)
+      const std::lock_guard<std::mutex> lock(cache_mutex);
+      cache.emplace(key, std::make_pair(waves_, wave_norm_));
       break;
     }
     case PhantomKind::kStratified: name_ += "-" + fixed2(p.fill_level); break;

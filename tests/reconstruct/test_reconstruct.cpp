@@ -1,6 +1,7 @@
 // Tests of ect::reconstruct on a synthetic, ill-conditioned sensitivity matrix
 // (tests/reconstruct/synthetic.hpp): 66 pairs x 812 masked pixels of a 32x32 grid.
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/SVD>
@@ -345,6 +346,25 @@ TEST(InvariantThreads, ThreadedEqualsSerialExactly) {
       }
     }
   }
+}
+
+// The reconstructor keeps OpenBLAS on one thread; with OpenBLAS's OpenMP build that call
+// also set OpenMP's thread count to 1, and every later parallel region of the process ran
+// serially (chunk encoding in ect reconstruct, FD solves). Discriminating in a process of
+// its own, as ctest runs it (the setting is made once per process).
+TEST(InvariantThreads, BuildingAReconstructorKeepsOpenMpThreads) {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(3);
+  const Reconstructor r(S(), options_for(Method::kLbp));
+  EXPECT_EQ(omp_get_max_threads(), 3);
+  int team = 0;
+#pragma omp parallel
+  {
+#pragma omp single
+    team = omp_get_num_threads();
+  }
+  EXPECT_EQ(team, 3);
+  omp_set_num_threads(saved);
 }
 
 TEST(InvariantProjection, ProjectedMethodsStayInUnitInterval) {

@@ -1,6 +1,7 @@
 // Construction of the reconstruction operators (docs/reconstruction.md).
 #include "ect/reconstruct/reconstructor.hpp"
 
+#include <omp.h>
 #include <Eigen/SVD>
 #include <cmath>
 #include <limits>
@@ -69,10 +70,17 @@ void fill_float_operators(const detail::Operators<double>& src, detail::Operator
 
 namespace detail {
 // OpenBLAS's OpenMP build (the one CMakeLists.txt links) would otherwise split every
-// product over all cores, on top of our own threads over blocks.
+// product over all cores, on top of our own threads over blocks. Its
+// openblas_set_num_threads also calls omp_set_num_threads: without the restore, every later
+// OpenMP region of the calling thread (chunk encoding and decoding, FD solves) ran on one
+// thread.
 void ensure_single_threaded_blas() {
   static std::once_flag once;
-  std::call_once(once, [] { openblas_set_num_threads(1); });
+  std::call_once(once, [] {
+    const int threads = omp_get_max_threads();
+    openblas_set_num_threads(1);
+    omp_set_num_threads(threads);
+  });
 }
 }  // namespace detail
 
