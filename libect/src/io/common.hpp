@@ -13,6 +13,8 @@ namespace ect::io::detail {
 // doubles = 135 kB; tomogram images: 64 x 32 x 32 floats = 256 kB; both fit the
 // default 1 MB chunk cache, so sequential reads decompress each chunk once).
 inline constexpr hsize_t kRecordingChunkFrames = 256;
+// Low-order byte planes of the f64 capacitances stored uncompressed (hdf5.hpp, Layout).
+inline constexpr int kRecordingStoredLowBytes = 6;
 inline constexpr hsize_t kTomogramChunkFrames = 64;
 inline constexpr int kDeflateLevel = 1;  // shuffle + gzip 1: ~same ratio on float noise as 4, 2x faster
 

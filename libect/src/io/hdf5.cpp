@@ -6,12 +6,14 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <exception>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <mutex>
 
+#include "chunk_codec.hpp"
 #include "ect/core/error.hpp"
 #include "ect/io/formats.hpp"
 #include "ect/version.hpp"
@@ -544,6 +546,53 @@ Node Node::write_raw(const std::string& name, hid_t storage, hid_t memory, const
   if (!ds.valid()) throw Error("file " + file_ + ": cannot create dataset " + path + write_reason());
   hsize_t count = 1;
   for (auto d : dims) count *= d;
+  bool whole_rows = !chunk.empty();
+  for (std::size_t i = 1; i < chunk.size(); ++i) whole_rows = whole_rows && chunk[i] == dims[i];
+  if (data && count > 0 && layout.deflate_level > 0 && layout.stored_low_bytes > 0 && whole_rows &&
+      H5Tequal(storage, memory) > 0) {
+    // Chunks of whole rows: chunk k holds rows [k c, (k + 1) c) of the row-major data; the
+    // last one is padded with zero bytes beyond the extent (never read, deterministic).
+    const std::size_t element = H5Tget_size(storage);
+    const std::size_t row_bytes = static_cast<std::size_t>(count / dims[0]) * element;
+    const std::size_t chunk_rows = static_cast<std::size_t>(chunk[0]);
+    const std::size_t chunk_bytes = chunk_rows * row_bytes;
+    const long chunks = static_cast<long>((dims[0] + chunk[0] - 1) / chunk[0]);
+    detail::ChunkCodec codec;
+    codec.stored_low_bytes = layout.stored_low_bytes;
+    std::vector<std::vector<unsigned char>> encoded(static_cast<std::size_t>(chunks));
+    std::exception_ptr failure;
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    const std::size_t total = static_cast<std::size_t>(count) * element;
+#pragma omp parallel
+    {
+      std::vector<unsigned char> scratch, padded;
+#pragma omp for schedule(dynamic, 1)
+      for (long k = 0; k < chunks; ++k) {
+        try {
+          const std::size_t first = static_cast<std::size_t>(k) * chunk_bytes;
+          const unsigned char* src = bytes + first;
+          if (first + chunk_bytes > total) {
+            padded.assign(chunk_bytes, 0);
+            std::memcpy(padded.data(), src, total - first);
+            src = padded.data();
+          }
+          detail::encode_chunk(codec, src, chunk_bytes, element, scratch, encoded[static_cast<std::size_t>(k)]);
+        } catch (...) {
+#pragma omp critical(ect_h5_encode)
+          if (!failure) failure = std::current_exception();
+        }
+      }
+    }
+    if (failure) std::rethrow_exception(failure);
+    Node node(std::move(ds), file_, path);
+    std::vector<hsize_t> offset(dims.size(), 0);
+    for (long k = 0; k < chunks; ++k) {
+      offset[0] = static_cast<hsize_t>(k) * chunk[0];
+      const auto& e = encoded[static_cast<std::size_t>(k)];
+      node.write_chunk(offset, e.data(), e.size());
+    }
+    return node;
+  }
   if (data && count > 0 && H5Dwrite(ds.get(), memory, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
     throw Error("file " + file_ + ": cannot write dataset " + path + write_reason());
   return Node(std::move(ds), file_, path);

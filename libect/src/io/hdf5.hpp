@@ -123,6 +123,12 @@ struct Layout {
   // HDF5 fill value (what a reader sees in unwritten elements; h5py: ds.fillvalue),
   // converted to the storage type; unset = HDF5's default 0.
   std::optional<double> fill_value;
+  // With deflate_level > 0 and chunks spanning every dimension but the first: the chunks
+  // are encoded here, on all cores, by libdeflate (level 1), with this many low-order
+  // byte planes in deflate's stored blocks (chunk_codec.hpp), and written with
+  // H5Dwrite_chunk: the same standard filters for every reader, a fraction of the time
+  // of HDF5's own zlib. 0 = HDF5 compresses (H5Dwrite).
+  int stored_low_bytes = 0;
 };
 
 // A file, group or dataset, remembered with the file name and its absolute

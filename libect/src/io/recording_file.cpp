@@ -45,8 +45,11 @@ void write_recording(const std::string& path, const data::Recording& rec) {
     for (const auto& p : rec.planes) {
       const h5::Node g = planes.create_group(p.name);
       // pairs x frames column-major == frames x pairs row-major: no copy needed.
-      const h5::Node ds = g.write_dataset("capacitance", p.capacitance.data(), {frames, m},
-                                          {{detail::kRecordingChunkFrames, m}, detail::kDeflateLevel});
+      // Six of the eight shuffled byte planes of measured capacitances are noise (deflate
+      // leaves them at 0.99-1.0 of their size): stored, only the two high ones compressed.
+      h5::Layout layout{{detail::kRecordingChunkFrames, m}, detail::kDeflateLevel};
+      layout.stored_low_bytes = detail::kRecordingStoredLowBytes;
+      const h5::Node ds = g.write_dataset("capacitance", p.capacitance.data(), {frames, m}, layout);
       ds.set_attr("units", std::string("F"));
       detail::attach_time(ds, time, {"time", "pair"});
     }
