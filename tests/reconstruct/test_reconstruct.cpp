@@ -351,7 +351,8 @@ TEST(InvariantThreads, ThreadedEqualsSerialExactly) {
 // The reconstructor keeps OpenBLAS on one thread; with OpenBLAS's OpenMP build that call
 // also set OpenMP's thread count to 1, and every later parallel region of the process ran
 // serially (chunk encoding in ect reconstruct, FD solves). Discriminating in a process of
-// its own, as ctest runs it (the setting is made once per process).
+// its own, as ctest runs it (the setting is made once per process). The images must not
+// depend on OpenMP's count either (each product on one thread, impl.hpp gemm).
 TEST(InvariantThreads, BuildingAReconstructorKeepsOpenMpThreads) {
   const int saved = omp_get_max_threads();
   omp_set_num_threads(3);
@@ -364,6 +365,22 @@ TEST(InvariantThreads, BuildingAReconstructorKeepsOpenMpThreads) {
     team = omp_get_num_threads();
   }
   EXPECT_EQ(team, 3);
+  // ... while each product stays on one thread: the images do not depend on OpenMP's
+  // thread count (OpenBLAS's OpenMP build follows it call by call).
+  const Eigen::MatrixXd c = phantom_frames(300, 0.01, 17);
+  for (Precision p : {Precision::kFloat64, Precision::kFloat32})
+    for (Method m : {Method::kLandweber, Method::kIlbp, Method::kLbp}) {
+      ReconstructionOptions o = options_for(m);
+      o.precision = p;
+      o.block_frames = 300;
+      const Reconstructor rec(S(), o);
+      Eigen::MatrixXd k1, k3;
+      omp_set_num_threads(1);
+      (void)rec.reconstruct(c, k1);
+      omp_set_num_threads(3);
+      (void)rec.reconstruct(c, k3);
+      EXPECT_TRUE(k1 == k3) << to_string(m) << "/" << to_string(p);
+    }
   omp_set_num_threads(saved);
 }
 

@@ -5,8 +5,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <fstream>
+#include <functional>
+#include <initializer_list>
 #include <limits>
+#include <memory>
 
 #include "ect/analysis/format.hpp"
 #include "ect/core/error.hpp"
@@ -331,10 +335,11 @@ namespace {
 // Each file of a figure under "<file>.tmp-<pid>" first, renamed when complete: an error or
 // a signal never leaves a partial (0-byte) PNG.
 template <class Picture>
-std::vector<std::string> write_figure_files(const Picture& p, const fs::path& stem, const FigureOptions& o) {
+std::vector<std::string> write_figure_files(const Picture& p, const fs::path& stem, const FigureOptions& o,
+                                            std::initializer_list<const char*> extensions = {".png", ".svg", ".csv"}) {
   const std::string tmp = ".tmp-" + std::to_string(::getpid());
   std::vector<std::string> files;
-  for (const char* ext : {".png", ".svg", ".csv"}) {
+  for (const char* ext : extensions) {
     const std::string target = stem.string() + ext, staged = target + tmp;
     try {
       if (ext[1] == 'p')
@@ -365,17 +370,50 @@ std::vector<std::string> write_figure(const plot::Heatmap& map, const fs::path& 
 
 namespace {
 
+// Collects the files to write (each picture built here, serially), then writes the PNG and
+// CSV files on all cores (rendering and PNG compression are most of `ect analyze all`'s
+// time; every file has a cairo surface of its own) and the SVG files after them, in order:
+// cairo numbers its surfaces process-wide and writes the number into the SVG, so SVGs
+// made concurrently would differ from run to run. The list of files keeps the order of
+// the figures (png, svg, csv each); the first error in that order is thrown.
 struct Writer {
   const FigureOptions& options;
-  std::vector<std::string> files;
+  struct Entry {
+    std::function<void()> parallel, serial;  // serial may be empty
+    std::vector<std::string> files;
+  };
+  std::vector<Entry> entries;
   template <class Picture>
-  void figure(const Picture& p, const fs::path& stem) {
-    const auto f = write_figure(p, stem, options);
-    files.insert(files.end(), f.begin(), f.end());
+  void figure(Picture p, const fs::path& stem) {
+    auto shared = std::make_shared<const Picture>(std::move(p));
+    const FigureOptions& o = options;
+    entries.push_back({[shared, stem, &o] { (void)write_figure_files(*shared, stem, o, {".png", ".csv"}); },
+                       [shared, stem, &o] { (void)write_figure_files(*shared, stem, o, {".svg"}); },
+                       {stem.string() + ".png", stem.string() + ".svg", stem.string() + ".csv"}});
   }
-  void text(const std::string& s, const fs::path& path) {
-    write_text_atomic(path, s);
-    files.push_back(path.string());
+  void text(std::string s, const fs::path& path) {
+    entries.push_back({[s = std::move(s), path] { write_text_atomic(path, s); }, {}, {path.string()}});
+  }
+  std::vector<std::string> run() {
+    const long n = static_cast<long>(entries.size());
+    std::vector<std::exception_ptr> failure(entries.size());
+#pragma omp parallel for schedule(dynamic, 1)
+    for (long k = 0; k < n; ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      try {
+        entries[i].parallel();
+      } catch (...) {
+        failure[i] = std::current_exception();
+      }
+    }
+    for (const auto& f : failure)
+      if (f) std::rethrow_exception(f);
+    std::vector<std::string> files;
+    for (auto& e : entries) {
+      if (e.serial) e.serial();
+      files.insert(files.end(), e.files.begin(), e.files.end());
+    }
+    return files;
   }
 };
 
@@ -453,7 +491,7 @@ std::vector<std::string> write_analysis(const ea::AnalysisReport& report, const 
   fs::create_directories(dir);
   for (const auto& run : report.runs) write_run(report, run, dir / ea::file_label(run.spec.label), out);
   write_series(report, dir / "series", out);
-  return out.files;
+  return out.run();
 }
 
 }  // namespace ect::figures

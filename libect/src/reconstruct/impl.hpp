@@ -1,6 +1,7 @@
 #pragma once
 // Internal state of Reconstructor and ReconstructionWorkspace (not installed).
 #include <cblas.h>
+#include <omp.h>
 
 #include <Eigen/Core>
 #include <limits>
@@ -33,6 +34,17 @@ template <class T>
 inline void gemm(Index rows, Index cols, Index depth, T alpha, const T* a, Index lda, const T* b, Index ldb, T beta,
                  T* c, Index ldc) {
   if (cols <= 0) return;
+  // OpenBLAS's OpenMP build sizes each call's team by omp_get_max_threads() of the calling
+  // thread (and follows it over openblas_set_num_threads): one thread per product, so that
+  // results do not depend on the thread count; the caller's own setting is restored.
+  const int threads = omp_get_max_threads();
+  if (threads != 1) omp_set_num_threads(1);
+  struct Restore {
+    int threads;
+    ~Restore() {
+      if (threads != 1) omp_set_num_threads(threads);
+    }
+  } restore{threads};
   const auto i = [](Index v) { return static_cast<blasint>(v); };
   if constexpr (std::is_same_v<T, float>)
     cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, i(rows), i(cols), i(depth), alpha, a, i(lda), b, i(ldb),

@@ -71,9 +71,9 @@ void fill_float_operators(const detail::Operators<double>& src, detail::Operator
 namespace detail {
 // OpenBLAS's OpenMP build (the one CMakeLists.txt links) would otherwise split every
 // product over all cores, on top of our own threads over blocks. Its
-// openblas_set_num_threads also calls omp_set_num_threads: without the restore, every later
-// OpenMP region of the calling thread (chunk encoding and decoding, FD solves) ran on one
-// thread.
+// openblas_set_num_threads also calls omp_set_num_threads, which made every later OpenMP
+// region of the calling thread (chunk encoding and decoding, FD solves) run on one thread:
+// OpenMP's setting is restored, and gemm() (impl.hpp) keeps each product on one thread.
 void ensure_single_threaded_blas() {
   static std::once_flag once;
   std::call_once(once, [] {
