@@ -4,11 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <map>
 #include <mutex>
 #include <numbers>
 #include <random>
-#include <tuple>
 
 #include "ect/calibration/normalise.hpp"
 #include "ect/core/error.hpp"
@@ -153,6 +151,35 @@ PhantomParameters default_parameters(PhantomKind kind) {
   return p;
 }
 
+const Phantom::RandomWaves& Phantom::RandomWaves::get(const PhantomParameters& p) {
+  std::call_once(once, [&] {
+    std::mt19937_64 rng(p.seed);
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    for (int j = 0; j < p.modes; ++j) {
+      const double k = std::numbers::pi * (0.5 + (p.max_wavenumber - 0.5) * uni(rng));
+      const double dir = 2.0 * std::numbers::pi * uni(rng);
+      const double amp = 0.5 + 0.5 * uni(rng);
+      waves.push_back({amp, k * std::cos(dir), k * std::sin(dir), 2.0 * std::numbers::pi * uni(rng)});
+    }
+    // Map the sampled range over the pipe cross-section onto [0, 1] (full contrast).
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    const int ns = 201;
+    for (int a = 0; a < ns; ++a)
+      for (int b = 0; b < ns; ++b) {
+        const double xi = -1.0 + 2.0 * a / (ns - 1), eta = -1.0 + 2.0 * b / (ns - 1);
+        if (xi * xi + eta * eta > 1.0) continue;
+        double s = 0.0;
+        for (const auto& w : waves) s += w.amplitude * std::cos(w.kx * xi + w.ky * eta + w.phase);
+        lo = std::min(lo, s);
+        hi = std::max(hi, s);
+      }
+    // Store the affine map in the amplitudes: X = clamp(sum a_j cos(.) / norm + offset).
+    norm = hi - lo;
+    waves.push_back({-lo, 0.0, 0.0, 0.0});  // constant term (cos 0 = 1)
+  });
+  return *this;
+}
+
 Phantom::Phantom(PhantomKind kind, const PhantomParameters& p) : kind_(kind), parameters_(p) {
   p.validate(kind);
   name_ = to_string(kind);
@@ -195,50 +222,12 @@ Phantom::Phantom(PhantomKind kind, const PhantomParameters& p) : kind_(kind), pa
                   " attempts)");
       break;
     }
-    case PhantomKind::kRandomSmooth: {
-      // The waves and their range depend on (seed, modes, max_wavenumber) only; the range
-      // scan costs ~40 k cosines per mode, and every command of the CLI builds the method
-      // study's default phantoms when it starts: each set is computed once per process.
-      using Key = std::tuple<std::uint64_t, int, double>;
-      static std::mutex cache_mutex;
-      static std::map<Key, std::pair<std::vector<Wave>, double>> cache;
-      const Key key{p.seed, p.modes, p.max_wavenumber};
-      {
-        const std::lock_guard<std::mutex> lock(cache_mutex);
-        if (const auto it = cache.find(key); it != cache.end()) {
-          waves_ = it->second.first;
-          wave_norm_ = it->second.second;
-          break;
-        }
-      }
-      std::mt19937_64 rng(p.seed);
-      std::uniform_real_distribution<double> uni(0.0, 1.0);
-      for (int j = 0; j < p.modes; ++j) {
-        const double k = std::numbers::pi * (0.5 + (p.max_wavenumber - 0.5) * uni(rng));
-        const double dir = 2.0 * std::numbers::pi * uni(rng);
-        const double amp = 0.5 + 0.5 * uni(rng);
-        waves_.push_back({amp, k * std::cos(dir), k * std::sin(dir), 2.0 * std::numbers::pi * uni(rng)});
-      }
-      // Map the sampled range over the pipe cross-section onto [0, 1] (full contrast).
-      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-      const int ns = 201;
-      wave_norm_ = 1.0;
-      for (int a = 0; a < ns; ++a)
-        for (int b = 0; b < ns; ++b) {
-          const double xi = -1.0 + 2.0 * a / (ns - 1), eta = -1.0 + 2.0 * b / (ns - 1);
-          if (xi * xi + eta * eta > 1.0) continue;
-          double s = 0.0;
-          for (const auto& w : waves_) s += w.amplitude * std::cos(w.kx * xi + w.ky * eta + w.phase);
-          lo = std::min(lo, s);
-          hi = std::max(hi, s);
-        }
-      // Store the affine map in the amplitudes: X = clamp(sum a_j cos(.) / norm + offset).
-      wave_norm_ = hi - lo;
-      waves_.push_back({-lo, 0.0, 0.0, 0.0});  // constant term (cos 0 = 1)
-      const std::lock_guard<std::mutex> lock(cache_mutex);
-      cache.emplace(key, std::make_pair(waves_, wave_norm_));
+    case PhantomKind::kRandomSmooth:
+      // Built at the first evaluation (RandomWaves::get): every command of the CLI makes the
+      // method study's default phantoms when it starts, and the range scan costs ~40 k
+      // cosines per mode.
+      waves_ = std::make_shared<RandomWaves>();
       break;
-    }
     case PhantomKind::kStratified: name_ += "-" + fixed2(p.fill_level); break;
     case PhantomKind::kCoreAnnulus: break;
   }
@@ -259,9 +248,10 @@ double Phantom::fraction(double xi, double eta) const {
       return xi * xi + eta * eta < parameters_.core_radius * parameters_.core_radius ? parameters_.core_fraction : 1.0;
     case PhantomKind::kStratified: return eta < -1.0 + 2.0 * parameters_.fill_level ? 1.0 : 0.0;
     case PhantomKind::kRandomSmooth: {
+      const RandomWaves& rw = waves_->get(parameters_);
       double s = 0.0;
-      for (const auto& w : waves_) s += w.amplitude * std::cos(w.kx * xi + w.ky * eta + w.phase);
-      return std::clamp(s / wave_norm_, 0.0, 1.0);
+      for (const auto& w : rw.waves) s += w.amplitude * std::cos(w.kx * xi + w.ky * eta + w.phase);
+      return std::clamp(s / rw.norm, 0.0, 1.0);
     }
     default: return disc_fraction(discs_, xi, eta);
   }

@@ -18,6 +18,8 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -126,12 +128,19 @@ class Phantom {
   struct Wave {
     double amplitude, kx, ky, phase;
   };
+  // Random-smooth waves and their normalisation, computed once at the first evaluation
+  // and shared by the copies of the phantom.
+  struct RandomWaves {
+    std::once_flag once;
+    std::vector<Wave> waves;
+    double norm = 1.0;
+    const RandomWaves& get(const PhantomParameters& p);
+  };
   PhantomKind kind_;
   PhantomParameters parameters_;
   std::string name_;
   std::vector<Disc> discs_;
-  std::vector<Wave> waves_;
-  double wave_norm_ = 1.0;
+  std::shared_ptr<RandomWaves> waves_;  // random-smooth only
 };
 
 // The suite used by the known-answer tests: one phantom of every kind with the
